@@ -1,0 +1,213 @@
+//! A* on the 8-connected grid, with the exact expansion order of the specification.
+
+use std::cmp::{Ordering, Reverse};
+use std::collections::BinaryHeap;
+use std::f64::consts::SQRT_2;
+
+use super::grid::{Cell, CellIndex, Grid};
+use crate::error::{Error, Result};
+
+/// Neighbour order; it decides which of two equal-cost paths is found.
+const NEIGHBOURS: [(isize, isize); 8] = [
+    (-1, 0),
+    (1, 0),
+    (0, -1),
+    (0, 1),
+    (-1, -1),
+    (-1, 1),
+    (1, -1),
+    (1, 1),
+];
+
+/// What A* found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Path {
+    /// Cells from start to goal, both included.
+    pub cells: Vec<CellIndex>,
+    /// Sum of step length × weight of the entered cell.
+    pub cost: f64,
+    /// Cells closed before the goal was popped, the goal included.
+    pub expanded: usize,
+}
+
+/// Octile distance: the exact cost between two cells on an empty free grid.
+pub fn octile(a: CellIndex, b: CellIndex) -> f64 {
+    let dr = a.0.abs_diff(b.0) as f64;
+    let dc = a.1.abs_diff(b.1) as f64;
+    SQRT_2 * dr.min(dc) + (dr - dc).abs()
+}
+
+/// An open-list entry, ordered by (f, g, row, col).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Entry {
+    f: f64,
+    g: f64,
+    cell: CellIndex,
+}
+
+impl Eq for Entry {}
+
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        self.f
+            .total_cmp(&other.f)
+            .then(self.g.total_cmp(&other.g))
+            .then(self.cell.cmp(&other.cell))
+    }
+}
+
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+/// Plans from the grid's start to its goal. `cut_corners = false` forbids a diagonal step when
+/// either orthogonal cell it passes is a wall.
+pub fn astar(grid: &Grid, cut_corners: bool) -> Result<Path> {
+    let (start, goal) = (grid.start, grid.goal);
+    let index = |(r, c): CellIndex| r * grid.cols() + c;
+    let n = grid.rows() * grid.cols();
+    let mut best_g = vec![f64::INFINITY; n];
+    let mut parent: Vec<Option<CellIndex>> = vec![None; n];
+    let mut closed = vec![false; n];
+    let mut open = BinaryHeap::new();
+    let mut expanded = 0;
+
+    best_g[index(start)] = 0.0;
+    open.push(Reverse(Entry {
+        f: octile(start, goal),
+        g: 0.0,
+        cell: start,
+    }));
+
+    while let Some(Reverse(Entry { g, cell, .. })) = open.pop() {
+        if closed[index(cell)] {
+            continue;
+        }
+        closed[index(cell)] = true;
+        expanded += 1;
+        if cell == goal {
+            return Ok(Path {
+                cells: walk_back(&parent, cell, index),
+                cost: g,
+                expanded,
+            });
+        }
+        let (r, c) = (cell.0 as isize, cell.1 as isize);
+        for (dr, dc) in NEIGHBOURS {
+            let Some(entered) = grid.get(r + dr, c + dc) else {
+                continue;
+            };
+            if entered == Cell::Wall {
+                continue;
+            }
+            let diagonal = dr != 0 && dc != 0;
+            if diagonal
+                && !cut_corners
+                && (grid.get(r + dr, c) == Some(Cell::Wall)
+                    || grid.get(r, c + dc) == Some(Cell::Wall))
+            {
+                continue;
+            }
+            let next = ((r + dr) as usize, (c + dc) as usize);
+            let step = if diagonal { SQRT_2 } else { 1.0 };
+            let next_g = g + step * grid.weight(entered);
+            if next_g < best_g[index(next)] {
+                best_g[index(next)] = next_g;
+                parent[index(next)] = Some(cell);
+                open.push(Reverse(Entry {
+                    f: next_g + octile(next, goal),
+                    g: next_g,
+                    cell: next,
+                }));
+            }
+        }
+    }
+    Err(Error::NoPath { start, goal })
+}
+
+fn walk_back(
+    parent: &[Option<CellIndex>],
+    goal: CellIndex,
+    index: impl Fn(CellIndex) -> usize,
+) -> Vec<CellIndex> {
+    let mut cells = vec![goal];
+    while let Some(previous) = parent[index(*cells.last().unwrap_or(&goal))] {
+        cells.push(previous);
+    }
+    cells.reverse();
+    cells
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    fn article_grid() -> Grid {
+        Scenario::article().unwrap().grid().unwrap()
+    }
+
+    #[test]
+    fn article_without_corner_cutting() {
+        let path = astar(&article_grid(), false).unwrap();
+        assert_eq!(path.cells.len(), 25);
+        assert_eq!(format!("{:.2}", path.cost), "28.14");
+        assert_eq!(path.expanded, 142);
+        assert_eq!(path.cells.first(), Some(&(18, 1)));
+        assert_eq!(path.cells.last(), Some(&(1, 18)));
+        assert!(path.cells.contains(&(8, 10)), "passes the gap");
+    }
+
+    #[test]
+    fn article_with_corner_cutting() {
+        let path = astar(&article_grid(), true).unwrap();
+        assert_eq!(path.cells.len(), 23);
+        assert_eq!(format!("{:.2}", path.cost), "26.97");
+        assert_eq!(path.expanded, 113);
+    }
+
+    #[test]
+    fn octile_distance() {
+        assert_eq!(octile((0, 0), (3, 3)), 3.0 * SQRT_2);
+        assert_eq!(octile((0, 0), (1, 4)), SQRT_2 + 3.0);
+        assert_eq!(octile((5, 2), (5, 2)), 0.0);
+    }
+
+    #[test]
+    fn path_cost_is_sum_of_its_steps() {
+        let grid = article_grid();
+        let path = astar(&grid, false).unwrap();
+        let sum: f64 = path
+            .cells
+            .windows(2)
+            .map(|w| {
+                let diagonal = w[0].0 != w[1].0 && w[0].1 != w[1].1;
+                let step = if diagonal { SQRT_2 } else { 1.0 };
+                step * grid.weight(grid.cell(w[1]))
+            })
+            .sum();
+        assert!((sum - path.cost).abs() < 1e-12);
+    }
+
+    #[test]
+    fn closing_the_gap_names_both_cells() {
+        let mut grid = article_grid();
+        grid.set((8, 10), Cell::Wall);
+        let e = astar(&grid, false).unwrap_err().to_string();
+        assert!(
+            e.contains("row 18, col 1") && e.contains("row 1, col 18"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn mud_is_avoided_when_cheaper() {
+        let rows: Vec<String> = ["S~G", "..."].iter().map(|s| s.to_string()).collect();
+        let grid = Grid::parse(&rows, 3.0).unwrap();
+        let path = astar(&grid, true).unwrap();
+        assert!(!path.cells.contains(&(0, 1)));
+        assert_eq!(path.cost, 2.0 * SQRT_2);
+    }
+}

@@ -1,0 +1,460 @@
+//! Scenario files: the map, the planner, controller and physics parameters of one experiment.
+//!
+//! The article's experiment is compiled in (`assets/scenarios/article.toml`) and is the base of every
+//! other scenario: a file or a `--set KEY=VALUE` override changes only the keys it names, so a file
+//! with just `[control] k_omega = 5.0` is a complete scenario. Every constant of the experiment lives
+//! in that one file.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::plan::Grid;
+
+/// The embedded default scenario, as TOML text.
+pub const ARTICLE_TOML: &str = include_str!("../assets/scenarios/article.toml");
+
+/// Declares a scenario section twice: the complete struct, and a private patch where every key is
+/// optional. Patches are what TOML text deserialises into, so unknown keys and wrong types are
+/// reported by the TOML parser with their line and column.
+macro_rules! section {
+    ($(#[$meta:meta])* $name:ident, $patch:ident, $key:literal {
+        $($(#[$field_meta:meta])* $field:ident : $ty:ty),* $(,)?
+    }) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, PartialEq, Serialize)]
+        pub struct $name {
+            $($(#[$field_meta])* pub $field: $ty,)*
+        }
+
+        #[derive(Debug, Default, Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct $patch {
+            $(#[serde(default)] $field: Option<$ty>,)*
+        }
+
+        impl $patch {
+            fn apply(self, to: &mut $name) {
+                $(if let Some(value) = self.$field { to.$field = value; })*
+            }
+
+            fn complete(self) -> Result<$name> {
+                Ok($name {
+                    $($field: self.$field.ok_or_else(|| Error::scenario(
+                        "embedded default scenario",
+                        format!("missing key `{}.{}`", $key, stringify!($field)),
+                    ))?,)*
+                })
+            }
+        }
+    };
+}
+
+section! {
+    /// `[map]`: the grid as ASCII art and its scale.
+    MapParams, MapPatch, "map" {
+        /// One string per row, top row first: `.` free, `#` wall, `~` mud, `S` start, `G` goal.
+        rows: Vec<String>,
+        /// Side of one square cell (m). Default 1.5.
+        cell_size_m: f64,
+        /// Cost multiplier for entering a mud cell. Default 3.0.
+        mud_weight: f64,
+    }
+}
+
+section! {
+    /// `[planner]`: A* options.
+    PlannerParams, PlannerPatch, "planner" {
+        /// Allow diagonal moves past a wall corner. Default false.
+        cut_corners: bool,
+    }
+}
+
+section! {
+    /// `[control]`: the kinematics and both controllers, shared by every robot.
+    ControlParams, ControlPatch, "control" {
+        /// Distance between the left and right wheel contact lines (m). Default 0.555.
+        tread_m: f64,
+        /// Wheel surface-speed limit (m/s). Default 1.0.
+        v_max: f64,
+        /// Forward speed on straights (m/s). Default 0.8.
+        v_cruise: f64,
+        /// Open-loop in-place turn rate (rad/s). Default 1.0.
+        omega_turn: f64,
+        /// Follower yaw-rate gain on the heading error (1/s). Default 2.0.
+        k_omega: f64,
+        /// Follower drives forward only below this heading error (degrees). Default 30.
+        angle_gate_deg: f64,
+        /// Follower waypoint switch radius (m). Default 0.5.
+        r_switch_m: f64,
+        /// Goal tolerance (m). Default 0.1.
+        goal_tolerance_m: f64,
+        /// Control and pose-measurement rate (Hz). Default 20.
+        rate_hz: f64,
+        /// Closed-loop run timeout (s). Default 120.
+        timeout_s: f64,
+    }
+}
+
+section! {
+    /// `[physics]`: the rigid-body simulation of the Husky.
+    PhysicsParams, PhysicsPatch, "physics" {
+        /// Physics steps per second (Hz). Default 240.
+        rate_hz: f64,
+        /// Settling time on the ground before a run (s). Default 1.0.
+        settle_s: f64,
+    }
+}
+
+section! {
+    /// `[robot]`: the robot description.
+    RobotParams, RobotPatch, "robot" {
+        /// `builtin:husky` or a URDF path, relative to the scenario file's folder.
+        urdf: String,
+        /// Length and width of the box that stands for the ideal robot in wall-contact checks (m).
+        /// Default 1.0 × 0.69, the Husky's outline.
+        footprint_m: [f64; 2],
+    }
+}
+
+/// One experiment: everything a plan, a run and a render need.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Scenario {
+    pub map: MapParams,
+    pub planner: PlannerParams,
+    pub control: ControlParams,
+    pub physics: PhysicsParams,
+    pub robot: RobotParams,
+    /// The folder relative paths in the scenario are taken from (the file's folder; the current
+    /// directory for the embedded default).
+    #[serde(skip)]
+    pub base_dir: PathBuf,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioPatch {
+    #[serde(default)]
+    map: Option<MapPatch>,
+    #[serde(default)]
+    planner: Option<PlannerPatch>,
+    #[serde(default)]
+    control: Option<ControlPatch>,
+    #[serde(default)]
+    physics: Option<PhysicsPatch>,
+    #[serde(default)]
+    robot: Option<RobotPatch>,
+}
+
+impl ScenarioPatch {
+    fn parse(origin: &str, text: &str) -> Result<Self> {
+        toml::from_str(text).map_err(|e| Error::scenario(origin, e.to_string().trim_end()))
+    }
+
+    fn apply(self, to: &mut Scenario) {
+        if let Some(p) = self.map {
+            p.apply(&mut to.map);
+        }
+        if let Some(p) = self.planner {
+            p.apply(&mut to.planner);
+        }
+        if let Some(p) = self.control {
+            p.apply(&mut to.control);
+        }
+        if let Some(p) = self.physics {
+            p.apply(&mut to.physics);
+        }
+        if let Some(p) = self.robot {
+            p.apply(&mut to.robot);
+        }
+    }
+}
+
+impl Scenario {
+    /// The article's experiment, as compiled in.
+    pub fn article() -> Result<Self> {
+        let origin = "embedded default scenario";
+        let patch = ScenarioPatch::parse(origin, ARTICLE_TOML)?;
+        let missing = |name: &str| Error::scenario(origin, format!("missing section [{name}]"));
+        let scenario = Scenario {
+            map: patch.map.ok_or_else(|| missing("map"))?.complete()?,
+            planner: patch
+                .planner
+                .ok_or_else(|| missing("planner"))?
+                .complete()?,
+            control: patch
+                .control
+                .ok_or_else(|| missing("control"))?
+                .complete()?,
+            physics: patch
+                .physics
+                .ok_or_else(|| missing("physics"))?
+                .complete()?,
+            robot: patch.robot.ok_or_else(|| missing("robot"))?.complete()?,
+            base_dir: PathBuf::from("."),
+        };
+        scenario.validate(origin)?;
+        Ok(scenario)
+    }
+
+    /// The article's experiment with a scenario file read on top of it.
+    pub fn from_file(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let mut scenario = Self::article()?;
+        scenario.merge_toml(&path.display().to_string(), &text)?;
+        scenario.base_dir = path
+            .parent()
+            .map(Path::to_path_buf)
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or_else(|| PathBuf::from("."));
+        Ok(scenario)
+    }
+
+    /// Loads `path` if given, else the embedded default, then applies `overrides` (`KEY=VALUE`).
+    pub fn load(path: Option<&Path>, overrides: &[String]) -> Result<Self> {
+        let mut scenario = match path {
+            Some(path) => Self::from_file(path)?,
+            None => Self::article()?,
+        };
+        for assignment in overrides {
+            scenario.set(assignment)?;
+        }
+        Ok(scenario)
+    }
+
+    /// Reads TOML text on top of this scenario and checks the result.
+    pub fn merge_toml(&mut self, origin: &str, text: &str) -> Result<()> {
+        let mut merged = self.clone();
+        ScenarioPatch::parse(origin, text)?.apply(&mut merged);
+        merged.validate(origin)?;
+        *self = merged;
+        Ok(())
+    }
+
+    /// Applies one `KEY=VALUE` override, e.g. `control.k_omega=5.0`. The value is TOML (`true`,
+    /// `0.2`, `["..#"]`); anything that does not parse as TOML is taken as a string.
+    pub fn set(&mut self, assignment: &str) -> Result<()> {
+        let origin = format!("--set {assignment}");
+        let Some((key, value)) = assignment.split_once('=') else {
+            return Err(Error::scenario(
+                origin,
+                "expected KEY=VALUE, e.g. control.k_omega=5.0",
+            ));
+        };
+        let key = key.trim();
+        let Some((section, field)) = key.split_once('.') else {
+            return Err(Error::scenario(
+                origin,
+                format!("`{key}` is not a key: keys are SECTION.NAME, e.g. control.k_omega"),
+            ));
+        };
+        let value = value.trim();
+        let literal = if toml::from_str::<toml::Table>(&format!("v = {value}")).is_ok() {
+            value.to_string()
+        } else {
+            toml::Value::String(value.to_string()).to_string()
+        };
+        self.merge_toml(&origin, &format!("[{section}]\n{field} = {literal}\n"))
+    }
+
+    /// The effective scenario as TOML.
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_else(|e| format!("# cannot print scenario: {e}\n"))
+    }
+
+    /// The map parsed into a grid.
+    pub fn grid(&self) -> Result<Grid> {
+        Grid::parse(&self.map.rows, self.map.mud_weight)
+            .map_err(|message| Error::scenario("map.rows", message))
+    }
+
+    /// Checks every value's range; `origin` names where the values came from.
+    pub fn validate(&self, origin: &str) -> Result<()> {
+        let err = |key: &str, value: f64, why: &str| {
+            Err(Error::scenario(origin, format!("`{key}` = {value}: {why}")))
+        };
+        let positive = [
+            ("map.cell_size_m", self.map.cell_size_m),
+            ("control.tread_m", self.control.tread_m),
+            ("control.v_max", self.control.v_max),
+            ("control.v_cruise", self.control.v_cruise),
+            ("control.omega_turn", self.control.omega_turn),
+            ("control.k_omega", self.control.k_omega),
+            ("control.r_switch_m", self.control.r_switch_m),
+            ("control.goal_tolerance_m", self.control.goal_tolerance_m),
+            ("control.rate_hz", self.control.rate_hz),
+            ("control.timeout_s", self.control.timeout_s),
+            ("physics.rate_hz", self.physics.rate_hz),
+            ("robot.footprint_m[0]", self.robot.footprint_m[0]),
+            ("robot.footprint_m[1]", self.robot.footprint_m[1]),
+        ];
+        for (key, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return err(key, value, "must be a finite number greater than 0");
+            }
+        }
+        let gate = self.control.angle_gate_deg;
+        if !(gate > 0.0 && gate <= 180.0) {
+            return err(
+                "control.angle_gate_deg",
+                gate,
+                "must be in (0, 180] degrees",
+            );
+        }
+        let mud = self.map.mud_weight;
+        if !(mud.is_finite() && mud >= 1.0) {
+            return err(
+                "map.mud_weight",
+                mud,
+                "must be a finite number of at least 1.0",
+            );
+        }
+        let settle = self.physics.settle_s;
+        if !(settle.is_finite() && settle >= 0.0) {
+            return err(
+                "physics.settle_s",
+                settle,
+                "must be a finite number of at least 0",
+            );
+        }
+        Grid::parse(&self.map.rows, self.map.mud_weight)
+            .map_err(|message| Error::scenario(origin, format!("`map.rows`: {message}")))?;
+        Ok(())
+    }
+
+    /// The robot description path, resolved against the scenario's folder (None for built-ins).
+    pub fn urdf_path(&self) -> Option<PathBuf> {
+        let urdf = &self.robot.urdf;
+        (!urdf.starts_with("builtin:")).then(|| self.base_dir.join(urdf))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn message(result: Result<Scenario>) -> String {
+        result.expect_err("expected an error").to_string()
+    }
+
+    #[test]
+    fn article_loads_with_spec_constants() {
+        let s = Scenario::article().unwrap();
+        assert_eq!(s.map.rows.len(), 20);
+        assert_eq!(s.map.cell_size_m, 1.5);
+        assert_eq!(s.control.tread_m, 0.555);
+        assert_eq!(s.control.rate_hz, 20.0);
+        assert_eq!(s.physics.rate_hz, 240.0);
+        assert!(!s.planner.cut_corners);
+    }
+
+    #[test]
+    fn set_overrides_one_key() {
+        let s = Scenario::load(None, &["control.k_omega=5.0".into()]).unwrap();
+        assert_eq!(s.control.k_omega, 5.0);
+        assert_eq!(s.control.r_switch_m, 0.5);
+        let s = Scenario::load(None, &["planner.cut_corners=true".into()]).unwrap();
+        assert!(s.planner.cut_corners);
+        let s = Scenario::load(None, &["robot.urdf=my/robot.urdf".into()]).unwrap();
+        assert_eq!(s.robot.urdf, "my/robot.urdf");
+    }
+
+    #[test]
+    fn set_accepts_integers_for_floats() {
+        let s = Scenario::load(None, &["control.k_omega=5".into()]).unwrap();
+        assert_eq!(s.control.k_omega, 5.0);
+    }
+
+    #[test]
+    fn unknown_set_key_is_named() {
+        let m = message(Scenario::load(None, &["control.k_omeg=5.0".into()]));
+        assert!(m.contains("k_omeg"), "{m}");
+        assert!(m.contains("--set"), "{m}");
+        let m = message(Scenario::load(None, &["nosuch.key=1".into()]));
+        assert!(m.contains("nosuch"), "{m}");
+        let m = message(Scenario::load(None, &["k_omega".into()]));
+        assert!(m.contains("KEY=VALUE"), "{m}");
+    }
+
+    #[test]
+    fn wrong_type_is_reported() {
+        let m = message(Scenario::load(None, &["control.k_omega=fast".into()]));
+        assert!(m.contains("k_omega"), "{m}");
+    }
+
+    #[test]
+    fn malformed_toml_names_the_line() {
+        let mut s = Scenario::article().unwrap();
+        let e = s
+            .merge_toml("bad.toml", "[control]\nk_omega = 5.0\nv_max = = 1\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("bad.toml"), "{e}");
+        assert!(e.contains("line 3"), "{e}");
+    }
+
+    #[test]
+    fn unknown_key_in_file_names_line_and_key() {
+        let mut s = Scenario::article().unwrap();
+        let e = s
+            .merge_toml("x.toml", "[control]\n\nspeed = 1.0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 3") && e.contains("speed"), "{e}");
+    }
+
+    #[test]
+    fn out_of_range_values_are_rejected() {
+        for (set, key) in [
+            ("map.cell_size_m=0", "map.cell_size_m"),
+            ("control.rate_hz=-20", "control.rate_hz"),
+            ("control.tread_m=0", "control.tread_m"),
+            ("control.v_max=0", "control.v_max"),
+            ("control.v_cruise=-1", "control.v_cruise"),
+            ("control.angle_gate_deg=0", "control.angle_gate_deg"),
+            ("control.angle_gate_deg=180.5", "control.angle_gate_deg"),
+            ("physics.rate_hz=0", "physics.rate_hz"),
+        ] {
+            let m = message(Scenario::load(None, &[set.into()]));
+            assert!(m.contains(key), "{set}: {m}");
+        }
+        assert!(Scenario::load(None, &["control.angle_gate_deg=180".into()]).is_ok());
+    }
+
+    #[test]
+    fn a_failed_merge_leaves_the_scenario_unchanged() {
+        let mut s = Scenario::article().unwrap();
+        let before = s.clone();
+        assert!(
+            s.merge_toml("x", "[control]\nk_omega = 9.0\nv_max = 0\n")
+                .is_err()
+        );
+        assert_eq!(s, before);
+    }
+
+    #[test]
+    fn printed_scenario_reads_back_identically() {
+        let s = Scenario::load(None, &["control.k_omega=5.0".into()]).unwrap();
+        let mut back = Scenario::article().unwrap();
+        back.merge_toml("printed", &s.to_toml()).unwrap();
+        assert_eq!(back, s);
+    }
+
+    #[test]
+    fn shipped_experiment_scenarios_load() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios");
+        let s = Scenario::from_file(&dir.join("r_switch_0.2.toml")).unwrap();
+        assert_eq!(s.control.r_switch_m, 0.2);
+        let s = Scenario::from_file(&dir.join("k_omega_5.toml")).unwrap();
+        assert_eq!(s.control.k_omega, 5.0);
+    }
+
+    #[test]
+    fn missing_file_is_named() {
+        let e = Scenario::from_file(Path::new("no/such.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("no/such.toml"), "{e}");
+    }
+}

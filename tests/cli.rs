@@ -1,0 +1,210 @@
+//! The command line, end to end: exact numbers, JSON fields and error paths with exit code 2.
+
+use std::process::{Command, Output};
+
+fn pathreel(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_pathreel"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the pathreel binary runs")
+}
+
+fn stdout(args: &[&str]) -> String {
+    let out = pathreel(args);
+    assert!(
+        out.status.success(),
+        "pathreel {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    serde_json::from_str(&stdout(args)).expect("valid JSON")
+}
+
+/// Runs a command that must fail with exit code 2 and returns its error message.
+fn input_error(args: &[&str]) -> String {
+    let out = pathreel(args);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(2), "pathreel {args:?}: {stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    stderr
+}
+
+fn scenario_file(dir: &tempfile::TempDir, name: &str, text: &str) -> String {
+    let path = dir.path().join(name);
+    std::fs::write(&path, text).unwrap();
+    path.display().to_string()
+}
+
+#[test]
+fn plan_prints_the_spec_numbers() {
+    let text = stdout(&["plan"]);
+    assert!(text.contains("cells:    25"), "{text}");
+    assert!(text.contains("cost:     28.14"), "{text}");
+    assert!(text.contains("expanded: 142"), "{text}");
+    assert!(text.contains("(18.75, 26.25)"), "{text}");
+    let text = stdout(&["plan", "--set", "planner.cut_corners=true"]);
+    assert!(
+        text.contains("cells:    23") && text.contains("cost:     26.97"),
+        "{text}"
+    );
+    assert!(text.contains("expanded: 113"), "{text}");
+}
+
+#[test]
+fn plan_json_fields() {
+    let v = json(&["plan", "--json"]);
+    assert_eq!(v["cells"], 25);
+    assert_eq!(v["expanded"], 142);
+    assert_eq!(format!("{:.2}", v["cost"].as_f64().unwrap()), "28.14");
+    assert_eq!(v["path"][0], serde_json::json!([18, 1]));
+    assert_eq!(v["path"].as_array().unwrap().len(), 25);
+    let waypoints = v["waypoints"].as_array().unwrap();
+    assert_eq!(waypoints.len(), 8);
+    assert_eq!(waypoints[0], serde_json::json!([2.25, 2.25]));
+    assert_eq!(waypoints[7], serde_json::json!([27.75, 27.75]));
+}
+
+#[test]
+fn run_json_fields_for_every_mode() {
+    for mode in ["open", "closed", "odometry"] {
+        let v = json(&["run", "--robot", "ideal", "--mode", mode, "--json"]);
+        for key in [
+            "robot",
+            "mode",
+            "reached",
+            "time_s",
+            "control_steps",
+            "goal_error_m",
+            "max_deviation_m",
+            "wall_contact_steps",
+        ] {
+            assert!(!v[key].is_null(), "{mode}: missing {key} in {v}");
+        }
+        assert!(v["final_pose"]["x"].is_f64() && v["final_pose"]["yaw_rad"].is_f64());
+        assert_eq!(v["mode"], mode);
+        assert_eq!(v["reached"], true, "{v}");
+        assert_eq!(v["believed_reached"].is_null(), mode != "odometry", "{v}");
+    }
+}
+
+#[test]
+fn ideal_open_loop_lands_on_the_goal() {
+    let v = json(&["run", "--robot", "ideal", "--mode", "open", "--json"]);
+    assert!(v["goal_error_m"].as_f64().unwrap() < 1e-6, "{v}");
+}
+
+#[test]
+fn runs_and_traces_are_deterministic() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a.csv").display().to_string();
+    let b = dir.path().join("b.csv").display().to_string();
+    let first = stdout(&["run", "--robot", "ideal", "--json", "--trace", &a]);
+    let second = stdout(&["run", "--robot", "ideal", "--json", "--trace", &b]);
+    assert_eq!(first, second);
+    let (a, b) = (std::fs::read(a).unwrap(), std::fs::read(b).unwrap());
+    assert!(a.starts_with(b"t_s,x_m,y_m,yaw_rad"));
+    assert!(a.len() > 10_000);
+    assert_eq!(a, b);
+}
+
+#[test]
+fn experiment_scenarios_change_the_run() {
+    let base = json(&["run", "--robot", "ideal", "--json"]);
+    for file in [
+        "assets/scenarios/r_switch_0.2.toml",
+        "assets/scenarios/k_omega_5.toml",
+    ] {
+        let v = json(&["--scenario", file, "run", "--robot", "ideal", "--json"]);
+        assert_eq!(v["reached"], true, "{file}: {v}");
+        assert_ne!(v["time_s"], base["time_s"], "{file}");
+    }
+}
+
+#[test]
+fn scenario_prints_effective_toml() {
+    let text = stdout(&["scenario", "--set", "control.k_omega=5.0"]);
+    assert!(text.contains("k_omega = 5.0"), "{text}");
+    assert!(text.contains("cell_size_m = 1.5"), "{text}");
+    let dir = tempfile::tempdir().unwrap();
+    let file = scenario_file(&dir, "printed.toml", &text);
+    let again = stdout(&["--scenario", &file, "scenario"]);
+    assert_eq!(text, again);
+}
+
+#[test]
+fn bad_toml_names_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = scenario_file(&dir, "bad.toml", "[control]\nk_omega = 5.0\nv_max = = 1\n");
+    let e = input_error(&["--scenario", &file, "plan"]);
+    assert!(e.contains("bad.toml") && e.contains("line 3"), "{e}");
+}
+
+#[test]
+fn unknown_key_and_wrong_type() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = scenario_file(&dir, "k.toml", "[control]\nk_omegaa = 5.0\n");
+    let e = input_error(&["--scenario", &file, "plan"]);
+    assert!(e.contains("k_omegaa") && e.contains("line 2"), "{e}");
+    let file = scenario_file(&dir, "t.toml", "[planner]\ncut_corners = \"yes\"\n");
+    let e = input_error(&["--scenario", &file, "plan"]);
+    assert!(e.contains("cut_corners") || e.contains("bool"), "{e}");
+    let e = input_error(&["plan", "--set", "control.nope=1"]);
+    assert!(e.contains("nope"), "{e}");
+}
+
+#[test]
+fn out_of_range_values() {
+    for (set, key) in [
+        ("map.cell_size_m=0", "map.cell_size_m"),
+        ("control.rate_hz=0", "control.rate_hz"),
+        ("control.tread_m=-0.5", "control.tread_m"),
+        ("control.v_cruise=0", "control.v_cruise"),
+        ("control.angle_gate_deg=200", "control.angle_gate_deg"),
+    ] {
+        let e = input_error(&["plan", "--set", set]);
+        assert!(e.contains(key), "{set}: {e}");
+    }
+}
+
+#[test]
+fn bad_maps() {
+    let cases: [(&str, &str); 6] = [
+        (r#"rows = ["S..", "..", "..G"]"#, "row 1 has 2"),
+        (r#"rows = ["S.x", "..G"]"#, "row 0, column 2"),
+        (r#"rows = ["...", "..G"]"#, "no start"),
+        (r#"rows = ["S.S", "..G"]"#, "2 start"),
+        (r#"rows = ["S..", "..."]"#, "no goal"),
+        (r#"rows = ["SG.", "..G"]"#, "2 goal"),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    for (i, (rows, expected)) in cases.iter().enumerate() {
+        let file = scenario_file(&dir, &format!("m{i}.toml"), &format!("[map]\n{rows}\n"));
+        let e = input_error(&["--scenario", &file, "plan"]);
+        assert!(e.contains(expected), "{rows}: {e}");
+    }
+}
+
+#[test]
+fn unreachable_goal_names_both_cells() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = scenario_file(
+        &dir,
+        "walled.toml",
+        "[map]\nrows = [\"S#.\", \"##.\", \"..G\"]\n",
+    );
+    let e = input_error(&["--scenario", &file, "plan"]);
+    assert!(
+        e.contains("row 0, col 0") && e.contains("row 2, col 2"),
+        "{e}"
+    );
+}
+
+#[test]
+fn missing_scenario_file() {
+    let e = input_error(&["--scenario", "no/such/file.toml", "plan"]);
+    assert!(e.contains("no/such/file.toml"), "{e}");
+}
