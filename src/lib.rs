@@ -6,6 +6,7 @@
 
 pub mod control;
 mod error;
+pub mod model;
 pub mod output;
 pub mod plan;
 pub mod run;

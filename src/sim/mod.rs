@@ -3,8 +3,10 @@
 //! A robot takes wheel surface speeds, advances in time and reports its pose and wall contacts;
 //! the controllers never learn which robot produced a pose.
 
+mod husky;
 mod ideal;
 
+pub use husky::HuskyRobot;
 pub use ideal::IdealRobot;
 
 use crate::control::{Pose2, WheelSpeeds};
@@ -75,9 +77,10 @@ pub fn build_robot(
             scenario.robot.footprint_m,
             plan,
         ))),
-        RobotKind::Husky => Err(crate::Error::Usage(
-            "--robot husky: the rapier Husky is not part of this build yet; use --robot ideal"
-                .into(),
-        )),
+        RobotKind::Husky => {
+            let urdf = scenario.urdf_path();
+            let model = crate::model::RobotModel::load(&scenario.robot.urdf, urdf.as_deref())?;
+            Ok(Box::new(HuskyRobot::new(&model, plan, scenario, start)?))
+        }
     }
 }

@@ -1,0 +1,338 @@
+//! Robot descriptions: a URDF read into links, joints, shapes and colours.
+//!
+//! Loading is layered: read a file → expand xacro leftovers → parse (urdf-rs) → a pure conversion
+//! ([`RobotModel::from_urdf`]) that is testable without files. Mesh files are resolved to paths at
+//! conversion and read only when drawn ([`mesh::load_mesh`]).
+//!
+//! # Limitations
+//! - Only `$(optenv NAME default…)` and `$(env NAME)` xacro leftovers are expanded; a real xacro
+//!   file (macros, `xacro:include`) must be expanded with ROS's `xacro` first.
+//! - Joints: fixed, continuous and revolute. Prismatic, floating, planar and spherical joints are
+//!   treated as fixed, with a warning; joint limits, dynamics and mimic joints are ignored.
+//! - Collision meshes are not supported (boxes, cylinders, spheres and capsules are); visual meshes
+//!   may be OBJ or STL, COLLADA (`.dae`) visuals are drawn as placeholders.
+//! - Textures are ignored; a visual's colour is its material's `rgba`.
+
+pub mod mesh;
+mod urdf;
+
+use std::path::{Path, PathBuf};
+
+use rapier3d::math::{Pose, Rotation, Vector};
+
+use crate::error::{Error, Result};
+
+pub use urdf::expand_xacro_leftovers;
+
+/// The shipped Husky's URDF, compiled in.
+pub const BUILTIN_HUSKY_URDF: &str = include_str!("../../assets/husky/husky.urdf");
+
+/// The name under which the shipped Husky's files are found.
+pub const BUILTIN_HUSKY: &str = "builtin:husky";
+
+/// A shape, in its own frame.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Geometry {
+    /// Full side lengths (m).
+    Box { size: [f32; 3] },
+    /// Along the local z axis, as URDF defines it.
+    Cylinder { radius: f32, length: f32 },
+    Sphere { radius: f32 },
+    /// Along the local z axis; `length` is the distance between the cap centres.
+    Capsule { radius: f32, length: f32 },
+    /// A mesh file, already resolved to a path (or a `builtin:` name).
+    Mesh { path: PathBuf, scale: [f32; 3] },
+}
+
+/// Something drawn: a shape, where it sits on its link, and its colour.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Visual {
+    pub origin: Pose,
+    pub geometry: Geometry,
+    /// Linear RGBA.
+    pub colour: [f32; 4],
+}
+
+/// Something that collides.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Collision {
+    pub origin: Pose,
+    pub geometry: Geometry,
+}
+
+/// Mass properties of a link, in the link frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Inertial {
+    /// The centre of mass and the inertia's principal frame.
+    pub origin: Pose,
+    pub mass_kg: f32,
+    /// ixx, ixy, ixz, iyy, iyz, izz (kg m²).
+    pub inertia: [f32; 6],
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Link {
+    pub name: String,
+    pub inertial: Option<Inertial>,
+    pub visuals: Vec<Visual>,
+    pub collisions: Vec<Collision>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    Fixed,
+    /// Revolute without limits.
+    Continuous,
+    Revolute,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    pub name: String,
+    pub kind: JointKind,
+    pub parent: usize,
+    pub child: usize,
+    /// The child link's frame in the parent link's frame at zero joint angle.
+    pub origin: Pose,
+    /// Unit axis in the child (= joint) frame.
+    pub axis: Vector,
+}
+
+/// A robot: links in file order, joints connecting them into a tree.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotModel {
+    pub name: String,
+    pub links: Vec<Link>,
+    pub joints: Vec<Joint>,
+    /// Index of the root link (no parent joint).
+    pub root: usize,
+    /// Where the description came from (a path, or `builtin:husky`).
+    pub source: PathBuf,
+}
+
+/// The driven wheels of a differential-drive robot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DriveWheels {
+    /// Joint indices of the wheels on the left (+y) side.
+    pub left: Vec<usize>,
+    /// Joint indices of the wheels on the right (−y) side.
+    pub right: Vec<usize>,
+    /// Rolling radius (m), from the wheels' collision shapes.
+    pub radius_m: f32,
+}
+
+/// Options for reading a URDF. Every field's default is given in its doc comment.
+#[derive(Debug, Clone, Default)]
+pub struct LoadOptions {
+    /// Folders searched for `package://NAME/…` meshes, after the URDF's folder and its parents.
+    /// Default: none (plus `ROS_PACKAGE_PATH` when set).
+    pub package_search_path: Vec<PathBuf>,
+}
+
+impl RobotModel {
+    /// The Husky shipped with pathreel.
+    pub fn builtin_husky() -> Result<Self> {
+        Self::from_str(
+            BUILTIN_HUSKY_URDF,
+            Path::new(BUILTIN_HUSKY),
+            &LoadOptions::default(),
+        )
+    }
+
+    /// Loads `builtin:husky` or a URDF file.
+    pub fn load(name: &str, path: Option<&Path>) -> Result<Self> {
+        match path {
+            None if name == BUILTIN_HUSKY => Self::builtin_husky(),
+            None => Err(Error::Robot {
+                path: name.into(),
+                message: format!("unknown built-in robot (the one built in is `{BUILTIN_HUSKY}`)"),
+            }),
+            Some(path) => Self::from_file(path, &LoadOptions::default()),
+        }
+    }
+
+    /// Reads a URDF file.
+    pub fn from_file(path: &Path, options: &LoadOptions) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Robot {
+            path: path.into(),
+            message: format!("cannot read the URDF: {e}"),
+        })?;
+        Self::from_str(&text, path, options)
+    }
+
+    /// Parses URDF text; `path` is where it came from (meshes are resolved against its folder).
+    pub fn from_str(text: &str, path: &Path, options: &LoadOptions) -> Result<Self> {
+        let robot_error = |message: String| Error::Robot {
+            path: path.into(),
+            message,
+        };
+        let expanded = expand_xacro_leftovers(text).map_err(robot_error)?;
+        let parsed = urdf_rs::read_from_string(&expanded)
+            .map_err(|e| robot_error(format!("not a valid URDF: {e}")))?;
+        let resolver = urdf::MeshResolver::new(path, options);
+        Self::from_urdf(&parsed, &resolver).map(|mut model| {
+            model.source = path.into();
+            model
+        })
+    }
+
+    /// The pure conversion from a parsed URDF.
+    fn from_urdf(robot: &urdf_rs::Robot, resolver: &urdf::MeshResolver) -> Result<Self> {
+        urdf::convert(robot, resolver)
+    }
+
+    pub fn link_index(&self, name: &str) -> Option<usize> {
+        self.links.iter().position(|l| l.name == name)
+    }
+
+    /// The joint whose child is `link`, if any.
+    pub fn parent_joint(&self, link: usize) -> Option<&Joint> {
+        self.joints.iter().find(|j| j.child == link)
+    }
+
+    /// Each link's pose in the root frame with every joint at zero.
+    pub fn rest_poses(&self) -> Vec<Pose> {
+        let mut poses = vec![None; self.links.len()];
+        poses[self.root] = Some(Pose::IDENTITY);
+        // Joints may come in any order: sweep until every reachable link is placed.
+        let mut changed = true;
+        while changed {
+            changed = false;
+            for joint in &self.joints {
+                if let (Some(parent), None) = (poses[joint.parent], poses[joint.child]) {
+                    poses[joint.child] = Some(parent * joint.origin);
+                    changed = true;
+                }
+            }
+        }
+        poses.into_iter().map(|p| p.unwrap_or(Pose::IDENTITY)).collect()
+    }
+
+    /// The continuous joints, split into left and right by the sign of their y in the root frame;
+    /// `names`, when given, picks the (left, right) joints by name instead.
+    pub fn drive_wheels(&self, names: Option<(&[String], &[String])>) -> Result<DriveWheels> {
+        let error = |message: String| Error::Robot {
+            path: self.source.clone(),
+            message,
+        };
+        let rest = self.rest_poses();
+        let (left, right): (Vec<usize>, Vec<usize>) = match names {
+            Some((left, right)) => {
+                let find = |name: &String| {
+                    self.joints
+                        .iter()
+                        .position(|j| &j.name == name)
+                        .ok_or_else(|| error(format!("no joint named `{name}`")))
+                };
+                (
+                    left.iter().map(find).collect::<Result<_>>()?,
+                    right.iter().map(find).collect::<Result<_>>()?,
+                )
+            }
+            None => {
+                let wheels: Vec<usize> = (0..self.joints.len())
+                    .filter(|&j| self.joints[j].kind == JointKind::Continuous)
+                    .collect();
+                wheels
+                    .iter()
+                    .partition(|&&j| rest[self.joints[j].child].translation.y > 0.0)
+            }
+        };
+        if left.is_empty() || right.is_empty() {
+            return Err(error(format!(
+                "no drive wheels found: a differential drive needs continuous joints on both \
+                 sides (found {} left, {} right)",
+                left.len(),
+                right.len()
+            )));
+        }
+        let radius_m = self.wheel_radius(left[0]).ok_or_else(|| {
+            error(format!(
+                "wheel link `{}` has no cylinder or sphere collision shape to roll on",
+                self.links[self.joints[left[0]].child].name
+            ))
+        })?;
+        Ok(DriveWheels {
+            left,
+            right,
+            radius_m,
+        })
+    }
+
+    fn wheel_radius(&self, joint: usize) -> Option<f32> {
+        let link = &self.links[self.joints[joint].child];
+        link.collisions.iter().find_map(|c| match c.geometry {
+            Geometry::Cylinder { radius, .. } | Geometry::Sphere { radius } => Some(radius),
+            _ => None,
+        })
+    }
+}
+
+/// URDF `rpy` (fixed-axis roll about x, then pitch about y, then yaw about z) and `xyz`.
+pub fn urdf_pose(xyz: [f64; 3], rpy: [f64; 3]) -> Pose {
+    let rotation = Rotation::from_euler(
+        rapier3d::glamx::glam::EulerRot::ZYX,
+        rpy[2] as f32,
+        rpy[1] as f32,
+        rpy[0] as f32,
+    );
+    Pose::from_parts(
+        Vector::new(xyz[0] as f32, xyz[1] as f32, xyz[2] as f32),
+        rotation,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtin_husky_has_the_reference_dimensions() {
+        let husky = RobotModel::builtin_husky().unwrap();
+        let base = &husky.links[husky.link_index("base_link").unwrap()];
+        let inertial = base.inertial.as_ref().unwrap();
+        assert_eq!(inertial.mass_kg, 33.455);
+        assert_eq!(inertial.inertia[0], 0.6022);
+        assert_eq!(inertial.inertia[5], 2.0296);
+        assert_eq!(
+            base.collisions[0].geometry,
+            Geometry::Box {
+                size: [1.0074, 0.5709, 0.2675]
+            }
+        );
+        assert!((base.collisions[0].origin.translation.z - 0.12498).abs() < 1e-6);
+        let rest = husky.rest_poses();
+        assert!((rest[husky.link_index("base_link").unwrap()].translation.z - 0.14493).abs() < 1e-6);
+        let wheels = husky.drive_wheels(None).unwrap();
+        assert_eq!(wheels.radius_m, 0.17775);
+        assert_eq!((wheels.left.len(), wheels.right.len()), (2, 2));
+        for &j in &wheels.left {
+            assert!(husky.joints[j].name.contains("left"));
+        }
+        let fl = &rest[husky.link_index("front_left_wheel_link").unwrap()];
+        assert!((fl.translation - Vector::new(0.256, 0.2854, 0.14493 + 0.03282)).length() < 1e-6);
+        assert!(base.visuals.iter().all(|v| v.colour[0] < 0.1), "black chassis");
+    }
+
+    #[test]
+    fn rpy_follows_the_urdf_convention() {
+        // Yaw 90°: x → y.
+        let p = urdf_pose([0.0; 3], [0.0, 0.0, std::f64::consts::FRAC_PI_2]);
+        assert!((p.rotation * Vector::X - Vector::Y).length() < 1e-6);
+        // Roll 90° then yaw 90°: z → -y (roll) → x (yaw).
+        let p = urdf_pose([0.0; 3], [std::f64::consts::FRAC_PI_2, 0.0, std::f64::consts::FRAC_PI_2]);
+        assert!((p.rotation * Vector::Z - Vector::X).length() < 1e-6);
+    }
+
+    #[test]
+    fn drive_wheels_by_name_and_errors() {
+        let husky = RobotModel::builtin_husky().unwrap();
+        let left = vec!["rear_left_wheel".to_string()];
+        let right = vec!["rear_right_wheel".to_string()];
+        let wheels = husky.drive_wheels(Some((&left, &right))).unwrap();
+        assert_eq!(wheels.left.len(), 1);
+        let wrong = vec!["nope".to_string()];
+        let e = husky.drive_wheels(Some((&wrong, &right))).unwrap_err();
+        assert!(e.to_string().contains("nope"), "{e}");
+    }
+}

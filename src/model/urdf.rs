@@ -1,0 +1,307 @@
+//! URDF specifics: xacro leftovers, mesh paths, and the conversion from urdf-rs types.
+
+use std::path::{Path, PathBuf};
+
+use rapier3d::math::Vector;
+
+use super::{
+    BUILTIN_HUSKY, Collision, Geometry, Inertial, Joint, JointKind, Link, LoadOptions, RobotModel,
+    Visual, urdf_pose,
+};
+use crate::error::{Error, Result};
+
+/// Expands `$(optenv NAME default…)` (the environment's value, else the default) and `$(env NAME)`,
+/// which generated URDFs such as PyBullet's Husky still carry. Any other `$(…)` is an error.
+pub fn expand_xacro_leftovers(text: &str) -> Result<String, String> {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(start) = rest.find("$(") {
+        out.push_str(&rest[..start]);
+        let after = &rest[start + 2..];
+        let end = after
+            .find(')')
+            .ok_or_else(|| format!("unclosed `$(` near `{}`", preview(&rest[start..])))?;
+        let mut words = after[..end].split_whitespace();
+        let command = words.next().unwrap_or("");
+        let name = words.next().unwrap_or("");
+        let default: Vec<&str> = words.collect();
+        let value = match command {
+            "optenv" if !name.is_empty() => std::env::var(name).unwrap_or_else(|_| default.join(" ")),
+            "env" if !name.is_empty() => std::env::var(name).map_err(|_| {
+                format!("`$(env {name})`: the environment variable {name} is not set")
+            })?,
+            _ => {
+                return Err(format!(
+                    "`$({})` is xacro, not URDF: expand the file with ROS's xacro first",
+                    &after[..end]
+                ));
+            }
+        };
+        out.push_str(&value);
+        rest = &after[end + 1..];
+    }
+    out.push_str(rest);
+    Ok(out)
+}
+
+fn preview(text: &str) -> String {
+    text.chars().take(40).collect()
+}
+
+/// Finds mesh files named in a URDF: relative, absolute, `file://` and `package://` paths.
+pub(super) struct MeshResolver {
+    /// The URDF's folder (`builtin:husky` for the shipped robot).
+    base: PathBuf,
+    search: Vec<PathBuf>,
+}
+
+impl MeshResolver {
+    pub(super) fn new(urdf_path: &Path, options: &LoadOptions) -> Self {
+        let base = if urdf_path == Path::new(BUILTIN_HUSKY) {
+            urdf_path.to_path_buf()
+        } else {
+            urdf_path
+                .parent()
+                .map(Path::to_path_buf)
+                .unwrap_or_else(|| PathBuf::from("."))
+        };
+        let mut search = options.package_search_path.clone();
+        if let Ok(ros) = std::env::var("ROS_PACKAGE_PATH") {
+            search.extend(std::env::split_paths(&ros));
+        }
+        MeshResolver { base, search }
+    }
+
+    /// The file a URDF `filename` refers to. A `package://` path that is found nowhere resolves to
+    /// its first candidate, so the error names a concrete path.
+    pub(super) fn resolve(&self, filename: &str) -> PathBuf {
+        if self.base == Path::new(BUILTIN_HUSKY) {
+            return PathBuf::from(format!("{BUILTIN_HUSKY}/{filename}"));
+        }
+        if let Some(path) = filename.strip_prefix("file://") {
+            return self.base.join(path);
+        }
+        let Some(package_path) = filename.strip_prefix("package://") else {
+            return self.base.join(filename);
+        };
+        let (package, inner) = package_path.split_once('/').unwrap_or((package_path, ""));
+        let mut candidates = vec![self.base.join(inner)];
+        for ancestor in self.base.ancestors() {
+            candidates.push(ancestor.join(package).join(inner));
+            if ancestor.file_name().is_some_and(|n| n == package) {
+                candidates.push(ancestor.join(inner));
+            }
+        }
+        for dir in &self.search {
+            candidates.push(dir.join(package).join(inner));
+            candidates.push(dir.join(inner));
+        }
+        candidates
+            .iter()
+            .find(|c| c.is_file())
+            .unwrap_or(&candidates[0])
+            .clone()
+    }
+}
+
+fn geometry(g: &urdf_rs::Geometry, resolver: &MeshResolver) -> Geometry {
+    match g {
+        urdf_rs::Geometry::Box { size } => Geometry::Box {
+            size: size.0.map(|v| v as f32),
+        },
+        urdf_rs::Geometry::Cylinder { radius, length } => Geometry::Cylinder {
+            radius: *radius as f32,
+            length: *length as f32,
+        },
+        urdf_rs::Geometry::Capsule { radius, length } => Geometry::Capsule {
+            radius: *radius as f32,
+            length: *length as f32,
+        },
+        urdf_rs::Geometry::Sphere { radius } => Geometry::Sphere {
+            radius: *radius as f32,
+        },
+        urdf_rs::Geometry::Mesh { filename, scale } => Geometry::Mesh {
+            path: resolver.resolve(filename),
+            scale: scale.as_ref().map_or([1.0; 3], |s| s.0.map(|v| v as f32)),
+        },
+    }
+}
+
+/// Converts a parsed URDF into a [`RobotModel`], resolving materials, meshes and the link tree.
+pub(super) fn convert(robot: &urdf_rs::Robot, resolver: &MeshResolver) -> Result<RobotModel> {
+    let source = resolver.base.clone();
+    let error = |message: String| Error::Robot {
+        path: source.clone(),
+        message,
+    };
+    let named_colour = |name: &str| {
+        robot
+            .materials
+            .iter()
+            .find(|m| m.name == name)
+            .and_then(|m| m.color.as_ref())
+            .map(|c| c.rgba.0.map(|v| v as f32))
+    };
+    let mut links = Vec::with_capacity(robot.links.len());
+    for link in &robot.links {
+        let inertial = if link.inertial.mass.value == 0.0 && link.inertial.inertia.ixx == 0.0 {
+            None
+        } else {
+            let i = &link.inertial;
+            if !(i.mass.value > 0.0) {
+                return Err(error(format!(
+                    "link `{}` has mass {}: a mass must be greater than 0",
+                    link.name, i.mass.value
+                )));
+            }
+            let t = &i.inertia;
+            Some(Inertial {
+                origin: urdf_pose(i.origin.xyz.0, i.origin.rpy.0),
+                mass_kg: i.mass.value as f32,
+                inertia: [t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz].map(|v| v as f32),
+            })
+        };
+        let visuals = link
+            .visual
+            .iter()
+            .map(|v| Visual {
+                origin: urdf_pose(v.origin.xyz.0, v.origin.rpy.0),
+                geometry: geometry(&v.geometry, resolver),
+                colour: v
+                    .material
+                    .as_ref()
+                    .and_then(|m| {
+                        m.color
+                            .as_ref()
+                            .map(|c| c.rgba.0.map(|v| v as f32))
+                            .or_else(|| named_colour(&m.name))
+                    })
+                    .unwrap_or([0.7, 0.7, 0.7, 1.0]),
+            })
+            .collect();
+        let mut collisions = Vec::new();
+        for c in &link.collision {
+            let geometry = geometry(&c.geometry, resolver);
+            if let Geometry::Mesh { path, .. } = &geometry
+                && !super::mesh::exists(path)
+            {
+                return Err(error(format!(
+                    "link `{}`: collision mesh {} not found",
+                    link.name,
+                    path.display()
+                )));
+            }
+            collisions.push(Collision {
+                origin: urdf_pose(c.origin.xyz.0, c.origin.rpy.0),
+                geometry,
+            });
+        }
+        links.push(Link {
+            name: link.name.clone(),
+            inertial,
+            visuals,
+            collisions,
+        });
+    }
+    let index = |name: &str, joint: &str| {
+        links
+            .iter()
+            .position(|l: &Link| l.name == name)
+            .ok_or_else(|| error(format!("joint `{joint}` names link `{name}`, which is not defined")))
+    };
+    let mut joints = Vec::with_capacity(robot.joints.len());
+    for j in &robot.joints {
+        let kind = match j.joint_type {
+            urdf_rs::JointType::Fixed => JointKind::Fixed,
+            urdf_rs::JointType::Continuous => JointKind::Continuous,
+            urdf_rs::JointType::Revolute => JointKind::Revolute,
+            ref other => {
+                eprintln!(
+                    "warning: {}: joint `{}` is {other:?}, which pathreel treats as fixed",
+                    source.display(),
+                    j.name
+                );
+                JointKind::Fixed
+            }
+        };
+        let axis = Vector::from_array(j.axis.xyz.0.map(|v| v as f32));
+        joints.push(Joint {
+            name: j.name.clone(),
+            kind,
+            parent: index(&j.parent.link, &j.name)?,
+            child: index(&j.child.link, &j.name)?,
+            origin: urdf_pose(j.origin.xyz.0, j.origin.rpy.0),
+            axis: axis.try_normalize().unwrap_or(Vector::X),
+        });
+    }
+    let roots: Vec<usize> = (0..links.len())
+        .filter(|&l| !joints.iter().any(|j| j.child == l))
+        .collect();
+    let root = match roots.as_slice() {
+        [root] => *root,
+        [] => return Err(error("the links form a loop: no root link".into())),
+        many => {
+            return Err(error(format!(
+                "{} links have no parent joint ({}): a robot must be one tree",
+                many.len(),
+                many.iter()
+                    .map(|&l| links[l].name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        }
+    };
+    Ok(RobotModel {
+        name: robot.name.clone(),
+        links,
+        joints,
+        root,
+        source,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn optenv_takes_the_default_or_the_environment() {
+        let text = r#"<origin xyz="$(optenv PATHREEL_TEST_UNSET_XYZ 0.19 0 0.149)"/>"#;
+        assert_eq!(
+            expand_xacro_leftovers(text).unwrap(),
+            r#"<origin xyz="0.19 0 0.149"/>"#
+        );
+        let path = std::env::var("PATH").unwrap();
+        assert_eq!(expand_xacro_leftovers("a $(env PATH) b").unwrap(), format!("a {path} b"));
+        let e = expand_xacro_leftovers("$(env PATHREEL_TEST_UNSET_VAR)").unwrap_err();
+        assert!(e.contains("PATHREEL_TEST_UNSET_VAR"), "{e}");
+        let e = expand_xacro_leftovers("$(find husky_description)/x").unwrap_err();
+        assert!(e.contains("xacro"), "{e}");
+        assert!(expand_xacro_leftovers("$(optenv X").is_err());
+        assert_eq!(expand_xacro_leftovers("no leftovers").unwrap(), "no leftovers");
+    }
+
+    #[test]
+    fn package_paths_are_searched() {
+        let dir = tempfile::tempdir().unwrap();
+        let package = dir.path().join("my_robot");
+        std::fs::create_dir_all(package.join("urdf")).unwrap();
+        std::fs::create_dir_all(package.join("meshes")).unwrap();
+        std::fs::write(package.join("meshes/a.stl"), b"").unwrap();
+        let resolver = MeshResolver::new(&package.join("urdf/r.urdf"), &LoadOptions::default());
+        assert_eq!(
+            resolver.resolve("package://my_robot/meshes/a.stl"),
+            package.join("meshes/a.stl")
+        );
+        assert_eq!(resolver.resolve("../meshes/a.stl"), package.join("urdf/../meshes/a.stl"));
+        let elsewhere = tempfile::tempdir().unwrap();
+        let options = LoadOptions {
+            package_search_path: vec![dir.path().to_path_buf()],
+        };
+        let resolver = MeshResolver::new(&elsewhere.path().join("r.urdf"), &options);
+        assert_eq!(
+            resolver.resolve("package://my_robot/meshes/a.stl"),
+            package.join("meshes/a.stl")
+        );
+    }
+}
