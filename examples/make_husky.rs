@@ -39,7 +39,9 @@ impl Mesh {
     /// (counter-clockwise seen from +y), from y0 to y1.
     fn prism_y(&mut self, outline: &[[f32; 2]], y0: f32, y1: f32) {
         let n = outline.len();
-        let centre = outline.iter().fold([0.0, 0.0], |s, p| [s[0] + p[0], s[1] + p[1]]);
+        let centre = outline
+            .iter()
+            .fold([0.0, 0.0], |s, p| [s[0] + p[0], s[1] + p[1]]);
         let centre = [centre[0] / n as f32, centre[1] / n as f32];
         for i in 0..n {
             let [ax, az] = outline[i];
@@ -109,7 +111,11 @@ fn chassis() -> Mesh {
     m.prism_y(&outline, -0.215, 0.215);
     // Wheel arches above each wheel pair, reaching out to the wheel centre line.
     for side in [-1.0f32, 1.0] {
-        let (y0, y1) = if side > 0.0 { (0.215, 0.2855) } else { (-0.2855, -0.215) };
+        let (y0, y1) = if side > 0.0 {
+            (0.215, 0.2855)
+        } else {
+            (-0.2855, -0.215)
+        };
         m.cuboid([-0.404, y0, 0.165], [0.404, y1, 0.19]);
     }
     m
@@ -118,12 +124,7 @@ fn chassis() -> Mesh {
 /// Yellow top plate with a raised centre panel.
 fn top_plate() -> Mesh {
     let mut m = Mesh::default();
-    let outline = [
-        [-0.406, 0.19],
-        [0.406, 0.19],
-        [0.39, 0.215],
-        [-0.39, 0.215],
-    ];
+    let outline = [[-0.406, 0.19], [0.406, 0.19], [0.39, 0.215], [-0.39, 0.215]];
     m.prism_y(&outline, -0.207, 0.207);
     m.cuboid([-0.30, -0.17, 0.215], [0.30, 0.17, 0.2243]);
     m
@@ -159,10 +160,7 @@ fn bumper() -> Mesh {
 fn wheel() -> Mesh {
     let mut m = Mesh::default();
     let lugs = 30;
-    let outline = ring(
-        |i| if (i / 2) % 2 == 0 { 0.1777 } else { 0.166 },
-        lugs * 4,
-    );
+    let outline = ring(|i| if (i / 2) % 2 == 0 { 0.1777 } else { 0.166 }, lugs * 4);
     m.prism_y(&outline, -0.0572, 0.0572);
     m
 }

@@ -49,12 +49,33 @@ enum Command {
     Run(RunArgs),
     /// Print the effective scenario (defaults, file and --set overrides applied) as TOML.
     Scenario,
+    /// Run the whole article (Husky and ideal robot, open, closed, odometry, both parameter
+    /// experiments) and print one table, the straight-line check and the fidelity verdicts.
+    Experiments {
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Measure performance: `physics` times the Husky closed-loop run.
+    Bench {
+        #[arg(value_enum)]
+        what: BenchTarget,
+        /// Timed repetitions (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+    },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum BenchTarget {
+    /// The Husky closed-loop run, contact counting included.
+    Physics,
 }
 
 #[derive(Args)]
 struct RunArgs {
     /// Robot to drive.
-    #[arg(long, value_enum, default_value_t = RobotKind::Ideal)]
+    #[arg(long, value_enum, default_value_t = RobotKind::Husky)]
     robot: RobotKind,
     /// open: replay the plan as timed commands; closed: follower on the true pose; odometry:
     /// follower on a dead-reckoned pose.
@@ -75,6 +96,10 @@ pub fn main() -> Result<ExitCode> {
         Command::Plan { json } => plan(&scenario, json)?,
         Command::Run(args) => run(&scenario, &args)?,
         Command::Scenario => print!("{}", scenario.to_toml()),
+        Command::Experiments { json } => experiments(&scenario, json)?,
+        Command::Bench { what, repeat } => match what {
+            BenchTarget::Physics => bench_physics(&scenario, repeat.max(1))?,
+        },
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -88,6 +113,9 @@ fn plan(scenario: &Scenario, json: bool) -> Result<()> {
             "expanded": plan.path.expanded,
             "path": plan.path.cells.iter().map(|&(r, c)| [r, c]).collect::<Vec<_>>(),
             "waypoints": plan.waypoints,
+            "cell_size_m": plan.cell_size_m,
+            "rows": plan.grid.rows(),
+            "walls": plan.grid.cells_of(pathreel::plan::Cell::Wall).map(|(r, c)| [r, c]).collect::<Vec<_>>(),
         });
         println!("{}", serde_json::to_string_pretty(&value)?);
         return Ok(());
@@ -159,4 +187,45 @@ fn print_summary(trace: &Trace) {
     if let (Some(reached), Some(error)) = (m.believed_reached, m.believed_goal_error_m) {
         println!("believed reached:   {reached} ({error:.3} m from the goal in its own estimate)");
     }
+}
+
+fn experiments(scenario: &Scenario, json: bool) -> Result<()> {
+    let report = pathreel::experiments::article_report(scenario)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print!("{}", report.to_text());
+    }
+    Ok(())
+}
+
+fn bench_physics(scenario: &Scenario, repeat: usize) -> Result<()> {
+    use std::time::Instant;
+    let plan = Plan::from_scenario(scenario)?;
+    let mut timings = Vec::with_capacity(repeat);
+    let mut steps = 0;
+    for _ in 0..repeat + 1 {
+        let started = Instant::now();
+        let mut robot = build_robot(RobotKind::Husky, scenario, &plan)?;
+        let trace = pathreel::run(robot.as_mut(), &plan, &scenario.control, Mode::Closed);
+        timings.push(started.elapsed().as_secs_f64());
+        let physics_s = scenario.physics.settle_s + trace.metrics.time_s;
+        steps = (physics_s * scenario.physics.rate_hz).round() as usize;
+    }
+    // The first run warms caches and the allocator; it is not counted.
+    timings.remove(0);
+    timings.sort_by(f64::total_cmp);
+    let median = timings[timings.len() / 2];
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    println!("husky closed-loop run, contact check every step ({cores} cores visible, 1 used)");
+    println!("physics steps:  {steps} (settling included)");
+    println!(
+        "wall time:      {:.1} ms median of {repeat} (min {:.1}, max {:.1})",
+        median * 1e3,
+        timings[0] * 1e3,
+        timings[timings.len() - 1] * 1e3
+    );
+    println!("steps/second:   {:.0}", steps as f64 / median);
+    println!("µs/step:        {:.1}", median / steps as f64 * 1e6);
+    Ok(())
 }

@@ -6,6 +6,7 @@
 
 pub mod control;
 mod error;
+pub mod experiments;
 pub mod model;
 pub mod output;
 pub mod plan;

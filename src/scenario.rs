@@ -104,6 +104,8 @@ section! {
         rate_hz: f64,
         /// Settling time on the ground before a run (s). Default 1.0.
         settle_s: f64,
+        /// Velocity-solver iterations per physics step. Default 4.
+        solver_iterations: usize,
     }
 }
 
@@ -309,6 +311,12 @@ impl Scenario {
                 mud,
                 "must be a finite number of at least 1.0",
             );
+        }
+        if self.physics.solver_iterations == 0 {
+            return Err(Error::scenario(
+                origin,
+                "`physics.solver_iterations` = 0: must be at least 1",
+            ));
         }
         let settle = self.physics.settle_s;
         if !(settle.is_finite() && settle >= 0.0) {

@@ -208,3 +208,25 @@ fn missing_scenario_file() {
     let e = input_error(&["--scenario", "no/such/file.toml", "plan"]);
     assert!(e.contains("no/such/file.toml"), "{e}");
 }
+
+#[test]
+fn husky_runs_through_the_cli() {
+    let v = json(&["run", "--mode", "closed", "--json"]);
+    assert_eq!(v["robot"], "husky");
+    assert_eq!(v["reached"], true, "{v}");
+    assert_eq!(v["wall_contact_steps"], 0);
+}
+
+#[test]
+fn experiments_report_passes_every_fidelity_target() {
+    let v = json(&["experiments", "--json"]);
+    assert_eq!(v["rows"].as_array().unwrap().len(), 9);
+    let fidelity = v["fidelity"].as_array().unwrap();
+    assert!(fidelity.len() >= 6);
+    assert!(fidelity.iter().all(|f| f["pass"] == true), "{fidelity:?}");
+    let text = stdout(&["experiments"]);
+    assert!(
+        text.contains("husky open") && text.contains("straight 17 m"),
+        "{text}"
+    );
+}

@@ -137,8 +137,9 @@ fn obj_from_reader(reader: &mut impl std::io::BufRead) -> Result<TriMesh, String
         single_index: true,
         ..Default::default()
     };
-    let (models, _) = tobj::load_obj_buf(reader, &options, |_| Err(tobj::LoadError::OpenFileFailed))
-        .map_err(|e| format!("not a readable OBJ file: {e}"))?;
+    let (models, _) =
+        tobj::load_obj_buf(reader, &options, |_| Err(tobj::LoadError::OpenFileFailed))
+            .map_err(|e| format!("not a readable OBJ file: {e}"))?;
     let mut mesh = TriMesh::default();
     for model in models {
         let m = &model.mesh;
@@ -149,7 +150,11 @@ fn obj_from_reader(reader: &mut impl std::io::BufRead) -> Result<TriMesh, String
             .collect();
         let part = if m.normals.len() == m.positions.len() {
             TriMesh {
-                normals: m.normals.chunks_exact(3).map(|n| [n[0], n[1], n[2]]).collect(),
+                normals: m
+                    .normals
+                    .chunks_exact(3)
+                    .map(|n| [n[0], n[1], n[2]])
+                    .collect(),
                 positions,
                 indices: m.indices.clone(),
             }
@@ -206,7 +211,9 @@ mod tests {
 
     #[test]
     fn unknown_format_and_missing_file_are_named() {
-        let e = load_mesh(Path::new("no/such/mesh.stl")).unwrap_err().to_string();
+        let e = load_mesh(Path::new("no/such/mesh.stl"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("no/such/mesh.stl"), "{e}");
         let dir = tempfile::tempdir().unwrap();
         let dae = dir.path().join("m.dae");

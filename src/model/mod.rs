@@ -34,14 +34,27 @@ pub const BUILTIN_HUSKY: &str = "builtin:husky";
 #[derive(Debug, Clone, PartialEq)]
 pub enum Geometry {
     /// Full side lengths (m).
-    Box { size: [f32; 3] },
+    Box {
+        size: [f32; 3],
+    },
     /// Along the local z axis, as URDF defines it.
-    Cylinder { radius: f32, length: f32 },
-    Sphere { radius: f32 },
+    Cylinder {
+        radius: f32,
+        length: f32,
+    },
+    Sphere {
+        radius: f32,
+    },
     /// Along the local z axis; `length` is the distance between the cap centres.
-    Capsule { radius: f32, length: f32 },
+    Capsule {
+        radius: f32,
+        length: f32,
+    },
     /// A mesh file, already resolved to a path (or a `builtin:` name).
-    Mesh { path: PathBuf, scale: [f32; 3] },
+    Mesh {
+        path: PathBuf,
+        scale: [f32; 3],
+    },
 }
 
 /// Something drawn: a shape, where it sits on its link, and its colour.
@@ -205,7 +218,10 @@ impl RobotModel {
                 }
             }
         }
-        poses.into_iter().map(|p| p.unwrap_or(Pose::IDENTITY)).collect()
+        poses
+            .into_iter()
+            .map(|p| p.unwrap_or(Pose::IDENTITY))
+            .collect()
     }
 
     /// The continuous joints, split into left and right by the sign of their y in the root frame;
@@ -302,7 +318,9 @@ mod tests {
         );
         assert!((base.collisions[0].origin.translation.z - 0.12498).abs() < 1e-6);
         let rest = husky.rest_poses();
-        assert!((rest[husky.link_index("base_link").unwrap()].translation.z - 0.14493).abs() < 1e-6);
+        assert!(
+            (rest[husky.link_index("base_link").unwrap()].translation.z - 0.14493).abs() < 1e-6
+        );
         let wheels = husky.drive_wheels(None).unwrap();
         assert_eq!(wheels.radius_m, 0.17775);
         assert_eq!((wheels.left.len(), wheels.right.len()), (2, 2));
@@ -311,7 +329,10 @@ mod tests {
         }
         let fl = &rest[husky.link_index("front_left_wheel_link").unwrap()];
         assert!((fl.translation - Vector::new(0.256, 0.2854, 0.14493 + 0.03282)).length() < 1e-6);
-        assert!(base.visuals.iter().all(|v| v.colour[0] < 0.1), "black chassis");
+        assert!(
+            base.visuals.iter().all(|v| v.colour[0] < 0.1),
+            "black chassis"
+        );
     }
 
     #[test]
@@ -320,7 +341,14 @@ mod tests {
         let p = urdf_pose([0.0; 3], [0.0, 0.0, std::f64::consts::FRAC_PI_2]);
         assert!((p.rotation * Vector::X - Vector::Y).length() < 1e-6);
         // Roll 90° then yaw 90°: z → -y (roll) → x (yaw).
-        let p = urdf_pose([0.0; 3], [std::f64::consts::FRAC_PI_2, 0.0, std::f64::consts::FRAC_PI_2]);
+        let p = urdf_pose(
+            [0.0; 3],
+            [
+                std::f64::consts::FRAC_PI_2,
+                0.0,
+                std::f64::consts::FRAC_PI_2,
+            ],
+        );
         assert!((p.rotation * Vector::Z - Vector::X).length() < 1e-6);
     }
 

@@ -26,7 +26,9 @@ pub fn expand_xacro_leftovers(text: &str) -> Result<String, String> {
         let name = words.next().unwrap_or("");
         let default: Vec<&str> = words.collect();
         let value = match command {
-            "optenv" if !name.is_empty() => std::env::var(name).unwrap_or_else(|_| default.join(" ")),
+            "optenv" if !name.is_empty() => {
+                std::env::var(name).unwrap_or_else(|_| default.join(" "))
+            }
             "env" if !name.is_empty() => std::env::var(name).map_err(|_| {
                 format!("`$(env {name})`: the environment variable {name} is not set")
             })?,
@@ -148,7 +150,7 @@ pub(super) fn convert(robot: &urdf_rs::Robot, resolver: &MeshResolver) -> Result
             None
         } else {
             let i = &link.inertial;
-            if !(i.mass.value > 0.0) {
+            if i.mass.value <= 0.0 || i.mass.value.is_nan() {
                 return Err(error(format!(
                     "link `{}` has mass {}: a mass must be greater than 0",
                     link.name, i.mass.value
@@ -207,7 +209,11 @@ pub(super) fn convert(robot: &urdf_rs::Robot, resolver: &MeshResolver) -> Result
         links
             .iter()
             .position(|l: &Link| l.name == name)
-            .ok_or_else(|| error(format!("joint `{joint}` names link `{name}`, which is not defined")))
+            .ok_or_else(|| {
+                error(format!(
+                    "joint `{joint}` names link `{name}`, which is not defined"
+                ))
+            })
     };
     let mut joints = Vec::with_capacity(robot.joints.len());
     for j in &robot.joints {
@@ -272,13 +278,19 @@ mod tests {
             r#"<origin xyz="0.19 0 0.149"/>"#
         );
         let path = std::env::var("PATH").unwrap();
-        assert_eq!(expand_xacro_leftovers("a $(env PATH) b").unwrap(), format!("a {path} b"));
+        assert_eq!(
+            expand_xacro_leftovers("a $(env PATH) b").unwrap(),
+            format!("a {path} b")
+        );
         let e = expand_xacro_leftovers("$(env PATHREEL_TEST_UNSET_VAR)").unwrap_err();
         assert!(e.contains("PATHREEL_TEST_UNSET_VAR"), "{e}");
         let e = expand_xacro_leftovers("$(find husky_description)/x").unwrap_err();
         assert!(e.contains("xacro"), "{e}");
         assert!(expand_xacro_leftovers("$(optenv X").is_err());
-        assert_eq!(expand_xacro_leftovers("no leftovers").unwrap(), "no leftovers");
+        assert_eq!(
+            expand_xacro_leftovers("no leftovers").unwrap(),
+            "no leftovers"
+        );
     }
 
     #[test]
@@ -293,7 +305,10 @@ mod tests {
             resolver.resolve("package://my_robot/meshes/a.stl"),
             package.join("meshes/a.stl")
         );
-        assert_eq!(resolver.resolve("../meshes/a.stl"), package.join("urdf/../meshes/a.stl"));
+        assert_eq!(
+            resolver.resolve("../meshes/a.stl"),
+            package.join("urdf/../meshes/a.stl")
+        );
         let elsewhere = tempfile::tempdir().unwrap();
         let options = LoadOptions {
             package_search_path: vec![dir.path().to_path_buf()],

@@ -52,7 +52,7 @@ impl HuskyRobot {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -9.81);
         world.integration_parameters.dt = (1.0 / physics.rate_hz) as f32;
-        world.integration_parameters.num_solver_iterations = 4;
+        world.integration_parameters.num_solver_iterations = physics.solver_iterations;
 
         // ── Ground ──────────────────────────────────────────────
         let ground = world.insert_body(RigidBodyBuilder::fixed());
@@ -223,12 +223,16 @@ fn build_robot(world: &mut PhysicsWorld, model: &RobotModel, spawn: Pose) -> Res
                 let tensor = rapier3d::glamx::glam::Mat3::from_cols_array(&[
                     ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz,
                 ]);
-                let local = MassProperties::with_inertia_matrix(Vector::ZERO, inertial.mass_kg, tensor);
+                let local =
+                    MassProperties::with_inertia_matrix(Vector::ZERO, inertial.mass_kg, tensor);
                 mass += local.transform_by(&(offset * inertial.origin));
             }
         }
-        if !(mass.mass() > 0.0) {
-            let names: Vec<&str> = members.iter().map(|&l| model.links[l].name.as_str()).collect();
+        if mass.mass() <= 0.0 || mass.mass().is_nan() {
+            let names: Vec<&str> = members
+                .iter()
+                .map(|&l| model.links[l].name.as_str())
+                .collect();
             return Err(error(format!(
                 "links {} have no mass: give them an <inertial> with a mass greater than 0",
                 names.join(", ")
@@ -243,9 +247,8 @@ fn build_robot(world: &mut PhysicsWorld, model: &RobotModel, spawn: Pose) -> Res
         for &link in &members {
             let offset = link_in_body[link].1;
             for collision in &model.links[link].collisions {
-                let shape = collider_shape(&collision.geometry).map_err(|m| {
-                    error(format!("link `{}`: {m}", model.links[link].name))
-                })?;
+                let shape = collider_shape(&collision.geometry)
+                    .map_err(|m| error(format!("link `{}`: {m}", model.links[link].name)))?;
                 let handle = world.insert_collider(
                     ColliderBuilder::new(shape)
                         .position(offset * collision.origin * shape_frame(&collision.geometry))
@@ -306,7 +309,11 @@ fn collider_shape(geometry: &Geometry) -> Result<SharedShape, String> {
             let mesh = crate::model::mesh::load_mesh(path)
                 .map_err(|e| e.to_string())?
                 .scaled(scale);
-            let points: Vec<Vector> = mesh.positions.iter().map(|p| Vector::from_array(*p)).collect();
+            let points: Vec<Vector> = mesh
+                .positions
+                .iter()
+                .map(|p| Vector::from_array(*p))
+                .collect();
             SharedShape::convex_hull(&points)
                 .ok_or_else(|| format!("collision mesh {} has no volume", path.display()))?
         }

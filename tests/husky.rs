@@ -1,0 +1,215 @@
+//! The rapier Husky: SPEC §3's fidelity bands, determinism, and the URDF loader on fixtures that
+//! carry the quirks of real-world files.
+
+use std::path::{Path, PathBuf};
+
+use pathreel::experiments::{Report, article_report};
+use pathreel::model::{Geometry, LoadOptions, RobotModel, mesh::load_mesh};
+use pathreel::sim::{RobotKind, build_robot};
+use pathreel::{Mode, Plan, Scenario};
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/robots")
+        .join(name)
+}
+
+fn report() -> &'static Report {
+    static REPORT: std::sync::OnceLock<Report> = std::sync::OnceLock::new();
+    REPORT.get_or_init(|| article_report(&Scenario::article().unwrap()).unwrap())
+}
+
+fn row(label: &str) -> &'static pathreel::experiments::Row {
+    report().rows.iter().find(|r| r.label == label).unwrap()
+}
+
+#[test]
+fn straight_line_lands_within_5_cm() {
+    let s = &report().straight;
+    assert!(s.landing_error_m < 0.05, "{s:?}");
+    assert!(s.heading_drift_deg.abs() < 0.5, "{s:?}");
+}
+
+#[test]
+fn open_loop_under_rotates_hits_the_wall_and_ends_far_off() {
+    let open = row("husky open");
+    let turn = open.metrics.first_turn_deg.unwrap();
+    assert!(turn > 5.0 && turn < 40.0, "first 45° turn turned {turn}°");
+    let [x, _] = open.first_contact_at.expect("the open loop touches a wall");
+    assert!(x < 15.0, "first contact before the wall column, at x {x}");
+    assert!(open.metrics.wall_contact_steps > 0);
+    assert!(open.metrics.goal_error_m > 10.0, "{:?}", open.metrics);
+    assert!(!open.metrics.reached);
+}
+
+#[test]
+fn closed_loop_threads_the_gap() {
+    let m = &row("husky closed").metrics;
+    assert!(m.reached, "{m:?}");
+    assert!(m.goal_error_m < 0.1);
+    assert_eq!(m.wall_contact_steps, 0);
+    assert!(m.time_s < 75.0);
+}
+
+#[test]
+fn odometry_believes_it_arrived_while_stuck() {
+    let m = &row("husky odometry").metrics;
+    assert_eq!(m.believed_reached, Some(true));
+    assert!(m.believed_goal_error_m.unwrap() < 0.1);
+    assert!(!m.reached);
+    assert!(m.goal_error_m > 1.0, "{m:?}");
+}
+
+#[test]
+fn parameter_experiments_reach_on_both_robots() {
+    for label in [
+        "husky closed r_switch 0.2",
+        "ideal closed r_switch 0.2",
+        "husky closed k_omega 5",
+        "ideal closed k_omega 5",
+    ] {
+        let m = &row(label).metrics;
+        assert!(m.reached && m.wall_contact_steps == 0, "{label}: {m:?}");
+    }
+    assert!(
+        report().fidelity.iter().all(|v| v.pass),
+        "{:#?}",
+        report().fidelity
+    );
+}
+
+#[test]
+fn husky_runs_are_bit_identical() {
+    let scenario = Scenario::article().unwrap();
+    let plan = Plan::from_scenario(&scenario).unwrap();
+    for mode in [Mode::Open, Mode::Closed] {
+        let traces: Vec<_> = (0..2)
+            .map(|_| {
+                let mut robot = build_robot(RobotKind::Husky, &scenario, &plan).unwrap();
+                pathreel::run(robot.as_mut(), &plan, &scenario.control, mode)
+            })
+            .collect();
+        assert_eq!(traces[0].to_csv(), traces[1].to_csv(), "{mode:?}");
+        assert_eq!(traces[0], traces[1], "{mode:?}: link poses differ");
+        assert!(!traces[0].samples[5].links.is_empty());
+    }
+}
+
+#[test]
+fn loads_a_ros_style_urdf() {
+    let path = fixture("husky_like/urdf/robot.urdf");
+    let model = RobotModel::from_file(&path, &LoadOptions::default()).unwrap();
+    let base = &model.links[model.link_index("base_link").unwrap()];
+    let meshes: Vec<&Geometry> = base.visuals.iter().map(|v| &v.geometry).collect();
+    let Geometry::Mesh { path: stl, .. } = meshes[0] else {
+        panic!("{meshes:?}")
+    };
+    assert!(
+        stl.is_file() && stl.ends_with("meshes/part.stl"),
+        "package:// → {stl:?}"
+    );
+    let Geometry::Mesh { path: obj, scale } = meshes[1] else {
+        panic!("{meshes:?}")
+    };
+    assert!(obj.is_file(), "relative path → {obj:?}");
+    assert_eq!(*scale, [2.0; 3]);
+    assert!(matches!(meshes[2], Geometry::Sphere { .. }));
+    assert_eq!(
+        base.visuals[0].colour,
+        [0.8, 0.8, 0.0, 1.0],
+        "named material"
+    );
+    assert_eq!(
+        base.visuals[1].colour,
+        [0.9, 0.1, 0.1, 1.0],
+        "inline material"
+    );
+    assert_eq!(
+        base.visuals[2].colour,
+        [0.7, 0.7, 0.7, 1.0],
+        "no material: grey"
+    );
+    // The xacro leftover in the IMU joint was expanded to its default.
+    let imu = model.joints.iter().find(|j| j.name == "imu_joint").unwrap();
+    assert!((imu.origin.translation.x - 0.19).abs() < 1e-6);
+    assert!((imu.origin.translation.z - 0.149).abs() < 1e-6);
+    let wheels = model.drive_wheels(None).unwrap();
+    assert_eq!(
+        (wheels.left.len(), wheels.right.len(), wheels.radius_m),
+        (2, 2, 0.17)
+    );
+    assert_eq!(load_mesh(stl).unwrap().triangle_count(), 4);
+    let tetra = load_mesh(obj).unwrap();
+    assert_eq!(tetra.triangle_count(), 4);
+    assert_eq!(
+        tetra.normals.len(),
+        tetra.positions.len(),
+        "flat normals made"
+    );
+}
+
+#[test]
+fn a_loaded_urdf_drives() {
+    let mut scenario = Scenario::article().unwrap();
+    scenario.robot.urdf = fixture("husky_like/urdf/robot.urdf").display().to_string();
+    let plan = Plan::from_scenario(&scenario).unwrap();
+    let mut robot = build_robot(RobotKind::Husky, &scenario, &plan).unwrap();
+    let trace = pathreel::run(robot.as_mut(), &plan, &scenario.control, Mode::Closed);
+    let start = trace.samples[0].pose;
+    assert!(
+        trace.metrics.final_pose.distance_to(start.position()) > 5.0,
+        "{:?}",
+        trace.metrics
+    );
+}
+
+fn load_error(name: &str) -> String {
+    let mut scenario = Scenario::article().unwrap();
+    scenario.robot.urdf = fixture(name).display().to_string();
+    let plan = Plan::from_scenario(&scenario).unwrap();
+    match build_robot(RobotKind::Husky, &scenario, &plan) {
+        Ok(_) => panic!("{name} should not load"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn bad_robot_descriptions_are_reported() {
+    let e = load_error("no_such_robot.urdf");
+    assert!(
+        e.contains("no_such_robot.urdf") && e.contains("cannot read"),
+        "{e}"
+    );
+    let e = load_error("broken.urdf");
+    assert!(
+        e.contains("broken.urdf") && e.contains("not a valid URDF"),
+        "{e}"
+    );
+    let e = load_error("missing_collision_mesh.urdf");
+    assert!(
+        e.contains("not_there.stl") && e.contains("collision"),
+        "{e}"
+    );
+    let e = load_error("no_wheels.urdf");
+    assert!(e.contains("no drive wheels"), "{e}");
+    let e = load_error("zero_mass.urdf");
+    assert!(e.contains("mass"), "{e}");
+    let e = load_error("tipping.urdf");
+    assert!(e.contains("tipped over"), "{e}");
+}
+
+#[test]
+fn a_missing_visual_mesh_is_not_fatal() {
+    let path = fixture("missing_visual_mesh.urdf");
+    let model = RobotModel::from_file(&path, &LoadOptions::default()).unwrap();
+    let base = &model.links[model.link_index("base_link").unwrap()];
+    let Geometry::Mesh { path: missing, .. } = &base.visuals[0].geometry else {
+        panic!()
+    };
+    let e = load_mesh(missing).unwrap_err().to_string();
+    assert!(e.contains("not_there.stl"), "{e}");
+    let mut scenario = Scenario::article().unwrap();
+    scenario.robot.urdf = path.display().to_string();
+    let plan = Plan::from_scenario(&scenario).unwrap();
+    assert!(build_robot(RobotKind::Husky, &scenario, &plan).is_ok());
+}
