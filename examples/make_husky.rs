@@ -156,10 +156,10 @@ fn bumper() -> Mesh {
     m
 }
 
-/// Dark-grey treaded tyre: 30 lugs on a 0.1777 m radius, 0.1143 m wide along y.
+/// Dark-grey treaded tyre: 16 lugs on a 0.1777 m radius, 0.1143 m wide along y.
 fn wheel() -> Mesh {
     let mut m = Mesh::default();
-    let lugs = 30;
+    let lugs = 16;
     let outline = ring(|i| if (i / 2) % 2 == 0 { 0.1777 } else { 0.166 }, lugs * 4);
     m.prism_y(&outline, -0.0572, 0.0572);
     m
@@ -169,7 +169,7 @@ fn wheel() -> Mesh {
 fn hub() -> Mesh {
     let mut m = Mesh::default();
     for (y0, y1) in [(0.0572, 0.062), (-0.062, -0.0572)] {
-        m.prism_y(&ring(|_| 0.07, 24), y0, y1);
+        m.prism_y(&ring(|_| 0.07, 10), y0, y1);
         for k in 0..5 {
             let a = k as f32 / 5.0 * TAU;
             let (s, c) = a.sin_cos();

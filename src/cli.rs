@@ -7,7 +7,11 @@ use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 
 use pathreel::output::write_atomic;
+use pathreel::render::{
+    AdapterChoice, Antialias, Comparison, ComparisonRenderer, Layout, RenderOptions,
+};
 use pathreel::sim::{RobotKind, build_robot};
+use pathreel::video::{ClipOptions, Mp4};
 use pathreel::{Mode, Plan, Scenario, Trace};
 
 /// Plan a path with A*, drive a simulated Husky along it open loop and closed loop, and compare.
@@ -56,6 +60,24 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Render the side-by-side comparison clip: PNG frames, a GIF and (with ffmpeg) an MP4.
+    Render(RenderArgs),
+    /// Render the comparison frame at one sim time to a PNG.
+    Frame {
+        /// Sim time (s).
+        #[arg(long, default_value_t = 25.0)]
+        time: f64,
+        /// Output PNG.
+        #[arg(long, default_value = "out/frame.png")]
+        out: PathBuf,
+        #[command(flatten)]
+        view: ViewArgs,
+    },
+    /// List the graphics adapters and say which one rendering would use.
+    Doctor {
+        #[arg(long, value_enum, default_value_t = AdapterChoice::Software)]
+        adapter: AdapterChoice,
+    },
     /// Measure performance: `physics` times the Husky closed-loop run.
     Bench {
         #[arg(value_enum)]
@@ -63,13 +85,89 @@ enum Command {
         /// Timed repetitions (the median is reported).
         #[arg(long, default_value_t = 5)]
         repeat: usize,
+        /// render: edge smoothing.
+        #[arg(long, value_enum, default_value_t = Antialias::Fxaa)]
+        antialias: Antialias,
+        /// render: skip timing the whole clip.
+        #[arg(long)]
+        frames_only: bool,
     },
+}
+
+/// What the frame looks like.
+#[derive(Args, Clone)]
+struct ViewArgs {
+    /// Frame width (pixels).
+    #[arg(long, default_value_t = 1440)]
+    width: u32,
+    /// Frame height (pixels).
+    #[arg(long, default_value_t = 480)]
+    height: u32,
+    /// Panels: three (chase, map, chase), two (chase, chase) or map.
+    #[arg(long, value_enum, default_value_t = Layout::Three)]
+    layout: Layout,
+    /// software (lavapipe/llvmpipe, the default), gpu, or auto.
+    #[arg(long, value_enum, default_value_t = AdapterChoice::Software)]
+    adapter: AdapterChoice,
+    /// Edge smoothing: fxaa (fast), msaa (4× multisampling, best edges, slower), off.
+    #[arg(long, value_enum, default_value_t = Antialias::Fxaa)]
+    antialias: Antialias,
+    /// Label of the run in the left panel (default: the first of [[runs]]).
+    #[arg(long)]
+    left: Option<String>,
+    /// Label of the run in the right panel (default: the second of [[runs]]).
+    #[arg(long)]
+    right: Option<String>,
+}
+
+impl ViewArgs {
+    fn options(&self) -> RenderOptions {
+        RenderOptions {
+            width: self.width,
+            height: self.height,
+            layout: self.layout,
+            adapter: self.adapter,
+            antialias: self.antialias,
+            ..Default::default()
+        }
+    }
+
+    fn comparison(&self, scenario: &Scenario) -> pathreel::Result<Comparison> {
+        Comparison::from_scenario(scenario, self.left.as_deref(), self.right.as_deref())
+    }
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    #[command(flatten)]
+    view: ViewArgs,
+    /// Clip frames per second.
+    #[arg(long, default_value_t = 30.0)]
+    fps: f64,
+    /// Sim seconds per clip second.
+    #[arg(long, default_value_t = 5.0)]
+    speed: f64,
+    /// Seconds the last frame is held.
+    #[arg(long, default_value_t = 2.0)]
+    hold: f64,
+    /// Output folder (frames/, comparison.gif, comparison.mp4).
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// MP4 via ffmpeg: auto (when on the PATH), on, off.
+    #[arg(long, value_enum, default_value_t = Mp4::Auto)]
+    mp4: Mp4,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 enum BenchTarget {
     /// The Husky closed-loop run, contact counting included.
     Physics,
+    /// One comparison frame split into render, readback, labels and PNG encode; then the whole
+    /// default clip.
+    Render,
 }
 
 #[derive(Args)]
@@ -90,6 +188,11 @@ struct RunArgs {
 }
 
 pub fn main() -> Result<ExitCode> {
+    if std::env::var_os("NODEVICE_SELECT").is_none() {
+        // SAFETY: set before any other thread exists. Silences Mesa's device-select layer, which
+        // complains about XDG_RUNTIME_DIR on headless machines and selects nothing we use.
+        unsafe { std::env::set_var("NODEVICE_SELECT", "1") };
+    }
     let cli = Cli::parse();
     let scenario = cli.scenario.load()?;
     match cli.command {
@@ -97,8 +200,17 @@ pub fn main() -> Result<ExitCode> {
         Command::Run(args) => run(&scenario, &args)?,
         Command::Scenario => print!("{}", scenario.to_toml()),
         Command::Experiments { json } => experiments(&scenario, json)?,
-        Command::Bench { what, repeat } => match what {
+        Command::Render(args) => render(&scenario, &args)?,
+        Command::Frame { time, out, view } => frame(&scenario, time, &out, &view)?,
+        Command::Doctor { adapter } => doctor(adapter)?,
+        Command::Bench {
+            what,
+            repeat,
+            antialias,
+            frames_only,
+        } => match what {
             BenchTarget::Physics => bench_physics(&scenario, repeat.max(1))?,
+            BenchTarget::Render => bench_render(&scenario, repeat.max(1), antialias, frames_only)?,
         },
     }
     Ok(ExitCode::SUCCESS)
@@ -227,5 +339,171 @@ fn bench_physics(scenario: &Scenario, repeat: usize) -> Result<()> {
     );
     println!("steps/second:   {:.0}", steps as f64 / median);
     println!("µs/step:        {:.1}", median / steps as f64 * 1e6);
+    Ok(())
+}
+
+fn render(scenario: &Scenario, args: &RenderArgs) -> Result<()> {
+    let clip = ClipOptions {
+        fps: args.fps,
+        speed: args.speed,
+        hold_s: args.hold,
+        out_dir: args.out.clone(),
+        mp4: args.mp4,
+        gif: true,
+    };
+    clip.validate()?;
+    pathreel::output::ensure_writable_dir(&args.out.join("frames"))?;
+    let comparison = args.view.comparison(scenario)?;
+    let bar = (!args.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
+        let bar = indicatif::ProgressBar::new(0);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} rendering [{bar:40}] {pos}/{len} frames, {per_sec}, eta {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+        );
+        bar
+    });
+    let summary =
+        pathreel::video::render_clip(&comparison, args.view.options(), &clip, |done, total| {
+            if let Some(bar) = &bar {
+                bar.set_length(total as u64);
+                bar.set_position(done as u64);
+            }
+        })?;
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    let mut outputs = vec![format!("{}/", summary.frames_dir.display())];
+    outputs.extend(summary.gif.iter().map(|p| p.display().to_string()));
+    outputs.extend(summary.mp4.iter().map(|p| p.display().to_string()));
+    println!(
+        "rendered {} frames in {:.1} s ({:.1} fps) on {} ({} samples per pixel): {}",
+        summary.frames,
+        summary.seconds,
+        summary.frames as f64 / summary.seconds,
+        summary.adapter,
+        summary.samples,
+        outputs.join(", ")
+    );
+    Ok(())
+}
+
+fn frame(scenario: &Scenario, time: f64, out: &std::path::Path, view: &ViewArgs) -> Result<()> {
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        pathreel::output::ensure_writable_dir(dir)?;
+    }
+    let comparison = view.comparison(scenario)?;
+    let mut renderer = ComparisonRenderer::new(&comparison, view.options())?;
+    let frame = renderer.render(time)?;
+    write_atomic(out, &pathreel::video::encode_png(&frame)?)?;
+    println!(
+        "{} ({}x{}, t = {time} s)",
+        out.display(),
+        frame.width,
+        frame.height
+    );
+    Ok(())
+}
+
+fn doctor(choice: AdapterChoice) -> Result<()> {
+    let adapters = pathreel::render::gpu::list_adapters();
+    println!("adapters found: {}", adapters.len());
+    for adapter in &adapters {
+        println!("  {adapter}");
+    }
+    match pathreel::render::Gpu::new(choice) {
+        Ok(gpu) => {
+            println!(
+                "--adapter {choice:?} would use: {}",
+                pathreel::render::gpu::describe(&gpu.info)
+            );
+            Ok(())
+        }
+        Err(e) => Err(e.into()),
+    }
+}
+
+fn bench_render(
+    scenario: &Scenario,
+    repeat: usize,
+    antialias: Antialias,
+    frames_only: bool,
+) -> Result<()> {
+    use std::time::{Duration, Instant};
+    let comparison = Comparison::from_scenario(scenario, None, None)?;
+    let options = RenderOptions {
+        antialias,
+        ..Default::default()
+    };
+    let mut renderer = ComparisonRenderer::new(&comparison, options.clone())?;
+    // Warm up: the first frames compile shaders and fill caches.
+    for t in [0.0, 10.0, 20.0] {
+        renderer.render(t)?;
+    }
+    let frames = 30 * repeat;
+    let duration = comparison.duration_s();
+    let mut render = Vec::new();
+    let mut readback = Vec::new();
+    let mut finish = Vec::new();
+    let mut encode = Vec::new();
+    let mut total = Vec::new();
+    for k in 0..frames {
+        let t = duration * k as f64 / frames as f64;
+        let started = Instant::now();
+        let (frame, timing) = renderer.render_timed(t)?;
+        let encode_started = Instant::now();
+        let png = pathreel::video::encode_png(&frame)?;
+        encode.push(encode_started.elapsed());
+        total.push(started.elapsed());
+        std::hint::black_box(png);
+        render.push(timing.render);
+        readback.push(timing.readback);
+        finish.push(timing.finish);
+    }
+    let median = |v: &mut Vec<Duration>| {
+        v.sort();
+        v[v.len() / 2].as_secs_f64() * 1e3
+    };
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    println!(
+        "adapter: {}, antialias {antialias:?} ({} samples), {}x{} frame, {cores} cores",
+        pathreel::render::gpu::describe(renderer.adapter_info()),
+        renderer.sample_count(),
+        options.width,
+        options.height
+    );
+    println!("median of {frames} frames (ms):");
+    println!("  render    {:7.2}", median(&mut render));
+    println!("  readback  {:7.2}", median(&mut readback));
+    println!("  fxaa+text {:7.2}", median(&mut finish));
+    println!("  png       {:7.2}", median(&mut encode));
+    println!(
+        "  frame     {:7.2}  (sequential sum; the clip overlaps encoding with rendering)",
+        median(&mut total)
+    );
+    drop(renderer);
+    if frames_only {
+        return Ok(());
+    }
+    let dir = std::env::temp_dir().join(format!("pathreel-bench-{}", std::process::id()));
+    let clip = ClipOptions {
+        out_dir: dir.clone(),
+        mp4: Mp4::Off,
+        ..Default::default()
+    };
+    let summary = pathreel::video::render_clip(&comparison, options, &clip, |_, _| {})?;
+    let _ = std::fs::remove_dir_all(&dir);
+    let (playing, holding) = clip.frame_counts(duration);
+    let plays_s = (playing + holding) as f64 / clip.fps;
+    println!(
+        "whole clip: {} frames (PNG + GIF) in {:.2} s = {:.1} ms/frame; the clip plays {:.2} s ({:.2}x real time)",
+        summary.frames,
+        summary.seconds,
+        summary.seconds * 1e3 / summary.frames as f64,
+        plays_s,
+        plays_s / summary.seconds
+    );
     Ok(())
 }

@@ -6,46 +6,9 @@ use crate::control::{Pose2, WheelSpeeds};
 use crate::error::Result;
 use crate::model::RobotModel;
 use crate::plan::{Grid, Path, Plan};
-use crate::scenario::Scenario;
+use crate::scenario::{RunSpec, Scenario};
 use crate::sim::{HuskyRobot, Robot, RobotKind, build_robot};
 use crate::trace::{Metrics, Mode, Trace};
-
-/// One run of the experiment, named.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct RunSpec {
-    pub label: String,
-    pub robot: RobotKind,
-    pub mode: Mode,
-    /// `--set` style overrides on top of the base scenario.
-    pub overrides: Vec<String>,
-}
-
-impl RunSpec {
-    pub fn new(label: &str, robot: RobotKind, mode: Mode, overrides: &[&str]) -> Self {
-        RunSpec {
-            label: label.into(),
-            robot,
-            mode,
-            overrides: overrides.iter().map(|s| s.to_string()).collect(),
-        }
-    }
-
-    /// Plans and drives this run on `base` with its overrides applied.
-    pub fn execute(&self, base: &Scenario) -> Result<Trace> {
-        let mut scenario = base.clone();
-        for assignment in &self.overrides {
-            scenario.set(assignment)?;
-        }
-        let plan = Plan::from_scenario(&scenario)?;
-        let mut robot = build_robot(self.robot, &scenario, &plan)?;
-        Ok(crate::run(
-            robot.as_mut(),
-            &plan,
-            &scenario.control,
-            self.mode,
-        ))
-    }
-}
 
 /// The article's runs, in report order.
 pub fn article_runs() -> Vec<RunSpec> {
@@ -84,6 +47,19 @@ pub fn article_runs() -> Vec<RunSpec> {
     ]
 }
 
+/// Plans and drives one run on `base` with the run's overrides applied.
+pub fn execute(spec: &RunSpec, base: &Scenario) -> Result<Trace> {
+    let scenario = spec.scenario(base)?;
+    let plan = Plan::from_scenario(&scenario)?;
+    let mut robot = build_robot(spec.robot, &scenario, &plan)?;
+    Ok(crate::run(
+        robot.as_mut(),
+        &plan,
+        &scenario.control,
+        spec.mode,
+    ))
+}
+
 /// Runs every spec, spread over the available cores; results keep the specs' order and do not
 /// depend on the thread count (each run has its own world).
 pub fn run_all(base: &Scenario, specs: &[RunSpec]) -> Result<Vec<Trace>> {
@@ -99,7 +75,7 @@ pub fn run_all(base: &Scenario, specs: &[RunSpec]) -> Result<Vec<Trace>> {
                 loop {
                     let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                     let Some(spec) = specs.get(i) else { break };
-                    let trace = spec.execute(base);
+                    let trace = execute(spec, base);
                     if let Ok(mut slots) = slots.lock() {
                         slots[i] = Some(trace);
                     }

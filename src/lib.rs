@@ -10,10 +10,12 @@ pub mod experiments;
 pub mod model;
 pub mod output;
 pub mod plan;
+pub mod render;
 pub mod run;
 pub mod scenario;
 pub mod sim;
 pub mod trace;
+pub mod video;
 
 pub use error::{Error, Result};
 pub use plan::Plan;

@@ -11,6 +11,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::plan::Grid;
+use crate::sim::RobotKind;
+use crate::trace::Mode;
 
 /// The embedded default scenario, as TOML text.
 pub const ARTICLE_TOML: &str = include_str!("../assets/scenarios/article.toml");
@@ -120,6 +122,67 @@ section! {
     }
 }
 
+/// One run to compare (`[[runs]]`): which robot, how it is driven, and how it is drawn.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSpec {
+    /// Name shown on its panel and used by `--left` / `--right`.
+    pub label: String,
+    pub robot: RobotKind,
+    pub mode: Mode,
+    /// `KEY=VALUE` overrides for this run only, e.g. `["control.r_switch_m=0.2"]`.
+    #[serde(default)]
+    pub set: Vec<String>,
+    /// Trace colour, `#rrggbb`.
+    #[serde(default = "default_run_colour")]
+    pub colour: String,
+}
+
+fn default_run_colour() -> String {
+    "#808080".into()
+}
+
+impl RunSpec {
+    pub fn new(label: &str, robot: RobotKind, mode: Mode, set: &[&str]) -> Self {
+        RunSpec {
+            label: label.into(),
+            robot,
+            mode,
+            set: set.iter().map(|s| s.to_string()).collect(),
+            colour: default_run_colour(),
+        }
+    }
+
+    /// The colour as linear-free sRGB bytes.
+    pub fn rgb(&self) -> Result<[u8; 3]> {
+        parse_colour(&self.colour).ok_or_else(|| {
+            Error::scenario(
+                format!("run `{}`", self.label),
+                format!("colour {:?} is not #rrggbb", self.colour),
+            )
+        })
+    }
+
+    /// The scenario this run sees: `base` with the run's overrides.
+    pub fn scenario(&self, base: &Scenario) -> Result<Scenario> {
+        let mut scenario = base.clone();
+        for assignment in &self.set {
+            scenario.set(assignment)?;
+        }
+        Ok(scenario)
+    }
+}
+
+/// `#rrggbb` → bytes.
+pub fn parse_colour(text: &str) -> Option<[u8; 3]> {
+    let hex = text.strip_prefix('#')?;
+    if hex.len() != 6 || !hex.is_ascii() {
+        return None;
+    }
+    let byte = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).ok();
+    Some([byte(0)?, byte(2)?, byte(4)?])
+}
+
 /// One experiment: everything a plan, a run and a render need.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Scenario {
@@ -128,6 +191,8 @@ pub struct Scenario {
     pub control: ControlParams,
     pub physics: PhysicsParams,
     pub robot: RobotParams,
+    /// The runs a comparison shows: the first two are the left and right panels by default.
+    pub runs: Vec<RunSpec>,
     /// The folder relative paths in the scenario are taken from (the file's folder; the current
     /// directory for the embedded default).
     #[serde(skip)]
@@ -147,6 +212,8 @@ struct ScenarioPatch {
     physics: Option<PhysicsPatch>,
     #[serde(default)]
     robot: Option<RobotPatch>,
+    #[serde(default)]
+    runs: Option<Vec<RunSpec>>,
 }
 
 impl ScenarioPatch {
@@ -169,6 +236,9 @@ impl ScenarioPatch {
         }
         if let Some(p) = self.robot {
             p.apply(&mut to.robot);
+        }
+        if let Some(runs) = self.runs {
+            to.runs = runs;
         }
     }
 }
@@ -194,6 +264,7 @@ impl Scenario {
                 .ok_or_else(|| missing("physics"))?
                 .complete()?,
             robot: patch.robot.ok_or_else(|| missing("robot"))?.complete()?,
+            runs: patch.runs.ok_or_else(|| missing("runs"))?,
             base_dir: PathBuf::from("."),
         };
         scenario.validate(origin)?;
@@ -328,6 +399,10 @@ impl Scenario {
         }
         Grid::parse(&self.map.rows, self.map.mud_weight)
             .map_err(|message| Error::scenario(origin, format!("`map.rows`: {message}")))?;
+        for run in &self.runs {
+            run.rgb()
+                .map_err(|e| Error::scenario(origin, format!("[[runs]]: {e}")))?;
+        }
         Ok(())
     }
 
@@ -456,6 +531,35 @@ mod tests {
         assert_eq!(s.control.r_switch_m, 0.2);
         let s = Scenario::from_file(&dir.join("k_omega_5.toml")).unwrap();
         assert_eq!(s.control.k_omega, 5.0);
+    }
+
+    #[test]
+    fn runs_table_is_read_and_checked() {
+        let s = Scenario::article().unwrap();
+        assert_eq!(s.runs.len(), 2);
+        assert_eq!(
+            (s.runs[0].robot, s.runs[0].mode),
+            (RobotKind::Husky, Mode::Open)
+        );
+        assert_eq!(s.runs[1].mode, Mode::Closed);
+        let mut s = Scenario::article().unwrap();
+        s.merge_toml(
+            "r.toml",
+            "[[runs]]\nlabel = \"a\"\nrobot = \"ideal\"\nmode = \"closed\"\nset = [\"control.k_omega=5\"]\n",
+        )
+        .unwrap();
+        assert_eq!(s.runs.len(), 1);
+        assert_eq!(s.runs[0].scenario(&s).unwrap().control.k_omega, 5.0);
+        let e = s
+            .merge_toml(
+                "r.toml",
+                "[[runs]]\nlabel = \"a\"\nrobot = \"ideal\"\nmode = \"closed\"\ncolour = \"red\"\n",
+            )
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("red") && e.contains("#rrggbb"), "{e}");
+        assert_eq!(parse_colour("#ff8000"), Some([255, 128, 0]));
+        assert_eq!(parse_colour("ff8000"), None);
     }
 
     #[test]

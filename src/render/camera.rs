@@ -1,0 +1,182 @@
+//! Cameras: a smoothed chase camera per run and the top-down map camera.
+
+use rapier3d::glamx::glam::camera::rh::{proj::directx, view::look_at_mat4};
+use rapier3d::glamx::glam::{Mat4, Vec3};
+
+use crate::control::wrap;
+use crate::trace::Trace;
+
+/// Where a chase camera sits relative to the robot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChaseSettings {
+    /// Distance behind the robot (m). Default 3.5, as the reference camera.
+    pub behind_m: f32,
+    /// Height above the ground (m). Default 2.0.
+    pub above_m: f32,
+    /// How far ahead of the robot it looks (m). Default 1.0.
+    pub look_ahead_m: f32,
+    /// Smoothing time constant (s): larger follows turns more lazily. Default 0.6.
+    pub smoothing_s: f64,
+    /// Vertical field of view (degrees). Default 60.
+    pub fov_deg: f32,
+}
+
+impl Default for ChaseSettings {
+    fn default() -> Self {
+        ChaseSettings {
+            behind_m: 3.5,
+            above_m: 2.0,
+            look_ahead_m: 1.0,
+            smoothing_s: 0.6,
+            fov_deg: 60.0,
+        }
+    }
+}
+
+/// A chase camera's smoothed position and heading at every trace sample. Smoothing runs over
+/// sim time, not frames, so a frame's camera depends only on its time: frames can be rendered
+/// in any order, at any rate, and come out the same.
+#[derive(Debug, Clone)]
+pub struct ChaseTrack {
+    times: Vec<f64>,
+    states: Vec<[f64; 3]>,
+    settings: ChaseSettings,
+}
+
+impl ChaseTrack {
+    pub fn new(trace: &Trace, settings: ChaseSettings) -> Self {
+        let mut times = Vec::with_capacity(trace.samples.len());
+        let mut states: Vec<[f64; 3]> = Vec::with_capacity(trace.samples.len());
+        for sample in &trace.samples {
+            let p = sample.pose;
+            let state = match (times.last(), states.last()) {
+                (Some(&t0), Some(&[x, y, yaw])) => {
+                    let dt: f64 = sample.t_s - t0;
+                    let a = 1.0 - (-dt / settings.smoothing_s).exp();
+                    [
+                        x + a * (p.x - x),
+                        y + a * (p.y - y),
+                        wrap(yaw + a * wrap(p.yaw - yaw)),
+                    ]
+                }
+                _ => [p.x, p.y, p.yaw],
+            };
+            times.push(sample.t_s);
+            states.push(state);
+        }
+        ChaseTrack {
+            times,
+            states,
+            settings,
+        }
+    }
+
+    /// The smoothed (x, y, yaw) at time `t_s`, interpolated between samples.
+    pub fn state_at(&self, t_s: f64) -> [f64; 3] {
+        let i = self.times.partition_point(|&t| t <= t_s);
+        if i == 0 {
+            return self.states[0];
+        }
+        let (a, ta) = (self.states[i - 1], self.times[i - 1]);
+        let Some((&b, &tb)) = self.states.get(i).zip(self.times.get(i)) else {
+            return a;
+        };
+        let f = ((t_s - ta) / (tb - ta)).clamp(0.0, 1.0);
+        [
+            a[0] + (b[0] - a[0]) * f,
+            a[1] + (b[1] - a[1]) * f,
+            wrap(a[2] + wrap(b[2] - a[2]) * f),
+        ]
+    }
+
+    /// View-projection matrix at `t_s` for a viewport of `aspect` (width / height).
+    pub fn view_proj(&self, t_s: f64, aspect: f32) -> Mat4 {
+        let [x, y, yaw] = self.state_at(t_s);
+        let s = &self.settings;
+        let forward = Vec3::new(yaw.cos() as f32, yaw.sin() as f32, 0.0);
+        let robot = Vec3::new(x as f32, y as f32, 0.0);
+        let eye = robot - forward * s.behind_m + Vec3::Z * s.above_m;
+        let target = robot + forward * s.look_ahead_m + Vec3::Z * 0.2;
+        let view = look_at_mat4(eye, target, Vec3::Z);
+        let proj = directx::perspective(s.fov_deg.to_radians(), aspect, 0.1, 200.0);
+        proj * view
+    }
+}
+
+/// Looks straight down on the rectangle `min`..`max` (m), keeping it whole in a viewport of
+/// `aspect`, with +y up on screen.
+pub fn top_down(min: [f32; 2], max: [f32; 2], aspect: f32) -> Mat4 {
+    let centre = Vec3::new((min[0] + max[0]) / 2.0, (min[1] + max[1]) / 2.0, 0.0);
+    let (mut half_w, mut half_h) = ((max[0] - min[0]) / 2.0, (max[1] - min[1]) / 2.0);
+    if half_w / half_h < aspect {
+        half_w = half_h * aspect;
+    } else {
+        half_h = half_w / aspect;
+    }
+    let eye = centre + Vec3::Z * 50.0;
+    let view = look_at_mat4(eye, centre, Vec3::Y);
+    let proj = directx::orthographic(-half_w, half_w, -half_h, half_h, 1.0, 100.0);
+    proj * view
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::{Pose2, WheelSpeeds};
+    use crate::trace::{Metrics, Mode, Sample};
+
+    fn trace(poses: &[(f64, f64, f64, f64)]) -> Trace {
+        Trace {
+            robot: "ideal".into(),
+            mode: Mode::Closed,
+            link_names: Vec::new(),
+            samples: poses
+                .iter()
+                .map(|&(t, x, y, yaw)| Sample {
+                    t_s: t,
+                    pose: Pose2::new(x, y, yaw),
+                    wheels: WheelSpeeds::STOP,
+                    contact_steps: 0,
+                    links: Vec::new(),
+                })
+                .collect(),
+            segment_ends: Vec::new(),
+            metrics: Metrics {
+                reached: false,
+                time_s: 0.0,
+                control_steps: 0,
+                goal_error_m: 0.0,
+                max_deviation_m: 0.0,
+                wall_contact_steps: 0,
+                final_pose: Pose2::default(),
+                believed_reached: None,
+                believed_goal_error_m: None,
+                first_turn_deg: None,
+            },
+        }
+    }
+
+    #[test]
+    fn chase_camera_lags_a_turn_then_catches_up() {
+        let samples: Vec<_> = (0..=100)
+            .map(|i| (i as f64 * 0.05, 0.0, 0.0, if i >= 10 { 1.5 } else { 0.0 }))
+            .collect();
+        let track = ChaseTrack::new(&trace(&samples), ChaseSettings::default());
+        let just_after = track.state_at(0.55)[2];
+        assert!(just_after > 0.0 && just_after < 0.5, "{just_after}");
+        assert!((track.state_at(5.0)[2] - 1.5).abs() < 0.01);
+        // Between samples the state interpolates.
+        let mid = track.state_at(0.525)[2];
+        assert!(mid > track.state_at(0.5)[2] && mid < just_after);
+    }
+
+    #[test]
+    fn top_down_keeps_the_map_in_view() {
+        let m = top_down([0.0, 0.0], [30.0, 30.0], 1.0);
+        let corner = m.project_point3(Vec3::new(30.0, 30.0, 0.0));
+        assert!((corner.x - 1.0).abs() < 1e-5 && (corner.y - 1.0).abs() < 1e-5);
+        let wide = top_down([0.0, 0.0], [30.0, 30.0], 2.0);
+        let corner = wide.project_point3(Vec3::new(30.0, 30.0, 0.0));
+        assert!((corner.x - 0.5).abs() < 1e-5 && (corner.y - 1.0).abs() < 1e-5);
+    }
+}

@@ -1,0 +1,130 @@
+//! FXAA on the CPU (after Timothy Lottes' FXAA 3.11, console variant), applied to the read-back
+//! frame. On a CPU adapter a full-screen shader pass costs as much as 4× multisampling; done here,
+//! only edge pixels do real work, and it runs on a worker while the adapter draws the next frame.
+
+/// Relative contrast below which a pixel is left alone.
+const EDGE_THRESHOLD: f32 = 0.125;
+/// Absolute contrast below which a pixel is left alone (dark areas).
+const EDGE_THRESHOLD_MIN: f32 = 0.0312;
+/// The longest blend, in pixels.
+const SPAN_MAX: f32 = 8.0;
+
+/// Smooths the edges of an RGBA8 image (sRGB bytes, worked on as they are: FXAA wants gamma
+/// space). Alpha is left as it is.
+pub fn fxaa(rgba: &mut [u8], width: u32, height: u32) {
+    let (w, h) = (width as usize, height as usize);
+    if w < 3 || h < 3 {
+        return;
+    }
+    let source = rgba.to_vec();
+    let luma: Vec<f32> = source
+        .chunks_exact(4)
+        .map(|p| {
+            (0.299 * f32::from(p[0]) + 0.587 * f32::from(p[1]) + 0.114 * f32::from(p[2])) / 255.0
+        })
+        .collect();
+    let at = |x: usize, y: usize| luma[y * w + x];
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let m = at(x, y);
+            let (nw, ne, sw, se) = (
+                at(x - 1, y - 1),
+                at(x + 1, y - 1),
+                at(x - 1, y + 1),
+                at(x + 1, y + 1),
+            );
+            let low = m.min(nw.min(ne).min(sw.min(se)));
+            let high = m.max(nw.max(ne).max(sw.max(se)));
+            if high - low < EDGE_THRESHOLD_MIN.max(high * EDGE_THRESHOLD) {
+                continue;
+            }
+            let mut dx = -((nw + ne) - (sw + se));
+            let mut dy = (nw + sw) - (ne + se);
+            let reduce = ((nw + ne + sw + se) * (0.25 / 8.0)).max(1.0 / 128.0);
+            let scale = 1.0 / (dx.abs().min(dy.abs()) + reduce);
+            dx = (dx * scale).clamp(-SPAN_MAX, SPAN_MAX);
+            dy = (dy * scale).clamp(-SPAN_MAX, SPAN_MAX);
+            let (cx, cy) = (x as f32 + 0.5, y as f32 + 0.5);
+            let sample = |t: f32| bilinear(&source, w, h, cx + dx * t, cy + dy * t);
+            let near = mix(sample(1.0 / 3.0 - 0.5), sample(2.0 / 3.0 - 0.5), 0.5);
+            let outer = mix(sample(-0.5), sample(0.5), 0.5);
+            let far = mix(near, outer, 0.5);
+            let far_luma = (0.299 * far[0] + 0.587 * far[1] + 0.114 * far[2]) / 255.0;
+            let chosen = if far_luma < low || far_luma > high {
+                near
+            } else {
+                far
+            };
+            let i = (y * w + x) * 4;
+            for c in 0..3 {
+                rgba[i + c] = chosen[c].round().clamp(0.0, 255.0) as u8;
+            }
+        }
+    }
+}
+
+fn mix(a: [f32; 3], b: [f32; 3], t: f32) -> [f32; 3] {
+    [
+        a[0] + (b[0] - a[0]) * t,
+        a[1] + (b[1] - a[1]) * t,
+        a[2] + (b[2] - a[2]) * t,
+    ]
+}
+
+/// The colour at (x, y) in pixel units (pixel centres at +0.5), clamped to the image.
+fn bilinear(rgba: &[u8], w: usize, h: usize, x: f32, y: f32) -> [f32; 3] {
+    let x = (x - 0.5).clamp(0.0, (w - 1) as f32);
+    let y = (y - 0.5).clamp(0.0, (h - 1) as f32);
+    let (x0, y0) = (x.floor() as usize, y.floor() as usize);
+    let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
+    let (fx, fy) = (x - x0 as f32, y - y0 as f32);
+    let texel = |x: usize, y: usize| {
+        let i = (y * w + x) * 4;
+        [
+            f32::from(rgba[i]),
+            f32::from(rgba[i + 1]),
+            f32::from(rgba[i + 2]),
+        ]
+    };
+    mix(
+        mix(texel(x0, y0), texel(x1, y0), fx),
+        mix(texel(x0, y1), texel(x1, y1), fx),
+        fy,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn image(w: usize, h: usize, f: impl Fn(usize, usize) -> u8) -> Vec<u8> {
+        let mut v = Vec::with_capacity(w * h * 4);
+        for y in 0..h {
+            for x in 0..w {
+                let c = f(x, y);
+                v.extend_from_slice(&[c, c, c, 255]);
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn flat_areas_are_untouched() {
+        let mut flat = image(16, 16, |_, _| 128);
+        let before = flat.clone();
+        fxaa(&mut flat, 16, 16);
+        assert_eq!(flat, before);
+    }
+
+    #[test]
+    fn a_jagged_edge_gets_intermediate_shades() {
+        // A staircase: dark below the line y = x / 3.
+        let mut stairs = image(32, 32, |x, y| if y * 3 > x { 20 } else { 230 });
+        let before = stairs.clone();
+        fxaa(&mut stairs, 32, 32);
+        assert_ne!(stairs, before);
+        let intermediate = stairs.chunks(4).filter(|p| p[0] > 40 && p[0] < 210).count();
+        assert!(intermediate > 10, "{intermediate} blended pixels");
+        assert!(stairs.chunks(4).all(|p| p[3] == 255));
+    }
+}

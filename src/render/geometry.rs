@@ -1,0 +1,391 @@
+//! Triangles on the CPU: the static world, trace ribbons and the robot's link meshes.
+
+use std::f32::consts::TAU;
+
+use rapier3d::math::{Pose, Vector};
+
+use crate::model::{Geometry, RobotModel, mesh};
+use crate::plan::{Cell, Plan, Point};
+
+/// One vertex as the shader reads it. The colour's alpha selects the material (see scene.wgsl).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Vertex {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+    pub colour: [f32; 4],
+}
+
+/// Lit by the light.
+pub const LIT: f32 = 1.0;
+/// Lit, with the ground grid.
+pub const GROUND: f32 = 2.0;
+/// Drawn in its exact colour.
+pub const UNLIT: f32 = 0.0;
+
+/// sRGB bytes → the linear colour the shader works in.
+pub fn linear(rgb: [u8; 3]) -> [f32; 3] {
+    rgb.map(|c| {
+        let c = f32::from(c) / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    })
+}
+
+/// The scene's palette, as sRGB bytes.
+pub mod palette {
+    pub const SKY: [u8; 3] = [214, 226, 238];
+    pub const GROUND: [u8; 3] = [236, 236, 230];
+    pub const WALL: [u8; 3] = [150, 150, 155];
+    pub const MUD: [u8; 3] = [205, 170, 125];
+    pub const PATH: [u8; 3] = [255, 140, 0];
+    pub const GOAL: [u8; 3] = [220, 30, 30];
+    pub const START: [u8; 3] = [40, 160, 70];
+}
+
+/// Collects triangles.
+#[derive(Debug, Default, Clone)]
+pub struct MeshBuilder {
+    pub vertices: Vec<Vertex>,
+}
+
+impl MeshBuilder {
+    pub fn triangle(&mut self, corners: [[f32; 3]; 3], normal: [f32; 3], colour: [f32; 4]) {
+        for position in corners {
+            self.vertices.push(Vertex {
+                position,
+                normal,
+                colour,
+            });
+        }
+    }
+
+    /// A flat quad (corners counter-clockwise seen from the normal's side).
+    pub fn quad(&mut self, c: [[f32; 3]; 4], normal: [f32; 3], colour: [f32; 4]) {
+        self.triangle([c[0], c[1], c[2]], normal, colour);
+        self.triangle([c[0], c[2], c[3]], normal, colour);
+    }
+
+    /// An axis-aligned rectangle on the plane z, from `min` to `max` in x and y.
+    pub fn ground_rect(&mut self, min: [f32; 2], max: [f32; 2], z: f32, colour: [f32; 4]) {
+        self.quad(
+            [
+                [min[0], min[1], z],
+                [max[0], min[1], z],
+                [max[0], max[1], z],
+                [min[0], max[1], z],
+            ],
+            [0.0, 0.0, 1.0],
+            colour,
+        );
+    }
+
+    /// A box of full `size` placed by `pose`.
+    pub fn cuboid(&mut self, pose: &Pose, size: [f32; 3], colour: [f32; 4]) {
+        let h = Vector::from_array(size) * 0.5;
+        let faces: [(Vector, Vector, Vector); 6] = [
+            (Vector::X, Vector::Y, Vector::Z),
+            (-Vector::X, Vector::Z, Vector::Y),
+            (Vector::Y, Vector::Z, Vector::X),
+            (-Vector::Y, Vector::X, Vector::Z),
+            (Vector::Z, Vector::X, Vector::Y),
+            (-Vector::Z, Vector::Y, Vector::X),
+        ];
+        for (n, u, v) in faces {
+            let centre = n * h;
+            let (du, dv) = (u * h, v * h);
+            let corners = [
+                centre - du - dv,
+                centre + du - dv,
+                centre + du + dv,
+                centre - du + dv,
+            ]
+            .map(|c| (pose * c).to_array());
+            self.quad(corners, (pose.rotation * n).to_array(), colour);
+        }
+    }
+
+    /// A cylinder along the local z axis (URDF's convention), placed by `pose`.
+    pub fn cylinder(&mut self, pose: &Pose, radius: f32, length: f32, colour: [f32; 4]) {
+        let segments = 24;
+        let ring = |i: usize| {
+            let a = i as f32 / segments as f32 * TAU;
+            Vector::new(a.cos(), a.sin(), 0.0)
+        };
+        let half = length / 2.0;
+        for i in 0..segments {
+            let (a, b) = (ring(i), ring(i + 1));
+            let p = |d: Vector, z: f32| (pose * (d * radius + Vector::Z * z)).to_array();
+            let n = |d: Vector| (pose.rotation * d).to_array();
+            self.triangle(
+                [p(a, -half), p(b, -half), p(b, half)],
+                n((a + b) * 0.5),
+                colour,
+            );
+            self.triangle(
+                [p(a, -half), p(b, half), p(a, half)],
+                n((a + b) * 0.5),
+                colour,
+            );
+            let top = (pose * (Vector::Z * half)).to_array();
+            let bottom = (pose * (-Vector::Z * half)).to_array();
+            self.triangle([top, p(a, half), p(b, half)], n(Vector::Z), colour);
+            self.triangle([bottom, p(b, -half), p(a, -half)], n(-Vector::Z), colour);
+        }
+    }
+
+    /// A sphere (latitude-longitude), placed by `pose`, its centre offset `z` along local z.
+    pub fn sphere(&mut self, pose: &Pose, radius: f32, z: f32, colour: [f32; 4]) {
+        let (rings, segments) = (8, 16);
+        let point = |i: usize, j: usize| {
+            let theta = i as f32 / rings as f32 * std::f32::consts::PI;
+            let phi = j as f32 / segments as f32 * TAU;
+            Vector::new(
+                theta.sin() * phi.cos(),
+                theta.sin() * phi.sin(),
+                theta.cos(),
+            )
+        };
+        for i in 0..rings {
+            for j in 0..segments {
+                let d = [
+                    point(i, j),
+                    point(i + 1, j),
+                    point(i + 1, j + 1),
+                    point(i, j + 1),
+                ];
+                let p = d.map(|d| (pose * (d * radius + Vector::Z * z)).to_array());
+                let n = (pose.rotation * (d[0] + d[2]).normalize_or_zero()).to_array();
+                self.quad(p, n, colour);
+            }
+        }
+    }
+
+    /// A flat ribbon along a polyline on the plane z, `width` wide, each piece a quad reaching
+    /// half a width past its ends so corners close.
+    pub fn ribbon(&mut self, points: &[Point], width: f32, z: f32, colour: [f32; 4]) {
+        for pair in points.windows(2) {
+            self.ribbon_piece(pair[0], pair[1], width, z, colour);
+        }
+    }
+
+    /// One piece of a ribbon; zero-length pieces add nothing.
+    pub fn ribbon_piece(&mut self, a: Point, b: Point, width: f32, z: f32, colour: [f32; 4]) {
+        let (a, b) = ([a[0] as f32, a[1] as f32], [b[0] as f32, b[1] as f32]);
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let length = dx.hypot(dy);
+        if length < 1e-6 {
+            return;
+        }
+        let h = width / 2.0;
+        let (ux, uy) = (dx / length * h, dy / length * h);
+        let (nx, ny) = (-uy, ux);
+        self.quad(
+            [
+                [a[0] - ux - nx, a[1] - uy - ny, z],
+                [b[0] + ux - nx, b[1] + uy - ny, z],
+                [b[0] + ux + nx, b[1] + uy + ny, z],
+                [a[0] - ux + nx, a[1] - uy + ny, z],
+            ],
+            [0.0, 0.0, 1.0],
+            colour,
+        );
+    }
+
+    /// A triangle mesh placed by `pose`.
+    pub fn mesh(&mut self, pose: &Pose, mesh: &mesh::TriMesh, colour: [f32; 4]) {
+        for t in mesh.indices.chunks_exact(3) {
+            for &i in t {
+                let i = i as usize;
+                self.vertices.push(Vertex {
+                    position: (pose * Vector::from_array(mesh.positions[i])).to_array(),
+                    normal: (pose.rotation * Vector::from_array(mesh.normals[i])).to_array(),
+                    colour,
+                });
+            }
+        }
+    }
+}
+
+/// Colour with a material tag.
+pub fn tagged(rgb: [u8; 3], material: f32) -> [f32; 4] {
+    let [r, g, b] = linear(rgb);
+    [r, g, b, material]
+}
+
+/// Heights of the flat layers on the ground, low to high, so none fights another.
+pub mod layer {
+    pub const MUD: f32 = 0.004;
+    pub const PATH: f32 = 0.008;
+    pub const MARKER: f32 = 0.012;
+    pub const TRACE: f32 = 0.016;
+}
+
+/// The world that never moves: ground with grid, walls, mud, planned path, start and goal.
+pub fn static_world(plan: &Plan, wall_height_m: f32) -> Vec<Vertex> {
+    let mut b = MeshBuilder::default();
+    let [w, h] = plan.extent_m().map(|v| v as f32);
+    let margin = 60.0;
+    b.ground_rect(
+        [-margin, -margin],
+        [w + margin, h + margin],
+        0.0,
+        tagged(palette::GROUND, GROUND),
+    );
+    let size = plan.cell_size_m as f32;
+    for cell in plan.grid.cells_of(Cell::Wall) {
+        let [x, y] = plan
+            .grid
+            .cell_centre(cell, plan.cell_size_m)
+            .map(|v| v as f32);
+        let pose = Pose::from_translation(Vector::new(x, y, wall_height_m / 2.0));
+        b.cuboid(
+            &pose,
+            [size, size, wall_height_m],
+            tagged(palette::WALL, LIT),
+        );
+    }
+    for cell in plan.grid.cells_of(Cell::Mud) {
+        let [x, y] = plan
+            .grid
+            .cell_centre(cell, plan.cell_size_m)
+            .map(|v| v as f32);
+        let s = size / 2.0;
+        b.ground_rect(
+            [x - s, y - s],
+            [x + s, y + s],
+            layer::MUD,
+            tagged(palette::MUD, LIT),
+        );
+    }
+    b.ribbon(
+        &plan.waypoints,
+        0.12,
+        layer::PATH,
+        tagged(palette::PATH, UNLIT),
+    );
+    let square = |b: &mut MeshBuilder, p: Point, side: f32, colour| {
+        let (x, y, s) = (p[0] as f32, p[1] as f32, side / 2.0);
+        b.ground_rect([x - s, y - s], [x + s, y + s], layer::MARKER, colour);
+    };
+    square(
+        &mut b,
+        plan.waypoints[0],
+        0.6,
+        tagged(palette::START, UNLIT),
+    );
+    square(&mut b, plan.goal(), 1.0, tagged(palette::GOAL, UNLIT));
+    // A pole with a flag over the goal, so the chase cameras see it from afar.
+    let [gx, gy] = plan.goal().map(|v| v as f32);
+    let pole = Pose::from_translation(Vector::new(gx, gy, 0.75));
+    b.cuboid(&pole, [0.06, 0.06, 1.5], tagged(palette::WALL, LIT));
+    let flag = Pose::from_translation(Vector::new(gx + 0.25, gy, 1.32));
+    b.cuboid(&flag, [0.5, 0.02, 0.32], tagged(palette::GOAL, LIT));
+    b.vertices
+}
+
+/// One visual of one link, ready to be posed.
+#[derive(Debug, Clone)]
+pub struct LinkPart {
+    pub link: usize,
+    /// Vertices in the link frame.
+    pub vertices: Vec<Vertex>,
+}
+
+/// The robot's visuals as meshes in their link frames. A mesh that cannot be read becomes a small
+/// magenta box, and a warning names it.
+pub fn robot_parts(model: &RobotModel) -> (Vec<LinkPart>, Vec<String>) {
+    let mut parts = Vec::new();
+    let mut warnings = Vec::new();
+    for (link_index, link) in model.links.iter().enumerate() {
+        let mut b = MeshBuilder::default();
+        for visual in &link.visuals {
+            let [r, g, bl, _] = visual.colour;
+            let colour = [r, g, bl, LIT];
+            let pose = &visual.origin;
+            match &visual.geometry {
+                Geometry::Box { size } => b.cuboid(pose, *size, colour),
+                Geometry::Cylinder { radius, length } => b.cylinder(pose, *radius, *length, colour),
+                Geometry::Sphere { radius } => b.sphere(pose, *radius, 0.0, colour),
+                Geometry::Capsule { radius, length } => {
+                    b.cylinder(pose, *radius, *length, colour);
+                    b.sphere(pose, *radius, length / 2.0, colour);
+                    b.sphere(pose, *radius, -length / 2.0, colour);
+                }
+                Geometry::Mesh { path, scale } => match mesh::load_mesh(path) {
+                    Ok(m) => b.mesh(pose, &m.scaled(*scale), colour),
+                    Err(e) => {
+                        warnings.push(format!("{e}; drawn as a placeholder box"));
+                        b.cuboid(pose, [0.2; 3], [1.0, 0.0, 1.0, LIT]);
+                    }
+                },
+            }
+        }
+        if !b.vertices.is_empty() {
+            parts.push(LinkPart {
+                link: link_index,
+                vertices: b.vertices,
+            });
+        }
+    }
+    (parts, warnings)
+}
+
+/// Appends the robot's parts, each link placed by `link_poses`, to `out`.
+pub fn pose_robot(parts: &[LinkPart], link_poses: &[Pose], out: &mut Vec<Vertex>) {
+    for part in parts {
+        let pose = link_poses.get(part.link).copied().unwrap_or(Pose::IDENTITY);
+        out.extend(part.vertices.iter().map(|v| Vertex {
+            position: (pose * Vector::from_array(v.position)).to_array(),
+            normal: (pose.rotation * Vector::from_array(v.normal)).to_array(),
+            colour: v.colour,
+        }));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_round_trips_through_linear() {
+        for c in [0u8, 10, 128, 200, 255] {
+            let l = linear([c, c, c])[0];
+            let back = if l <= 0.0031308 {
+                l * 12.92
+            } else {
+                1.055 * l.powf(1.0 / 2.4) - 0.055
+            };
+            assert_eq!((back * 255.0).round() as u8, c);
+        }
+    }
+
+    #[test]
+    fn primitives_make_closed_triangle_lists() {
+        let mut b = MeshBuilder::default();
+        b.cuboid(&Pose::IDENTITY, [1.0, 2.0, 3.0], [1.0; 4]);
+        assert_eq!(b.vertices.len(), 36);
+        let max_z = b
+            .vertices
+            .iter()
+            .map(|v| v.position[2])
+            .fold(f32::MIN, f32::max);
+        assert_eq!(max_z, 1.5);
+        b.cylinder(&Pose::IDENTITY, 0.5, 1.0, [1.0; 4]);
+        assert_eq!(b.vertices.len() % 3, 0);
+    }
+
+    #[test]
+    fn husky_parts_load_without_warnings() {
+        let model = RobotModel::builtin_husky().unwrap();
+        let (parts, warnings) = robot_parts(&model);
+        assert!(warnings.is_empty(), "{warnings:?}");
+        assert!(
+            parts.len() >= 8,
+            "chassis, plate, rail, bumpers, four wheels"
+        );
+    }
+}

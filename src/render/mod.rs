@@ -1,0 +1,1004 @@
+//! Headless rendering of the comparison frame: two chase cameras and a top-down map.
+//!
+//! The renderer draws [`Trace`]s; it never calls a controller. Build a [`Comparison`] (the plan,
+//! the runs and their traces), open a [`ComparisonRenderer`] on it, then ask for the frame at any
+//! sim time. Frames depend only on the scenario and the time, so the same scenario renders the
+//! same bytes on the same machine and backend.
+
+pub mod camera;
+pub mod fxaa;
+pub mod geometry;
+pub mod gpu;
+pub mod text;
+
+use std::time::{Duration, Instant};
+
+use rapier3d::glamx::glam::Mat4;
+use rapier3d::math::{Pose, Rotation, Vector};
+use wgpu::util::DeviceExt;
+
+use crate::error::{Error, Result};
+use crate::model::RobotModel;
+use crate::plan::{Plan, Point};
+use crate::scenario::{RunSpec, Scenario};
+use crate::trace::Trace;
+use camera::{ChaseSettings, ChaseTrack, top_down};
+use geometry::{LinkPart, Vertex, layer, palette, pose_robot, robot_parts, static_world};
+pub use gpu::{AdapterChoice, Gpu};
+
+/// The frame's colour format: the shader writes linear colour, the texture stores sRGB bytes.
+pub const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// Walls are this tall (m).
+pub const WALL_HEIGHT_M: f32 = 0.5;
+
+const SHADER: &str = include_str!("../../shaders/scene.wgsl");
+const UNIFORM_STRIDE: u64 = 256;
+const MAX_PANELS: usize = 3;
+
+/// How the frame is split into panels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Layout {
+    /// Left chase camera, map, right chase camera.
+    #[default]
+    Three,
+    /// Left and right chase cameras.
+    Two,
+    /// The map alone.
+    Map,
+}
+
+/// How edges are smoothed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Antialias {
+    /// FXAA on the read-back frame: smooth edges for a fraction of multisampling's cost on a CPU
+    /// adapter.
+    #[default]
+    Fxaa,
+    /// 4× multisampling (where the adapter supports it): the best edges, about twice as slow on
+    /// lavapipe.
+    Msaa,
+    /// None.
+    Off,
+}
+
+/// What a panel shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum PanelKind {
+    Chase(usize),
+    Map,
+}
+
+/// Rendering options. Every field's default is in its doc comment.
+#[derive(Debug, Clone)]
+pub struct RenderOptions {
+    /// Frame width in pixels. Default 1440.
+    pub width: u32,
+    /// Frame height in pixels. Default 480.
+    pub height: u32,
+    /// Panel layout. Default three panels.
+    pub layout: Layout,
+    /// Adapter. Default software.
+    pub adapter: AdapterChoice,
+    /// Edge smoothing. Default FXAA.
+    pub antialias: Antialias,
+    /// Chase camera placement. Default 3.5 m behind, 2 m above.
+    pub chase: ChaseSettings,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            width: 1440,
+            height: 480,
+            layout: Layout::Three,
+            adapter: AdapterChoice::Software,
+            antialias: Antialias::Fxaa,
+            chase: ChaseSettings::default(),
+        }
+    }
+}
+
+/// One compared run: what it was, what it did, and what it looks like.
+pub struct ComparedRun {
+    pub spec: RunSpec,
+    pub trace: Trace,
+    pub colour: [u8; 3],
+    pub model: RobotModel,
+}
+
+/// The plan and the two runs a comparison shows.
+pub struct Comparison {
+    pub plan: Plan,
+    pub runs: Vec<ComparedRun>,
+}
+
+impl Comparison {
+    /// Simulates the scenario's runs: `left` and `right` pick runs by label (default: the first
+    /// two of `[[runs]]`).
+    pub fn from_scenario(
+        scenario: &Scenario,
+        left: Option<&str>,
+        right: Option<&str>,
+    ) -> Result<Self> {
+        let pick = |label: Option<&str>, default: usize| -> Result<RunSpec> {
+            match label {
+                Some(label) => scenario
+                    .runs
+                    .iter()
+                    .find(|r| r.label == label)
+                    .cloned()
+                    .ok_or_else(|| {
+                        let known: Vec<&str> =
+                            scenario.runs.iter().map(|r| r.label.as_str()).collect();
+                        Error::Usage(format!(
+                            "no run labelled {label:?} in [[runs]] (labels: {})",
+                            known.join(", ")
+                        ))
+                    }),
+                None => scenario.runs.get(default).cloned().ok_or_else(|| {
+                    Error::Usage(format!(
+                        "the scenario's [[runs]] has {} runs; a comparison needs two",
+                        scenario.runs.len()
+                    ))
+                }),
+            }
+        };
+        let specs = vec![pick(left, 0)?, pick(right, 1)?];
+        let traces = crate::experiments::run_all(scenario, &specs)?;
+        let plan = Plan::from_scenario(scenario)?;
+        let mut runs = Vec::new();
+        for (spec, trace) in specs.into_iter().zip(traces) {
+            let run_scenario = spec.scenario(scenario)?;
+            let urdf = run_scenario.urdf_path();
+            let model = RobotModel::load(&run_scenario.robot.urdf, urdf.as_deref())?;
+            runs.push(ComparedRun {
+                colour: spec.rgb()?,
+                spec,
+                trace,
+                model,
+            });
+        }
+        Ok(Comparison { plan, runs })
+    }
+
+    /// The longer run's duration (s).
+    pub fn duration_s(&self) -> f64 {
+        self.runs
+            .iter()
+            .map(|r| r.trace.duration_s())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// A rendered frame: RGBA8, rows top to bottom, no padding.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Frame {
+    pub width: u32,
+    pub height: u32,
+    pub rgba: Vec<u8>,
+}
+
+/// Where the time of one frame went.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FrameTiming {
+    /// Posing, uploading, drawing, until the GPU is done.
+    pub render: Duration,
+    /// Copying the frame back and removing row padding.
+    pub readback: Duration,
+    /// FXAA and labels, on the CPU.
+    pub finish: Duration,
+}
+
+/// A run's trace as a ribbon on the ground, drawn up to the current time.
+struct TraceRibbon {
+    buffer: wgpu::Buffer,
+    /// End time of each ribbon piece (six vertices each).
+    piece_end_s: Vec<f64>,
+    /// The simplified trace: (time, position) of each kept point.
+    kept: Vec<(f64, Point)>,
+    colour: [f32; 4],
+    z: f32,
+}
+
+impl TraceRibbon {
+    /// The piece from the last kept point at or before `t_s` to the robot's position now, which
+    /// the static ribbon does not have yet.
+    fn tail(&self, trace: &Trace, t_s: f64, out: &mut Vec<Vertex>) {
+        let i = self.kept.partition_point(|&(t, _)| t <= t_s);
+        if let Some(&(_, from)) = self.kept.get(i.saturating_sub(1)) {
+            let mut b = geometry::MeshBuilder::default();
+            b.ribbon_piece(
+                from,
+                trace.pose_at(t_s).position(),
+                TRACE_WIDTH_M,
+                self.z,
+                self.colour,
+            );
+            out.extend(b.vertices);
+        }
+    }
+}
+
+struct RunDrawing {
+    parts: Vec<LinkPart>,
+    chase: ChaseTrack,
+    ribbon: TraceRibbon,
+}
+
+/// Renders frames of one comparison.
+pub struct ComparisonRenderer<'a> {
+    gpu: Gpu,
+    comparison: &'a Comparison,
+    options: RenderOptions,
+    samples: u32,
+    pipeline: wgpu::RenderPipeline,
+    camera_buffer: wgpu::Buffer,
+    camera_bind_group: wgpu::BindGroup,
+    world_buffer: wgpu::Buffer,
+    world_vertices: u32,
+    robot_buffer: wgpu::Buffer,
+    robot_scratch: Vec<Vertex>,
+    /// Per run: its vertex range in `robot_buffer` and its bounding sphere (centre, radius m).
+    robot_ranges: Vec<(std::ops::Range<u32>, Vector, f32)>,
+    /// The trace tails' vertex range in `robot_buffer`.
+    tail_range: std::ops::Range<u32>,
+    /// Per panel: its view-projection matrix for the current frame.
+    view_projs: Vec<Mat4>,
+    runs: Vec<RunDrawing>,
+    msaa_view: Option<wgpu::TextureView>,
+    resolve_texture: wgpu::Texture,
+    resolve_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    padded_row: u32,
+    panels: Vec<(PanelKind, [u32; 4])>,
+    /// Meshes that could not be read (drawn as placeholders).
+    pub warnings: Vec<String>,
+}
+
+impl<'a> ComparisonRenderer<'a> {
+    /// Opens the adapter and uploads the comparison's static geometry.
+    pub fn new(comparison: &'a Comparison, options: RenderOptions) -> Result<Self> {
+        if options.width == 0 || options.height == 0 {
+            return Err(Error::Usage(format!(
+                "frame size {}×{}: both sides must be at least 1 pixel",
+                options.width, options.height
+            )));
+        }
+        let gpu = Gpu::new(options.adapter)?;
+        let max = gpu.device.limits().max_texture_dimension_2d;
+        if options.width > max || options.height > max {
+            return Err(Error::Usage(format!(
+                "frame size {}×{} is beyond this adapter's texture limit of {max} pixels a side",
+                options.width, options.height
+            )));
+        }
+        let samples = match options.antialias {
+            Antialias::Msaa => gpu.sample_count(COLOUR_FORMAT, 4),
+            Antialias::Fxaa | Antialias::Off => 1,
+        };
+        let device = &gpu.device;
+
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("scene.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+        });
+        let camera_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("camera"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: true,
+                    min_binding_size: wgpu::BufferSize::new(
+                        std::mem::size_of::<CameraUniform>() as u64
+                    ),
+                },
+                count: None,
+            }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("scene"),
+            bind_group_layouts: &[Some(&camera_layout)],
+            immediate_size: 0,
+        });
+        let vertex_layout = wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Vertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4],
+        };
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("scene"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(vertex_layout)],
+            },
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: COLOUR_FORMAT,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: wgpu::MultisampleState {
+                count: samples,
+                ..Default::default()
+            },
+            multiview_mask: None,
+            cache: None,
+        });
+
+        let camera_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("cameras"),
+            size: UNIFORM_STRIDE * MAX_PANELS as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let camera_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("cameras"),
+            layout: &camera_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &camera_buffer,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(std::mem::size_of::<CameraUniform>() as u64),
+                }),
+            }],
+        });
+
+        // ── Static world, trace ribbons, robot parts ─────────────
+        let world = static_world(&comparison.plan, WALL_HEIGHT_M);
+        let world_buffer = vertex_buffer(device, "world", &world);
+        let mut warnings = Vec::new();
+        let mut runs = Vec::new();
+        let mut robot_vertices = 0;
+        for (index, run) in comparison.runs.iter().enumerate() {
+            let (parts, part_warnings) = robot_parts(&run.model);
+            warnings.extend(part_warnings);
+            robot_vertices += parts.iter().map(|p| p.vertices.len()).sum::<usize>();
+            runs.push(RunDrawing {
+                parts,
+                chase: ChaseTrack::new(&run.trace, options.chase),
+                ribbon: trace_ribbon(device, &run.trace, run.colour, index),
+            });
+        }
+        for warning in &warnings {
+            eprintln!("warning: {warning}");
+        }
+        let robot_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("robots"),
+            // Each robot, plus the six vertices of its trace's growing tail.
+            size: ((robot_vertices + 6 * comparison.runs.len()).max(3)
+                * std::mem::size_of::<Vertex>()) as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+
+        // ── Targets ──────────────────────────────────────────────
+        let size = wgpu::Extent3d {
+            width: options.width,
+            height: options.height,
+            depth_or_array_layers: 1,
+        };
+        let texture = |label, format, sample_count, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size,
+                mip_level_count: 1,
+                sample_count,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let resolve_texture = texture(
+            "frame",
+            COLOUR_FORMAT,
+            1,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
+        let msaa_view = (samples > 1).then(|| {
+            texture(
+                "frame msaa",
+                COLOUR_FORMAT,
+                samples,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+            )
+            .create_view(&Default::default())
+        });
+        let depth_view = texture(
+            "depth",
+            DEPTH_FORMAT,
+            samples,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        )
+        .create_view(&Default::default());
+        let resolve_view = resolve_texture.create_view(&Default::default());
+        let padded_row = (options.width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: u64::from(padded_row) * u64::from(options.height),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let panels = panels(options.layout, options.width, options.height);
+        Ok(ComparisonRenderer {
+            world_vertices: world.len() as u32,
+            gpu,
+            comparison,
+            samples,
+            pipeline,
+            camera_buffer,
+            camera_bind_group,
+            world_buffer,
+            robot_buffer,
+            robot_scratch: Vec::with_capacity(robot_vertices),
+            robot_ranges: Vec::new(),
+            tail_range: 0..0,
+            view_projs: Vec::new(),
+            runs,
+            msaa_view,
+            resolve_texture,
+            resolve_view,
+            depth_view,
+            readback,
+            padded_row,
+            panels,
+            warnings,
+            options,
+        })
+    }
+
+    /// The adapter in use.
+    pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
+        &self.gpu.info
+    }
+
+    /// MSAA samples in use.
+    pub fn sample_count(&self) -> u32 {
+        self.samples
+    }
+
+    /// The frame at sim time `t_s`.
+    pub fn render(&mut self, t_s: f64) -> Result<Frame> {
+        self.render_timed(t_s).map(|(frame, _)| frame)
+    }
+
+    /// The frame at sim time `t_s`, with where the time went.
+    pub fn render_timed(&mut self, t_s: f64) -> Result<(Frame, FrameTiming)> {
+        let (pending, mut timing) = self.render_pending_timed(t_s)?;
+        let started = Instant::now();
+        let frame = pending.finish();
+        timing.finish = started.elapsed();
+        Ok((frame, timing))
+    }
+
+    /// The adapter's part of the frame at `t_s`; [`PendingFrame::finish`] (smoothing and labels,
+    /// on the CPU) may run on another thread while the next frame renders.
+    pub fn render_pending(&mut self, t_s: f64) -> Result<PendingFrame> {
+        self.render_pending_timed(t_s).map(|(pending, _)| pending)
+    }
+
+    fn render_pending_timed(&mut self, t_s: f64) -> Result<(PendingFrame, FrameTiming)> {
+        let started = Instant::now();
+        self.upload(t_s);
+        let device = &self.gpu.device;
+        let mut encoder = device.create_command_encoder(&Default::default());
+        {
+            let (view, resolve_target) = match &self.msaa_view {
+                Some(msaa) => (msaa, Some(&self.resolve_view)),
+                None => (&self.resolve_view, None),
+            };
+            let sky = geometry::linear(palette::SKY);
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("frame"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: f64::from(sky[0]),
+                            g: f64::from(sky[1]),
+                            b: f64::from(sky[2]),
+                            a: 1.0,
+                        }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&self.pipeline);
+            for (i, &(_, [x, y, w, h])) in self.panels.iter().enumerate() {
+                pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
+                pass.set_scissor_rect(x, y, w, h);
+                pass.set_bind_group(
+                    0,
+                    &self.camera_bind_group,
+                    &[(i as u64 * UNIFORM_STRIDE) as u32],
+                );
+                pass.set_vertex_buffer(0, self.world_buffer.slice(..));
+                pass.draw(0..self.world_vertices, 0..1);
+                for run in &self.runs {
+                    let pieces = run.ribbon.piece_end_s.partition_point(|&end| end <= t_s) as u32;
+                    if pieces > 0 {
+                        pass.set_vertex_buffer(0, run.ribbon.buffer.slice(..));
+                        pass.draw(0..pieces * 6, 0..1);
+                    }
+                }
+                pass.set_vertex_buffer(0, self.robot_buffer.slice(..));
+                for (range, centre, radius) in &self.robot_ranges {
+                    if !range.is_empty() && sphere_visible(&self.view_projs[i], *centre, *radius) {
+                        pass.draw(range.clone(), 0..1);
+                    }
+                }
+                if !self.tail_range.is_empty() {
+                    pass.draw(self.tail_range.clone(), 0..1);
+                }
+            }
+        }
+        let render_index = self.gpu.queue.submit([encoder.finish()]);
+        self.wait(render_index)?;
+        let render = started.elapsed();
+
+        let started = Instant::now();
+        let rgba = self.read_back()?;
+        let readback = started.elapsed();
+        let pending = PendingFrame {
+            frame: Frame {
+                width: self.options.width,
+                height: self.options.height,
+                rgba,
+            },
+            fxaa: self.options.antialias == Antialias::Fxaa,
+            labels: self.labels(t_s),
+        };
+        Ok((
+            pending,
+            FrameTiming {
+                render,
+                readback,
+                finish: Duration::ZERO,
+            },
+        ))
+    }
+
+    fn wait(&self, index: wgpu::SubmissionIndex) -> Result<()> {
+        self.gpu
+            .device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(index),
+                timeout: None,
+            })
+            .map(|_| ())
+            .map_err(|e| Error::Render(format!("waiting for the adapter: {e}")))
+    }
+
+    /// Poses both robots and writes the cameras for time `t_s`.
+    fn upload(&mut self, t_s: f64) {
+        self.robot_scratch.clear();
+        self.robot_ranges.clear();
+        for (run, drawing) in self.comparison.runs.iter().zip(&self.runs) {
+            let poses = link_poses_at(run, t_s);
+            let start = self.robot_scratch.len() as u32;
+            pose_robot(&drawing.parts, &poses, &mut self.robot_scratch);
+            let end = self.robot_scratch.len() as u32;
+            let centre = poses.first().map_or(Vector::ZERO, |p| p.translation);
+            let radius = self.robot_scratch[start as usize..end as usize]
+                .iter()
+                .map(|v| Vector::from_array(v.position).distance(centre))
+                .fold(0.0, f32::max);
+            self.robot_ranges.push((start..end, centre, radius));
+        }
+        // The traces' growing tails go last, drawn in every panel.
+        let tails = self.robot_scratch.len() as u32;
+        for (run, drawing) in self.comparison.runs.iter().zip(&self.runs) {
+            drawing
+                .ribbon
+                .tail(&run.trace, t_s, &mut self.robot_scratch);
+        }
+        if !self.robot_scratch.is_empty() {
+            self.gpu.queue.write_buffer(
+                &self.robot_buffer,
+                0,
+                bytemuck::cast_slice(&self.robot_scratch),
+            );
+        }
+        let [map_w, map_h] = self.comparison.plan.extent_m().map(|v| v as f32);
+        self.tail_range = tails..self.robot_scratch.len() as u32;
+        let mut uniforms = vec![0u8; UNIFORM_STRIDE as usize * MAX_PANELS];
+        self.view_projs.clear();
+        for (i, &(kind, [_, _, w, h])) in self.panels.iter().enumerate() {
+            let aspect = w as f32 / h as f32;
+            let (view_proj, ambient) = match kind {
+                PanelKind::Chase(run) => (self.runs[run].chase.view_proj(t_s, aspect), 0.45),
+                PanelKind::Map => {
+                    let m = 0.4;
+                    (top_down([-m, -m], [map_w + m, map_h + m], aspect), 0.75)
+                }
+            };
+            self.view_projs.push(view_proj);
+            let light = Vector::new(0.35, 0.25, 1.0).normalize();
+            let uniform = CameraUniform {
+                view_proj: view_proj.to_cols_array_2d(),
+                light: [light.x, light.y, light.z, ambient],
+                grid: [self.comparison.plan.cell_size_m as f32, 0.03, 0.9, 0.0],
+            };
+            let offset = i * UNIFORM_STRIDE as usize;
+            uniforms[offset..offset + std::mem::size_of::<CameraUniform>()]
+                .copy_from_slice(bytemuck::bytes_of(&uniform));
+        }
+        self.gpu
+            .queue
+            .write_buffer(&self.camera_buffer, 0, &uniforms);
+    }
+
+    fn read_back(&self) -> Result<Vec<u8>> {
+        let (width, height) = (self.options.width, self.options.height);
+        let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
+        encoder.copy_texture_to_buffer(
+            self.resolve_texture.as_image_copy(),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row),
+                    rows_per_image: Some(height),
+                },
+            },
+            wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+        );
+        let index = self.gpu.queue.submit([encoder.finish()]);
+        let slice = self.readback.slice(..);
+        let (sender, receiver) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |result| {
+            let _ = sender.send(result);
+        });
+        self.wait(index)?;
+        receiver
+            .recv()
+            .map_err(|_| Error::Render("the frame read-back was dropped".into()))?
+            .map_err(|e| Error::Render(format!("reading the frame back: {e}")))?;
+        let mut rgba = Vec::with_capacity((width * height * 4) as usize);
+        {
+            let mapped = slice
+                .get_mapped_range()
+                .map_err(|e| Error::Render(format!("reading the frame back: {e}")))?;
+            for row in mapped.chunks_exact(self.padded_row as usize) {
+                rgba.extend_from_slice(&row[..(width * 4) as usize]);
+            }
+        }
+        self.readback.unmap();
+        Ok(rgba)
+    }
+
+    /// What each panel's label says at `t_s`.
+    fn labels(&self, t_s: f64) -> Vec<PanelLabel> {
+        let clock = format!("t = {:5.1} s", t_s.min(self.comparison.duration_s()));
+        let white = [240, 240, 240];
+        self.panels
+            .iter()
+            .map(|&(kind, [x, y, _, h])| {
+                let size = (h as f32 * 0.042).clamp(7.0, 28.0);
+                let margin = (size * 0.5).round();
+                let lines = match kind {
+                    PanelKind::Chase(run) => {
+                        let run = &self.comparison.runs[run];
+                        let contacts = run.trace.sample_at(t_s).contact_steps;
+                        vec![
+                            (run.spec.label.clone(), brighten(run.colour)),
+                            (clock.clone(), white),
+                            (format!("wall contacts: {contacts}"), white),
+                        ]
+                    }
+                    PanelKind::Map => vec![("map".to_string(), white), (clock.clone(), white)],
+                };
+                PanelLabel {
+                    lines,
+                    x: x as f32 + margin,
+                    y: y as f32 + margin,
+                    size_px: size,
+                }
+            })
+            .collect()
+    }
+}
+
+/// One panel's label: lines of coloured text at a place and size.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PanelLabel {
+    pub lines: Vec<(String, [u8; 3])>,
+    pub x: f32,
+    pub y: f32,
+    pub size_px: f32,
+}
+
+/// A frame read back from the adapter that still needs its CPU steps: FXAA, then the labels.
+#[derive(Debug, Clone)]
+pub struct PendingFrame {
+    frame: Frame,
+    fxaa: bool,
+    labels: Vec<PanelLabel>,
+}
+
+impl PendingFrame {
+    /// Smooths edges (when FXAA was asked for) and draws the labels.
+    pub fn finish(mut self) -> Frame {
+        let Frame { width, height, .. } = self.frame;
+        if self.fxaa {
+            fxaa::fxaa(&mut self.frame.rgba, width, height);
+        }
+        let font = text::font();
+        let mut canvas = text::Canvas {
+            pixels: &mut self.frame.rgba,
+            width,
+            height,
+        };
+        for label in &self.labels {
+            canvas.label(&font, &label.lines, label.x, label.y, label.size_px);
+        }
+        self.frame
+    }
+}
+
+/// Whether a sphere can show in the view of `view_proj` (planes taken from the matrix rows).
+fn sphere_visible(view_proj: &Mat4, centre: Vector, radius: f32) -> bool {
+    let m = view_proj.transpose();
+    let (r0, r1, r2, r3) = (m.x_axis, m.y_axis, m.z_axis, m.w_axis);
+    // Left, right, bottom, top, near (z ≥ 0), far.
+    let planes = [r3 + r0, r3 - r0, r3 + r1, r3 - r1, r2, r3 - r2];
+    let p = centre.extend(1.0);
+    planes.iter().all(|plane| {
+        let length = plane.truncate().length().max(1e-12);
+        plane.dot(p) / length >= -radius
+    })
+}
+
+/// A trace colour made readable on a dark label box.
+fn brighten(rgb: [u8; 3]) -> [u8; 3] {
+    rgb.map(|c| (u16::from(c) + (255 - u16::from(c)) * 2 / 5) as u8)
+}
+
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct CameraUniform {
+    view_proj: [[f32; 4]; 4],
+    light: [f32; 4],
+    grid: [f32; 4],
+}
+
+fn vertex_buffer(device: &wgpu::Device, label: &str, vertices: &[Vertex]) -> wgpu::Buffer {
+    let placeholder = [Vertex {
+        position: [0.0; 3],
+        normal: [0.0; 3],
+        colour: [0.0; 4],
+    }; 3];
+    let contents: &[Vertex] = if vertices.is_empty() {
+        &placeholder
+    } else {
+        vertices
+    };
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: bytemuck::cast_slice(contents),
+        usage: wgpu::BufferUsages::VERTEX,
+    })
+}
+
+/// Trace points closer than this to the simplified polyline are dropped (m).
+const TRACE_TOLERANCE_M: f64 = 0.01;
+const TRACE_WIDTH_M: f32 = 0.16;
+
+/// The `index`-th run's trace on the ground, simplified to the points that matter; each run at
+/// its own height so overlapping traces do not fight.
+fn trace_ribbon(
+    device: &wgpu::Device,
+    trace: &Trace,
+    colour: [u8; 3],
+    index: usize,
+) -> TraceRibbon {
+    let z = trace_height(index);
+    let points: Vec<Point> = trace.samples.iter().map(|s| s.pose.position()).collect();
+    let kept = simplify(&points, TRACE_TOLERANCE_M);
+    let mut builder = geometry::MeshBuilder::default();
+    let mut piece_end_s = Vec::new();
+    let mut piece_start = Vec::new();
+    let colour = geometry::tagged(colour, geometry::UNLIT);
+    for pair in kept.windows(2) {
+        let before = builder.vertices.len();
+        builder.ribbon_piece(points[pair[0]], points[pair[1]], TRACE_WIDTH_M, z, colour);
+        if builder.vertices.len() > before {
+            piece_end_s.push(trace.samples[pair[1]].t_s);
+            piece_start.push(pair[0]);
+        }
+    }
+    TraceRibbon {
+        buffer: vertex_buffer(device, "trace", &builder.vertices),
+        piece_end_s,
+        kept: kept
+            .iter()
+            .map(|&i| (trace.samples[i].t_s, points[i]))
+            .collect(),
+        colour,
+        z,
+    }
+}
+
+fn trace_height(index: usize) -> f32 {
+    layer::TRACE + 0.004 * index as f32
+}
+
+/// Douglas–Peucker: indices of the points that keep the polyline within `tolerance` (the first
+/// and last always kept).
+fn simplify(points: &[Point], tolerance: f64) -> Vec<usize> {
+    if points.len() < 3 {
+        return (0..points.len()).collect();
+    }
+    let mut keep = vec![false; points.len()];
+    keep[0] = true;
+    keep[points.len() - 1] = true;
+    let mut stack = vec![(0, points.len() - 1)];
+    while let Some((a, b)) = stack.pop() {
+        let (mut worst, mut worst_distance) = (a, 0.0);
+        for i in a + 1..b {
+            let d = crate::plan::distance_to_polyline(points[i], &[points[a], points[b]]);
+            if d > worst_distance {
+                (worst, worst_distance) = (i, d);
+            }
+        }
+        if worst_distance > tolerance {
+            keep[worst] = true;
+            stack.push((a, worst));
+            stack.push((worst, b));
+        }
+    }
+    (0..points.len()).filter(|&i| keep[i]).collect()
+}
+
+/// Each link's world pose at `t_s`: interpolated from the trace's link poses, or, for robots
+/// simulated without links (the ideal robot), the model at rest on the trace's planar pose.
+fn link_poses_at(run: &ComparedRun, t_s: f64) -> Vec<Pose> {
+    let samples = &run.trace.samples;
+    let i = samples.partition_point(|s| s.t_s <= t_s);
+    let a = &samples[i.saturating_sub(1)];
+    if a.links.is_empty() {
+        let p = run.trace.pose_at(t_s);
+        let base = Pose::from_parts(
+            Vector::new(p.x as f32, p.y as f32, 0.0),
+            Rotation::from_rotation_z(p.yaw as f32),
+        );
+        return run
+            .model
+            .rest_poses()
+            .into_iter()
+            .map(|rest| base * rest)
+            .collect();
+    }
+    let to_pose = |l: &crate::trace::LinkPose| {
+        Pose::from_parts(
+            Vector::from_array(l.translation),
+            Rotation::from_array(l.rotation),
+        )
+    };
+    match samples.get(i) {
+        Some(b) if i > 0 && b.links.len() == a.links.len() => {
+            let f = ((t_s - a.t_s) / (b.t_s - a.t_s)).clamp(0.0, 1.0) as f32;
+            a.links
+                .iter()
+                .zip(&b.links)
+                .map(|(la, lb)| {
+                    let (pa, pb) = (to_pose(la), to_pose(lb));
+                    Pose::from_parts(
+                        pa.translation.lerp(pb.translation, f),
+                        pa.rotation.slerp(pb.rotation, f),
+                    )
+                })
+                .collect()
+        }
+        _ => a.links.iter().map(to_pose).collect(),
+    }
+}
+
+/// Panel rectangles (x, y, w, h) in pixels: the width split as evenly as whole pixels allow.
+fn panels(layout: Layout, width: u32, height: u32) -> Vec<(PanelKind, [u32; 4])> {
+    let kinds: &[PanelKind] = match layout {
+        Layout::Three => &[PanelKind::Chase(0), PanelKind::Map, PanelKind::Chase(1)],
+        Layout::Two => &[PanelKind::Chase(0), PanelKind::Chase(1)],
+        Layout::Map => &[PanelKind::Map],
+    };
+    let n = kinds.len() as u32;
+    let n = n.min(width.max(1));
+    kinds
+        .iter()
+        .take(n as usize)
+        .enumerate()
+        .map(|(i, &kind)| {
+            let (x0, x1) = (width * i as u32 / n, width * (i as u32 + 1) / n);
+            (kind, [x0, 0, x1 - x0, height])
+        })
+        .collect()
+}
+
+/// A projection for tests and tools: the map camera for a square viewport.
+pub fn map_camera(plan: &Plan) -> Mat4 {
+    let [w, h] = plan.extent_m().map(|v| v as f32);
+    top_down([0.0, 0.0], [w, h], 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn simplify_keeps_corners_and_drops_straight_runs() {
+        let points: Vec<Point> = (0..=10)
+            .map(|i| [i as f64, 0.0])
+            .chain((1..=10).map(|i| [10.0, i as f64]))
+            .collect();
+        assert_eq!(simplify(&points, 0.01), vec![0, 10, 20]);
+        assert_eq!(simplify(&points[..2], 0.01), vec![0, 1]);
+    }
+
+    #[test]
+    fn culling_keeps_what_the_camera_sees() {
+        let m = top_down([0.0, 0.0], [30.0, 30.0], 1.0);
+        assert!(sphere_visible(&m, Vector::new(15.0, 15.0, 0.0), 0.5));
+        assert!(
+            sphere_visible(&m, Vector::new(30.3, 15.0, 0.0), 0.5),
+            "overlapping the edge"
+        );
+        assert!(!sphere_visible(&m, Vector::new(40.0, 15.0, 0.0), 0.5));
+    }
+
+    #[test]
+    fn panels_split_odd_widths_exactly() {
+        let p = panels(Layout::Three, 320, 107);
+        assert_eq!(p.len(), 3);
+        let widths: Vec<u32> = p.iter().map(|(_, r)| r[2]).collect();
+        assert_eq!(widths.iter().sum::<u32>(), 320);
+        assert_eq!(p[1].0, PanelKind::Map);
+        assert_eq!(panels(Layout::Map, 100, 100).len(), 1);
+        assert_eq!(
+            panels(Layout::Two, 1, 10).len(),
+            1,
+            "a 1-pixel frame still has a panel"
+        );
+    }
+}

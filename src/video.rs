@@ -1,0 +1,535 @@
+//! The comparison clip: numbered PNG frames, an animated GIF, and an MP4 when ffmpeg is around.
+
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::time::Instant;
+
+use crate::error::{Error, Result};
+use crate::output::{ensure_writable_dir, temporary_path, write_atomic};
+use crate::render::{Comparison, ComparisonRenderer, Frame, PendingFrame, RenderOptions};
+
+/// Whether to make an MP4.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Mp4 {
+    /// When ffmpeg is on the PATH.
+    #[default]
+    Auto,
+    /// Always; fail without ffmpeg.
+    On,
+    Off,
+}
+
+/// Clip options. Every field's default is in its doc comment.
+#[derive(Debug, Clone)]
+pub struct ClipOptions {
+    /// Frames per second of the clip. Default 30.
+    pub fps: f64,
+    /// Sim seconds per clip second. Default 5.
+    pub speed: f64,
+    /// How long the last frame is held (s). Default 2.
+    pub hold_s: f64,
+    /// Output folder: `frames/`, `comparison.gif`, `comparison.mp4`. Default `out`.
+    pub out_dir: PathBuf,
+    /// Default auto.
+    pub mp4: Mp4,
+    /// Write the GIF. Default true.
+    pub gif: bool,
+}
+
+impl Default for ClipOptions {
+    fn default() -> Self {
+        ClipOptions {
+            fps: 30.0,
+            speed: 5.0,
+            hold_s: 2.0,
+            out_dir: PathBuf::from("out"),
+            mp4: Mp4::Auto,
+            gif: true,
+        }
+    }
+}
+
+impl ClipOptions {
+    /// Checks the numbers before any work starts.
+    pub fn validate(&self) -> Result<()> {
+        for (name, value) in [("--fps", self.fps), ("--speed", self.speed)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(Error::Usage(format!(
+                    "{name} {value}: must be a number greater than 0"
+                )));
+            }
+        }
+        if !(self.hold_s.is_finite() && self.hold_s >= 0.0) {
+            return Err(Error::Usage(format!(
+                "--hold {}: must be 0 or more seconds",
+                self.hold_s
+            )));
+        }
+        Ok(())
+    }
+
+    /// Frames that play the runs (frame k shows sim time k × speed / fps) and frames that hold.
+    pub fn frame_counts(&self, duration_s: f64) -> (usize, usize) {
+        let playing = (duration_s * self.fps / self.speed + 1e-9).floor() as usize + 1;
+        let holding = (self.hold_s * self.fps).round() as usize;
+        (playing, holding)
+    }
+}
+
+/// What a clip render produced.
+#[derive(Debug, Clone)]
+pub struct ClipSummary {
+    pub frames: usize,
+    pub seconds: f64,
+    pub frames_dir: PathBuf,
+    pub gif: Option<PathBuf>,
+    pub mp4: Option<PathBuf>,
+    pub adapter: String,
+    pub samples: u32,
+}
+
+/// The name of frame `k` in the frames folder.
+pub fn frame_name(k: usize) -> String {
+    format!("frame_{k:05}.png")
+}
+
+/// Encodes an RGBA frame as PNG bytes.
+pub fn encode_png(frame: &Frame) -> Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    image::codecs::png::PngEncoder::new_with_quality(
+        &mut bytes,
+        image::codecs::png::CompressionType::Fast,
+        image::codecs::png::FilterType::Adaptive,
+    )
+    .write_image(
+        &frame.rgba,
+        frame.width,
+        frame.height,
+        image::ExtendedColorType::Rgba8,
+    )
+    .map_err(|e| Error::Image(format!("encoding a PNG: {e}")))?;
+    Ok(bytes)
+}
+
+use image::ImageEncoder as _;
+
+/// Renders the whole clip. `progress(done, total)` is called after every frame.
+pub fn render_clip(
+    comparison: &Comparison,
+    render: RenderOptions,
+    clip: &ClipOptions,
+    mut progress: impl FnMut(usize, usize),
+) -> Result<ClipSummary> {
+    clip.validate()?;
+    let started = Instant::now();
+    let frames_dir = clip.out_dir.join("frames");
+    ensure_writable_dir(&frames_dir)?;
+    let ffmpeg = match clip.mp4 {
+        Mp4::Off => None,
+        Mp4::Auto => find_ffmpeg(),
+        Mp4::On => Some(find_ffmpeg().ok_or_else(|| {
+            Error::Usage(
+                "--mp4 on: ffmpeg is not on the PATH (install it, or use --mp4 off)".into(),
+            )
+        })?),
+    };
+    clear_old_frames(&frames_dir)?;
+    let mut renderer = ComparisonRenderer::new(comparison, render)?;
+    let duration = comparison.duration_s();
+    let (playing, holding) = clip.frame_counts(duration);
+    let total = playing + holding;
+
+    let gif_path = clip.out_dir.join("comparison.gif");
+    let (png_sender, png_receiver) = mpsc::sync_channel::<(usize, Frame)>(2);
+    let (gif_sender, gif_receiver) = mpsc::sync_channel::<Frame>(2);
+    let result = std::thread::scope(|scope| -> Result<()> {
+        let png_dir = frames_dir.clone();
+        let png_worker = scope.spawn(move || -> Result<()> {
+            for (k, frame) in png_receiver {
+                write_atomic(&png_dir.join(frame_name(k)), &encode_png(&frame)?)?;
+            }
+            Ok(())
+        });
+        // FXAA and labels run here, beside the adapter drawing the next frame.
+        let (finish_sender, finish_receiver) = mpsc::sync_channel::<(usize, PendingFrame)>(2);
+        let gif_enabled = clip.gif;
+        let finisher = scope.spawn(move || {
+            for (k, pending) in finish_receiver {
+                let frame = pending.finish();
+                if gif_enabled && gif_sender.send(frame.clone()).is_err() {
+                    break;
+                }
+                if png_sender.send((k, frame)).is_err() {
+                    break;
+                }
+            }
+        });
+        let gif_worker = clip.gif.then(|| {
+            let path = gif_path.clone();
+            let fps = clip.fps;
+            let hold_s = clip.hold_s;
+            scope.spawn(move || -> Result<()> { write_gif(&path, gif_receiver, fps, hold_s) })
+        });
+        let mut send_result = Ok(());
+        for k in 0..playing {
+            let t = (k as f64 * clip.speed / clip.fps).min(duration);
+            let pending = match renderer.render_pending(t) {
+                Ok(pending) => pending,
+                Err(e) => {
+                    send_result = Err(e);
+                    break;
+                }
+            };
+            if finish_sender.send((k, pending)).is_err() {
+                break;
+            }
+            progress(k + 1, total);
+        }
+        drop(finish_sender);
+        let _ = finisher.join();
+        let png_result = png_worker
+            .join()
+            .unwrap_or_else(|_| Err(Error::Render("the PNG writer stopped".into())));
+        let gif_result = gif_worker.map_or(Ok(()), |w| {
+            w.join()
+                .unwrap_or_else(|_| Err(Error::Render("the GIF writer stopped".into())))
+        });
+        send_result.and(png_result).and(gif_result)
+    });
+    result?;
+
+    // The hold: copies of the last frame, so the numbered frames alone replay the clip.
+    let last = frames_dir.join(frame_name(playing - 1));
+    for k in playing..total {
+        let target = frames_dir.join(frame_name(k));
+        let temporary = temporary_path(&target);
+        std::fs::copy(&last, &temporary).map_err(|e| Error::io(&temporary, e))?;
+        std::fs::rename(&temporary, &target).map_err(|e| Error::io(&target, e))?;
+        progress(k + 1, total);
+    }
+    let mp4 = match ffmpeg {
+        Some(ffmpeg) => Some(write_mp4(&ffmpeg, &frames_dir, &clip.out_dir, clip.fps)?),
+        None => None,
+    };
+    Ok(ClipSummary {
+        frames: total,
+        seconds: started.elapsed().as_secs_f64(),
+        frames_dir,
+        gif: clip.gif.then_some(gif_path),
+        mp4,
+        adapter: crate::render::gpu::describe(renderer.adapter_info()),
+        samples: renderer.sample_count(),
+    })
+}
+
+/// Removes the numbered frames of an earlier render (and half-written files), so the folder holds
+/// exactly this clip's frames.
+fn clear_old_frames(dir: &Path) -> Result<()> {
+    let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let ours = (name.starts_with("frame_") && name.ends_with(".png"))
+            || (name.starts_with(".frame_") && name.ends_with(".partial"));
+        if ours {
+            std::fs::remove_file(entry.path()).map_err(|e| Error::io(entry.path(), e))?;
+        }
+    }
+    Ok(())
+}
+
+fn find_ffmpeg() -> Option<PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .map(|dir| dir.join("ffmpeg"))
+        .find(|candidate| candidate.is_file())
+}
+
+fn write_mp4(ffmpeg: &Path, frames_dir: &Path, out_dir: &Path, fps: f64) -> Result<PathBuf> {
+    let target = out_dir.join("comparison.mp4");
+    let temporary = temporary_path(&target);
+    let output = std::process::Command::new(ffmpeg)
+        .args(["-y", "-loglevel", "error", "-framerate"])
+        .arg(format!("{fps}"))
+        .arg("-i")
+        .arg(frames_dir.join("frame_%05d.png"))
+        .args([
+            "-c:v",
+            "libx264",
+            "-pix_fmt",
+            "yuv420p",
+            "-vf",
+            "pad=ceil(iw/2)*2:ceil(ih/2)*2",
+            "-f",
+            "mp4",
+        ])
+        .arg(&temporary)
+        .output()
+        .map_err(|e| Error::io(ffmpeg, e))?;
+    if !output.status.success() {
+        let _ = std::fs::remove_file(&temporary);
+        return Err(Error::Render(format!(
+            "ffmpeg failed: {}",
+            String::from_utf8_lossy(&output.stderr).trim()
+        )));
+    }
+    std::fs::rename(&temporary, &target).map_err(|e| Error::io(&target, e))?;
+    Ok(target)
+}
+
+/// Streams frames into a GIF at `fps`, the last frame held `hold_s` longer; written beside the
+/// target and renamed when complete.
+fn write_gif(path: &Path, frames: mpsc::Receiver<Frame>, fps: f64, hold_s: f64) -> Result<()> {
+    let temporary = temporary_path(path);
+    let result = (|| -> Result<()> {
+        let file = std::fs::File::create(&temporary).map_err(|e| Error::io(&temporary, e))?;
+        let mut encoder: Option<gif::Encoder<BufWriter<std::fs::File>>> = None;
+        let mut file = Some(BufWriter::new(file));
+        let palette = gif_palette::Palette::new();
+        let mut pending: Option<(gif::Frame<'static>, usize)> = None;
+        let mut previous_indices: Option<Vec<u8>> = None;
+        let gif_error = |e: gif::EncodingError| Error::Image(format!("writing the GIF: {e}"));
+        let centiseconds = |k: usize| (k as f64 * 100.0 / fps).round() as u16;
+        for (k, frame) in frames.into_iter().enumerate() {
+            if encoder.is_none() {
+                let mut e = gif::Encoder::new(
+                    file.take().expect("the file is taken once"),
+                    frame.width as u16,
+                    frame.height as u16,
+                    palette.rgb(),
+                )
+                .map_err(gif_error)?;
+                e.set_repeat(gif::Repeat::Infinite).map_err(gif_error)?;
+                encoder = Some(e);
+            }
+            let Some(e) = encoder.as_mut() else { break };
+            if let Some((mut previous, index)) = pending.take() {
+                previous.delay = centiseconds(index + 1) - centiseconds(index);
+                e.write_frame(&previous).map_err(gif_error)?;
+            }
+            let indices = palette.index_frame(&frame.rgba);
+            // Pixels that did not change are left transparent over the previous frame: long runs
+            // of one index, which LZW packs small and fast.
+            let mut gif_frame = gif::Frame {
+                width: frame.width as u16,
+                height: frame.height as u16,
+                dispose: gif::DisposalMethod::Keep,
+                transparent: Some(gif_palette::TRANSPARENT),
+                ..Default::default()
+            };
+            let buffer = match &previous_indices {
+                Some(previous) => indices
+                    .iter()
+                    .zip(previous)
+                    .map(|(&now, &before)| {
+                        if now == before {
+                            gif_palette::TRANSPARENT
+                        } else {
+                            now
+                        }
+                    })
+                    .collect(),
+                None => indices.clone(),
+            };
+            gif_frame.buffer = std::borrow::Cow::Owned(buffer);
+            previous_indices = Some(indices);
+            pending = Some((gif_frame, k));
+        }
+        if let (Some(e), Some((mut last, index))) = (encoder.as_mut(), pending.take()) {
+            let hold = (hold_s * 100.0).round() as u16;
+            last.delay = (centiseconds(index + 1) - centiseconds(index)).saturating_add(hold);
+            e.write_frame(&last).map_err(gif_error)?;
+        }
+        drop(encoder);
+        Ok(())
+    })();
+    match result {
+        Ok(()) => std::fs::rename(&temporary, path).map_err(|e| Error::io(path, e)),
+        Err(e) => {
+            let _ = std::fs::remove_file(&temporary);
+            Err(e)
+        }
+    }
+}
+
+/// A fixed 256-colour palette: the scene's flat colours exactly, shading ramps for the Husky's
+/// yellow and the greys, and a colour cube for the rest, with a lookup table so indexing a frame
+/// is one table read per pixel.
+pub mod gif_palette {
+    use crate::render::geometry::palette;
+
+    /// Colours that must come out exactly as drawn.
+    pub const EXACT: [[u8; 3]; 12] = [
+        palette::SKY,
+        palette::GROUND,
+        palette::PATH,
+        palette::GOAL,
+        palette::START,
+        [230, 25, 75],
+        [31, 95, 214],
+        [255, 255, 255],
+        [0, 0, 0],
+        [240, 240, 240],
+        [242, 200, 30],
+        [20, 20, 24],
+    ];
+
+    /// The palette index kept for "unchanged since the previous frame".
+    pub const TRANSPARENT: u8 = 255;
+
+    /// The palette and its 6-bit-per-channel lookup table.
+    pub struct Palette {
+        colours: Vec<[u8; 3]>,
+        lookup: Vec<u8>,
+    }
+
+    impl Default for Palette {
+        fn default() -> Self {
+            Self::new()
+        }
+    }
+
+    impl Palette {
+        pub fn new() -> Self {
+            let mut colours: Vec<[u8; 3]> = EXACT.to_vec();
+            // Husky yellow and trace colours in shades, from shadow to full light.
+            for base in [
+                [242u16, 200, 30],
+                [230, 25, 75],
+                [31, 95, 214],
+                [205, 170, 125],
+            ] {
+                for i in 1..=12u16 {
+                    colours.push(base.map(|c| (c * i / 12) as u8));
+                }
+            }
+            // Greys for the walls, chassis, tyres and ground grid.
+            for i in 0..40u16 {
+                let v = (i * 255 / 39) as u8;
+                colours.push([v, v, v]);
+            }
+            // A 5 × 6 × 5 colour cube for everything else.
+            for r in 0..5u16 {
+                for g in 0..6u16 {
+                    for b in 0..5u16 {
+                        colours.push([
+                            (r * 255 / 4) as u8,
+                            (g * 255 / 5) as u8,
+                            (b * 255 / 4) as u8,
+                        ]);
+                    }
+                }
+            }
+            colours.resize(usize::from(TRANSPARENT), [0, 0, 0]);
+            // The transparent slot: never the nearest colour of anything.
+            colours.push([255, 0, 255]);
+            let mut lookup = vec![0u8; 1 << 18];
+            let opaque = &colours[..usize::from(TRANSPARENT)];
+            for (bin, entry) in lookup.iter_mut().enumerate() {
+                let centre =
+                    [(bin >> 12) & 63, (bin >> 6) & 63, bin & 63].map(|c| (c * 4 + 2) as i32);
+                *entry = nearest(opaque, centre) as u8;
+            }
+            // A bin holding an exact colour maps to that colour.
+            for (index, colour) in EXACT.iter().enumerate() {
+                lookup[bin_of(*colour)] = index as u8;
+            }
+            Palette { colours, lookup }
+        }
+
+        /// The palette as the GIF's global colour table.
+        pub fn rgb(&self) -> &[u8] {
+            bytemuck::cast_slice(&self.colours)
+        }
+
+        pub fn colour(&self, index: u8) -> [u8; 3] {
+            self.colours[usize::from(index)]
+        }
+
+        /// RGBA pixels → palette indices.
+        pub fn index_frame(&self, rgba: &[u8]) -> Vec<u8> {
+            rgba.chunks_exact(4)
+                .map(|p| self.lookup[bin_of([p[0], p[1], p[2]])])
+                .collect()
+        }
+    }
+
+    fn bin_of([r, g, b]: [u8; 3]) -> usize {
+        (usize::from(r >> 2) << 12) | (usize::from(g >> 2) << 6) | usize::from(b >> 2)
+    }
+
+    fn nearest(colours: &[[u8; 3]], target: [i32; 3]) -> usize {
+        let mut best = (i32::MAX, 0);
+        for (i, c) in colours.iter().enumerate() {
+            let d: i32 = (0..3)
+                .map(|k| {
+                    let e = i32::from(c[k]) - target[k];
+                    e * e
+                })
+                .sum();
+            if d < best.0 {
+                best = (d, i);
+            }
+        }
+        best.1
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+
+        #[test]
+        fn exact_colours_stay_exact() {
+            let palette = Palette::new();
+            assert_eq!(palette.rgb().len(), 256 * 3);
+            for colour in EXACT {
+                let index = palette.index_frame(&[colour[0], colour[1], colour[2], 255])[0];
+                assert_eq!(palette.colour(index), colour);
+            }
+        }
+
+        #[test]
+        fn nothing_maps_to_the_transparent_slot() {
+            let palette = Palette::new();
+            let all: Vec<u8> = (0..=255u8).flat_map(|v| [v, 255 - v, v / 2, 255]).collect();
+            assert!(palette.index_frame(&all).iter().all(|&i| i != TRANSPARENT));
+        }
+
+        #[test]
+        fn other_colours_land_close() {
+            let palette = Palette::new();
+            for colour in [[100u8, 50, 200], [12, 240, 90], [128, 128, 128]] {
+                let index = palette.index_frame(&[colour[0], colour[1], colour[2], 255])[0];
+                let got = palette.colour(index);
+                let error: i32 = (0..3)
+                    .map(|k| (i32::from(got[k]) - i32::from(colour[k])).abs())
+                    .max()
+                    .unwrap();
+                assert!(error <= 40, "{colour:?} → {got:?}");
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frame_counts_follow_speed_and_fps() {
+        let clip = ClipOptions::default();
+        // 59.05 s at 5× and 30 fps: frames 0..=354 play, 60 hold.
+        assert_eq!(clip.frame_counts(59.05), (355, 60));
+        assert_eq!(clip.frame_counts(0.0), (1, 60));
+        let bad = ClipOptions {
+            fps: 0.0,
+            ..Default::default()
+        };
+        assert!(bad.validate().unwrap_err().to_string().contains("--fps"));
+        let bad = ClipOptions {
+            speed: -1.0,
+            ..Default::default()
+        };
+        assert!(bad.validate().unwrap_err().to_string().contains("--speed"));
+    }
+}

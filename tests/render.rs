@@ -1,0 +1,223 @@
+//! The renderer and the clip: determinism, sizes (odd widths included), frame counts, and the
+//! error paths a user meets. Frames are small so the software adapter renders them quickly.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use pathreel::Scenario;
+use pathreel::render::{Antialias, Comparison, ComparisonRenderer, Layout, RenderOptions};
+
+fn comparison() -> &'static Comparison {
+    static COMPARISON: std::sync::OnceLock<Comparison> = std::sync::OnceLock::new();
+    COMPARISON.get_or_init(|| {
+        Comparison::from_scenario(&Scenario::article().unwrap(), None, None).unwrap()
+    })
+}
+
+fn small(width: u32, height: u32) -> RenderOptions {
+    RenderOptions {
+        width,
+        height,
+        ..Default::default()
+    }
+}
+
+fn pathreel(args: &[&str], env: &[(&str, &str)]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_pathreel"))
+        .args(args)
+        .envs(env.iter().copied())
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the pathreel binary runs")
+}
+
+fn png_size(path: &Path) -> (u32, u32) {
+    image::image_dimensions(path).unwrap()
+}
+
+#[test]
+fn the_same_frame_twice_is_byte_identical() {
+    let mut a = ComparisonRenderer::new(comparison(), small(320, 107)).unwrap();
+    let first = a.render(25.0).unwrap();
+    let again = a.render(25.0).unwrap();
+    let mut b = ComparisonRenderer::new(comparison(), small(320, 107)).unwrap();
+    let other_renderer = b.render(25.0).unwrap();
+    assert_eq!(first, again);
+    assert_eq!(first, other_renderer);
+    assert_eq!(first.rgba.len(), 320 * 107 * 4);
+    // Frames in another order: still the same bytes (the cameras depend on time only).
+    b.render(50.0).unwrap();
+    assert_eq!(b.render(25.0).unwrap(), first);
+}
+
+#[test]
+fn frames_change_with_time() {
+    let mut r = ComparisonRenderer::new(comparison(), small(240, 80)).unwrap();
+    assert_ne!(r.render(5.0).unwrap(), r.render(30.0).unwrap());
+}
+
+#[test]
+fn odd_widths_read_back_without_padding_bytes() {
+    let mut r = ComparisonRenderer::new(comparison(), small(1000, 60)).unwrap();
+    let frame = r.render(10.0).unwrap();
+    assert_eq!(frame.rgba.len(), 1000 * 60 * 4);
+    // The last column is scene (sky or ground), not padding: fully opaque, not black.
+    for y in 0..60 {
+        let i = (y * 1000 + 999) * 4;
+        let px = &frame.rgba[i..i + 4];
+        assert_eq!(px[3], 255, "row {y}");
+        assert!(px[0] > 100, "row {y}: {px:?}");
+    }
+}
+
+#[test]
+fn every_antialias_mode_and_layout_renders() {
+    for antialias in [Antialias::Fxaa, Antialias::Msaa, Antialias::Off] {
+        for layout in [Layout::Three, Layout::Two, Layout::Map] {
+            let options = RenderOptions {
+                antialias,
+                layout,
+                ..small(150, 50)
+            };
+            let mut r = ComparisonRenderer::new(comparison(), options).unwrap();
+            assert_eq!(r.render(12.0).unwrap().rgba.len(), 150 * 50 * 4);
+        }
+    }
+}
+
+#[test]
+fn map_panel_shows_the_scene_colours() {
+    let options = RenderOptions {
+        layout: Layout::Map,
+        antialias: Antialias::Off,
+        ..small(300, 300)
+    };
+    let mut r = ComparisonRenderer::new(comparison(), options).unwrap();
+    let frame = r.render(60.0).unwrap();
+    let count = |rgb: [u8; 3]| frame.rgba.chunks(4).filter(|p| p[..3] == rgb).count();
+    let red_trace = comparison().runs[0].colour;
+    let blue_trace = comparison().runs[1].colour;
+    assert!(
+        count(red_trace) > 10,
+        "open-loop trace drawn in its exact colour"
+    );
+    assert!(
+        count(blue_trace) > 50,
+        "closed-loop trace drawn in its exact colour"
+    );
+    assert!(count([255, 140, 0]) > 10, "planned path");
+    assert!(count([220, 30, 30]) > 20, "goal square");
+}
+
+#[test]
+fn a_short_clip_has_the_right_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().display().to_string();
+    // 59.05 s at 60× and 5 fps: frames 0..=4 play, 0.4 s hold = 2 more.
+    let output = pathreel(
+        &[
+            "render", "--width", "200", "--height", "67", "--fps", "5", "--speed", "60", "--hold",
+            "0.4", "--out", &out, "--mp4", "off", "--quiet",
+        ],
+        &[],
+    );
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let summary = String::from_utf8_lossy(&output.stdout);
+    assert!(summary.contains("rendered 7 frames"), "{summary}");
+    let mut frames: Vec<_> = std::fs::read_dir(dir.path().join("frames"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    frames.sort();
+    let expected: Vec<String> = (0..7).map(pathreel::video::frame_name).collect();
+    assert_eq!(frames, expected, "only complete, numbered frames");
+    for name in &frames {
+        assert_eq!(png_size(&dir.path().join("frames").join(name)), (200, 67));
+    }
+    let gif = std::fs::File::open(dir.path().join("comparison.gif")).unwrap();
+    let mut decoder = gif::DecodeOptions::new().read_info(gif).unwrap();
+    assert_eq!((decoder.width(), decoder.height()), (200, 67));
+    let mut delays = Vec::new();
+    while let Some(frame) = decoder.read_next_frame().unwrap() {
+        delays.push(frame.delay);
+    }
+    assert_eq!(
+        delays,
+        vec![20, 20, 20, 20, 60],
+        "5 fps, the last held 0.4 s longer"
+    );
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.ends_with(".partial"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+#[test]
+fn no_adapter_names_the_package() {
+    // No DirectX on Linux: wgpu finds no adapter at all.
+    let out = pathreel(
+        &["frame", "--out", "/tmp/never-written.png"],
+        &[("WGPU_BACKEND", "dx12")],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("mesa-vulkan-drivers"), "{stderr}");
+    assert!(!stderr.contains("panicked"));
+}
+
+fn input_error(args: &[&str]) -> String {
+    let out = pathreel(args, &[]);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+    stderr
+}
+
+#[test]
+fn bad_render_options_are_explained() {
+    let e = input_error(&["frame", "--width", "0", "--out", "/tmp/x.png"]);
+    assert!(e.contains("at least 1 pixel"), "{e}");
+    let e = input_error(&["frame", "--width", "100000", "--out", "/tmp/x.png"]);
+    assert!(e.contains("texture limit"), "{e}");
+    let e = input_error(&["render", "--fps", "0", "--out", "/tmp/pathreel-never"]);
+    assert!(e.contains("--fps"), "{e}");
+    let e = input_error(&["render", "--speed=-5", "--out", "/tmp/pathreel-never"]);
+    assert!(e.contains("--speed"), "{e}");
+    let e = input_error(&["render", "--out", "/proc/pathreel-cannot-write"]);
+    assert!(e.contains("/proc/pathreel-cannot-write"), "{e}");
+    let e = input_error(&[
+        "render",
+        "--left",
+        "no such run",
+        "--out",
+        "/tmp/pathreel-never",
+    ]);
+    assert!(e.contains("no such run") && e.contains("open loop"), "{e}");
+}
+
+#[test]
+fn a_missing_visual_mesh_renders_as_a_placeholder() {
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/robots/missing_visual_mesh.urdf");
+    let set = format!("robot.urdf={}", fixture.display());
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("f.png").display().to_string();
+    let out = pathreel(
+        &[
+            "frame", "--set", &set, "--width", "120", "--height", "40", "--out", &png,
+        ],
+        &[],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("warning") && stderr.contains("not_there.stl"),
+        "{stderr}"
+    );
+    assert_eq!(png_size(Path::new(&png)), (120, 40));
+}
