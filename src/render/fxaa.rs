@@ -2,12 +2,16 @@
 //! frame. On a CPU adapter a full-screen shader pass costs as much as 4× multisampling; done here,
 //! only edge pixels do real work, and it runs on a worker while the adapter draws the next frame.
 
-/// Relative contrast below which a pixel is left alone.
-const EDGE_THRESHOLD: f32 = 0.125;
-/// Absolute contrast below which a pixel is left alone (dark areas).
-const EDGE_THRESHOLD_MIN: f32 = 0.0312;
+/// A pixel is left alone when its neighbourhood's luma range is below max(MIN, highest / 8)
+/// (FXAA's 0.0312 absolute and 0.125 relative thresholds, on 0–255 lumas).
+const EDGE_THRESHOLD_MIN: u8 = 8;
 /// The longest blend, in pixels.
 const SPAN_MAX: f32 = 8.0;
+
+/// Luma of an sRGB pixel, 0–255 (Rec. 601 weights in fixed point).
+fn luma(p: &[u8]) -> u8 {
+    ((u32::from(p[0]) * 77 + u32::from(p[1]) * 150 + u32::from(p[2]) * 29) >> 8) as u8
+}
 
 /// Smooths the edges of an RGBA8 image (sRGB bytes, worked on as they are: FXAA wants gamma
 /// space). Alpha is left as it is.
@@ -17,50 +21,96 @@ pub fn fxaa(rgba: &mut [u8], width: u32, height: u32) {
         return;
     }
     let source = rgba.to_vec();
-    let luma: Vec<f32> = source
-        .chunks_exact(4)
-        .map(|p| {
-            (0.299 * f32::from(p[0]) + 0.587 * f32::from(p[1]) + 0.114 * f32::from(p[2])) / 255.0
+    let lumas: Vec<u8> = source.chunks_exact(4).map(luma).collect();
+    // Strips of rows dealt to the cores in turn (edges cluster where the robots are, so
+    // interleaved strips share the work evenly); each strip writes only its own rows.
+    const STRIP_ROWS: usize = 8;
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(4);
+    let mut strips: Vec<Vec<(usize, &mut [u8])>> = (0..threads).map(|_| Vec::new()).collect();
+    for (i, strip) in rgba.chunks_mut(STRIP_ROWS * w * 4).enumerate() {
+        strips[i % threads].push((i * STRIP_ROWS, strip));
+    }
+    std::thread::scope(|scope| {
+        for share in strips {
+            let (source, lumas) = (&source, &lumas);
+            scope.spawn(move || {
+                for (first, strip) in share {
+                    for (offset, out_row) in strip.chunks_exact_mut(w * 4).enumerate() {
+                        let y = first + offset;
+                        if y > 0 && y + 1 < h {
+                            smooth_row(source, lumas, w, h, y, out_row);
+                        }
+                    }
+                }
+            });
+        }
+    });
+}
+
+/// FXAA for the pixels of row `y` (not the first or last column), written into `out_row`.
+fn smooth_row(source: &[u8], lumas: &[u8], w: usize, h: usize, y: usize, out_row: &mut [u8]) {
+    let above = &lumas[(y - 1) * w..y * w];
+    let row = &lumas[y * w..(y + 1) * w];
+    let below = &lumas[(y + 1) * w..(y + 2) * w];
+    // The edge test for the whole row first, written so the compiler can vectorise it.
+    let edge: Vec<bool> = (above[..w - 2].iter().zip(&above[2..]))
+        .zip(below[..w - 2].iter().zip(&below[2..]))
+        .zip(&row[1..w - 1])
+        .map(|(((&nw, &ne), (&sw, &se)), &m)| {
+            let low = m.min(nw).min(ne).min(sw).min(se);
+            let high = m.max(nw).max(ne).max(sw).max(se);
+            high - low >= EDGE_THRESHOLD_MIN.max(high >> 3)
         })
         .collect();
-    let at = |x: usize, y: usize| luma[y * w + x];
-    for y in 1..h - 1 {
-        for x in 1..w - 1 {
-            let m = at(x, y);
-            let (nw, ne, sw, se) = (
-                at(x - 1, y - 1),
-                at(x + 1, y - 1),
-                at(x - 1, y + 1),
-                at(x + 1, y + 1),
-            );
-            let low = m.min(nw.min(ne).min(sw.min(se)));
-            let high = m.max(nw.max(ne).max(sw.max(se)));
-            if high - low < EDGE_THRESHOLD_MIN.max(high * EDGE_THRESHOLD) {
-                continue;
-            }
-            let mut dx = -((nw + ne) - (sw + se));
-            let mut dy = (nw + sw) - (ne + se);
-            let reduce = ((nw + ne + sw + se) * (0.25 / 8.0)).max(1.0 / 128.0);
-            let scale = 1.0 / (dx.abs().min(dy.abs()) + reduce);
-            dx = (dx * scale).clamp(-SPAN_MAX, SPAN_MAX);
-            dy = (dy * scale).clamp(-SPAN_MAX, SPAN_MAX);
-            let (cx, cy) = (x as f32 + 0.5, y as f32 + 0.5);
-            let sample = |t: f32| bilinear(&source, w, h, cx + dx * t, cy + dy * t);
-            let near = mix(sample(1.0 / 3.0 - 0.5), sample(2.0 / 3.0 - 0.5), 0.5);
-            let outer = mix(sample(-0.5), sample(0.5), 0.5);
-            let far = mix(near, outer, 0.5);
-            let far_luma = (0.299 * far[0] + 0.587 * far[1] + 0.114 * far[2]) / 255.0;
-            let chosen = if far_luma < low || far_luma > high {
-                near
-            } else {
-                far
-            };
-            let i = (y * w + x) * 4;
-            for c in 0..3 {
-                rgba[i + c] = chosen[c].round().clamp(0.0, 255.0) as u8;
-            }
-        }
+    for x in (1..w - 1).filter(|&x| edge[x - 1]) {
+        let (m, nw, ne, sw, se) = (
+            row[x],
+            above[x - 1],
+            above[x + 1],
+            below[x - 1],
+            below[x + 1],
+        );
+        let low = m.min(nw).min(ne).min(sw).min(se);
+        let high = m.max(nw).max(ne).max(sw).max(se);
+        let diagonal = [nw, ne, sw, se].map(|l| f32::from(l) / 255.0);
+        let chosen = blend(source, w, h, x, y, diagonal, low, high);
+        out_row[x * 4..x * 4 + 3].copy_from_slice(&chosen);
     }
+}
+
+/// The directional blend for one edge pixel, from its diagonal lumas (0–1) and the
+/// neighbourhood's luma range (0–255).
+fn blend(
+    source: &[u8],
+    w: usize,
+    h: usize,
+    x: usize,
+    y: usize,
+    diagonal: [f32; 4],
+    low: u8,
+    high: u8,
+) -> [u8; 3] {
+    let [nw, ne, sw, se] = diagonal;
+    let mut dx = -((nw + ne) - (sw + se));
+    let mut dy = (nw + sw) - (ne + se);
+    let reduce = ((nw + ne + sw + se) * (0.25 / 8.0)).max(1.0 / 128.0);
+    let scale = 1.0 / (dx.abs().min(dy.abs()) + reduce);
+    dx = (dx * scale).clamp(-SPAN_MAX, SPAN_MAX);
+    dy = (dy * scale).clamp(-SPAN_MAX, SPAN_MAX);
+    let (cx, cy) = (x as f32 + 0.5, y as f32 + 0.5);
+    let sample = |t: f32| bilinear(source, w, h, cx + dx * t, cy + dy * t);
+    let near = mix(sample(1.0 / 3.0 - 0.5), sample(2.0 / 3.0 - 0.5), 0.5);
+    let outer = mix(sample(-0.5), sample(0.5), 0.5);
+    let far = mix(near, outer, 0.5);
+    let far_luma = 0.299 * far[0] + 0.587 * far[1] + 0.114 * far[2];
+    let chosen = if far_luma < f32::from(low) || far_luma > f32::from(high) {
+        near
+    } else {
+        far
+    };
+    chosen.map(|c| c.round().clamp(0.0, 255.0) as u8)
 }
 
 fn mix(a: [f32; 3], b: [f32; 3], t: f32) -> [f32; 3] {
