@@ -75,7 +75,7 @@ fn smooth_row(source: &[u8], lumas: &[u8], w: usize, h: usize, y: usize, out_row
         let low = m.min(nw).min(ne).min(sw).min(se);
         let high = m.max(nw).max(ne).max(sw).max(se);
         let diagonal = [nw, ne, sw, se].map(|l| f32::from(l) / 255.0);
-        let chosen = blend(source, w, h, x, y, diagonal, low, high);
+        let chosen = blend(source, (w, h), (x, y), diagonal, (low, high));
         out_row[x * 4..x * 4 + 3].copy_from_slice(&chosen);
     }
 }
@@ -84,13 +84,10 @@ fn smooth_row(source: &[u8], lumas: &[u8], w: usize, h: usize, y: usize, out_row
 /// neighbourhood's luma range (0–255).
 fn blend(
     source: &[u8],
-    w: usize,
-    h: usize,
-    x: usize,
-    y: usize,
+    (w, h): (usize, usize),
+    (x, y): (usize, usize),
     diagonal: [f32; 4],
-    low: u8,
-    high: u8,
+    (low, high): (u8, u8),
 ) -> [u8; 3] {
     let [nw, ne, sw, se] = diagonal;
     let mut dx = -((nw + ne) - (sw + se));
