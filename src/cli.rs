@@ -73,6 +73,30 @@ enum Command {
         #[command(flatten)]
         view: ViewArgs,
     },
+    /// Write the figures (trajectories, heading at the first corner, deviation), metrics.json and a
+    /// CSV per trace.
+    Figures {
+        /// Output folder.
+        #[arg(long, default_value = "out/figures")]
+        out: PathBuf,
+    },
+    /// Compare two images with the FLIP perceptual metric; exit code 1 when they differ beyond the
+    /// tolerance, with EXPECTED-actual.png and EXPECTED-diff.png written beside EXPECTED.
+    Compare {
+        /// The reference image.
+        expected: PathBuf,
+        /// The image to check.
+        actual: PathBuf,
+        /// Largest mean FLIP error (0–1).
+        #[arg(long, default_value_t = 0.005)]
+        mean: f32,
+        /// Which percentile of per-pixel errors is bounded (0–1).
+        #[arg(long, default_value_t = 0.99)]
+        percentile: f32,
+        /// Largest error at that percentile (0–1).
+        #[arg(long, default_value_t = 0.15)]
+        percentile_max: f32,
+    },
     /// List the graphics adapters and say which one rendering would use.
     Doctor {
         #[arg(long, value_enum, default_value_t = AdapterChoice::Software)]
@@ -203,6 +227,25 @@ pub fn main() -> Result<ExitCode> {
         Command::Render(args) => render(&scenario, &args)?,
         Command::Frame { time, out, view } => frame(&scenario, time, &out, &view)?,
         Command::Doctor { adapter } => doctor(adapter)?,
+        Command::Compare {
+            expected,
+            actual,
+            mean,
+            percentile,
+            percentile_max,
+        } => {
+            let tolerance = pathreel::snapshot::Tolerance {
+                mean,
+                percentile,
+                percentile_max,
+            };
+            return compare(&expected, &actual, &tolerance);
+        }
+        Command::Figures { out } => {
+            for path in pathreel::figures::write_all(&scenario, &out)? {
+                println!("{}", path.display());
+            }
+        }
         Command::Bench {
             what,
             repeat,
@@ -506,4 +549,29 @@ fn bench_render(
         plays_s / summary.seconds
     );
     Ok(())
+}
+
+fn compare(
+    expected: &std::path::Path,
+    actual: &std::path::Path,
+    tolerance: &pathreel::snapshot::Tolerance,
+) -> Result<ExitCode> {
+    use pathreel::snapshot::{Image, compare, write_failure};
+    tolerance.validate()?;
+    let (expected_image, actual_image) = (Image::read(expected)?, Image::read(actual)?);
+    let difference = compare(&expected_image, &actual_image, tolerance)?;
+    if difference.pass {
+        println!("match: {difference}");
+        return Ok(ExitCode::SUCCESS);
+    }
+    let (actual_path, diff_path) = write_failure(expected, &actual_image, &difference)?;
+    println!(
+        "MISMATCH: {difference} (tolerance: mean ≤ {}, {}th percentile ≤ {}); wrote {} and {}",
+        tolerance.mean,
+        tolerance.percentile * 100.0,
+        tolerance.percentile_max,
+        actual_path.display(),
+        diff_path.display()
+    );
+    Ok(ExitCode::from(1))
 }

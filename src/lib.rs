@@ -7,6 +7,7 @@
 pub mod control;
 mod error;
 pub mod experiments;
+pub mod figures;
 pub mod model;
 pub mod output;
 pub mod plan;
@@ -14,6 +15,7 @@ pub mod render;
 pub mod run;
 pub mod scenario;
 pub mod sim;
+pub mod snapshot;
 pub mod trace;
 pub mod video;
 

@@ -221,3 +221,116 @@ fn a_missing_visual_mesh_renders_as_a_placeholder() {
     );
     assert_eq!(png_size(Path::new(&png)), (120, 40));
 }
+
+#[test]
+fn figures_command_writes_everything() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().display().to_string();
+    let output = pathreel(&["figures", "--out", &out], &[]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    for name in [
+        "trajectories.png",
+        "heading_first_corner.png",
+        "deviation.png",
+    ] {
+        let (w, h) = png_size(&dir.path().join(name));
+        assert!(w >= 800 && h >= 400, "{name}: {w}×{h}");
+    }
+    let metrics: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("metrics.json")).unwrap())
+            .unwrap();
+    assert_eq!(metrics["husky_closed"]["reached"], true);
+    assert_eq!(metrics["husky_open"]["reached"], false);
+    for csv in ["husky_open.csv", "husky_closed.csv", "ideal_closed.csv"] {
+        let text = std::fs::read_to_string(dir.path().join(csv)).unwrap();
+        assert!(
+            text.starts_with("t_s,x_m,y_m") && text.lines().count() > 1000,
+            "{csv}"
+        );
+    }
+}
+
+#[test]
+fn compare_command_exit_codes_and_failure_images() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).display().to_string();
+    let render = |scenario_rows: Option<&str>, out: &str| {
+        let mut args = vec![
+            "frame", "--time", "10", "--width", "160", "--height", "54", "--out", out,
+        ];
+        let set;
+        if let Some(rows) = scenario_rows {
+            set = format!("map.rows={rows}");
+            args.extend(["--set", set.as_str()]);
+        }
+        assert!(pathreel(&args, &[]).status.success());
+    };
+    render(None, &path("a.png"));
+    render(None, &path("same.png"));
+    let mut rows = Scenario::article().unwrap().map.rows;
+    rows[15].replace_range(6..7, "#");
+    let rows_toml = format!(
+        "[{}]",
+        rows.iter()
+            .map(|r| format!("\"{r}\""))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    render(Some(&rows_toml), &path("walled.png"));
+
+    let same = pathreel(&["compare", &path("a.png"), &path("same.png")], &[]);
+    assert_eq!(
+        same.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&same.stdout)
+    );
+    assert!(String::from_utf8_lossy(&same.stdout).contains("match"));
+
+    let differs = pathreel(&["compare", &path("a.png"), &path("walled.png")], &[]);
+    assert_eq!(
+        differs.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&differs.stdout)
+    );
+    assert!(dir.path().join("a-actual.png").is_file() && dir.path().join("a-diff.png").is_file());
+
+    // Bad input: exit 2 with a clear message.
+    std::fs::write(dir.path().join("not.png"), b"not an image").unwrap();
+    let e = input_error(&["compare", &path("a.png"), &path("not.png")]);
+    assert!(
+        e.contains("not.png") && e.contains("not a readable image"),
+        "{e}"
+    );
+    render(None, &path("a.png"));
+    assert!(
+        pathreel(
+            &[
+                "frame",
+                "--width",
+                "100",
+                "--height",
+                "54",
+                "--out",
+                &path("narrow.png")
+            ],
+            &[]
+        )
+        .status
+        .success()
+    );
+    let e = input_error(&["compare", &path("a.png"), &path("narrow.png")]);
+    assert!(
+        e.contains("differ in size") && e.contains("160×54") && e.contains("100×54"),
+        "{e}"
+    );
+    let e = input_error(&["compare", &path("a.png"), &path("same.png"), "--mean", "3"]);
+    assert!(e.contains("--mean"), "{e}");
+    let e = input_error(&["compare", &path("a.png"), &path("no-such.png")]);
+    assert!(e.contains("no-such.png"), "{e}");
+}
