@@ -102,7 +102,8 @@ enum Command {
         #[arg(long, value_enum, default_value_t = AdapterChoice::Software)]
         adapter: AdapterChoice,
     },
-    /// Measure performance: `physics` times the Husky closed-loop run.
+    /// Measure performance: `physics` times the Husky closed-loop run, `render` a comparison frame
+    /// (split into its stages) and the whole default clip.
     Bench {
         #[arg(value_enum)]
         what: BenchTarget,

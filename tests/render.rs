@@ -334,3 +334,21 @@ fn compare_command_exit_codes_and_failure_images() {
     let e = input_error(&["compare", &path("a.png"), &path("no-such.png")]);
     assert!(e.contains("no-such.png"), "{e}");
 }
+
+#[test]
+fn mp4_on_without_ffmpeg_fails_before_rendering() {
+    let dir = tempfile::tempdir().unwrap();
+    let empty_path = tempfile::tempdir().unwrap();
+    let out = dir.path().join("clip").display().to_string();
+    let output = pathreel(
+        &[
+            "render", "--mp4", "on", "--width", "60", "--height", "20", "--out", &out, "--quiet",
+        ],
+        &[("PATH", &empty_path.path().display().to_string())],
+    );
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("ffmpeg is not on the PATH"), "{stderr}");
+    let frames = std::fs::read_dir(dir.path().join("clip/frames")).map_or(0, |d| d.count());
+    assert_eq!(frames, 0, "nothing rendered");
+}

@@ -956,12 +956,6 @@ fn panels(layout: Layout, width: u32, height: u32) -> Vec<(PanelKind, [u32; 4])>
         .collect()
 }
 
-/// A projection for tests and tools: the map camera for a square viewport.
-pub fn map_camera(plan: &Plan) -> Mat4 {
-    let [w, h] = plan.extent_m().map(|v| v as f32);
-    top_down([0.0, 0.0], [w, h], 1.0)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
