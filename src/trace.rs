@@ -62,7 +62,7 @@ pub struct SegmentEnd {
 }
 
 /// The figures a run is judged by.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct Metrics {
     pub reached: bool,
     pub time_s: f64,

@@ -141,18 +141,7 @@ mod tests {
                 })
                 .collect(),
             segment_ends: Vec::new(),
-            metrics: Metrics {
-                reached: false,
-                time_s: 0.0,
-                control_steps: 0,
-                goal_error_m: 0.0,
-                max_deviation_m: 0.0,
-                wall_contact_steps: 0,
-                final_pose: Pose2::default(),
-                believed_reached: None,
-                believed_goal_error_m: None,
-                first_turn_deg: None,
-            },
+            metrics: Metrics::default(),
         }
     }
 
