@@ -119,6 +119,11 @@ section! {
         /// Length and width of the box that stands for the ideal robot in wall-contact checks (m).
         /// Default 1.0 × 0.69, the Husky's outline.
         footprint_m: [f64; 2],
+        /// Joint names of the left drive wheels; empty (the default) finds them from the URDF's
+        /// continuous joints by the sign of their y offset.
+        left_wheels: Vec<String>,
+        /// Joint names of the right drive wheels; empty by default, as `left_wheels`.
+        right_wheels: Vec<String>,
     }
 }
 

@@ -213,3 +213,37 @@ fn a_missing_visual_mesh_is_not_fatal() {
     let plan = Plan::from_scenario(&scenario).unwrap();
     assert!(build_robot(RobotKind::Husky, &scenario, &plan).is_ok());
 }
+
+#[test]
+fn drive_wheels_can_be_named_in_the_scenario() {
+    let mut scenario = Scenario::load(
+        None,
+        &[
+            r#"robot.left_wheels=["rear_left_wheel"]"#.into(),
+            r#"robot.right_wheels=["rear_right_wheel"]"#.into(),
+        ],
+    )
+    .unwrap();
+    let plan = Plan::from_scenario(&scenario).unwrap();
+    let mut robot = build_robot(RobotKind::Husky, &scenario, &plan).unwrap();
+    let trace = pathreel::run(robot.as_mut(), &plan, &scenario.control, Mode::Closed);
+    assert!(
+        trace
+            .metrics
+            .final_pose
+            .distance_to(trace.samples[0].pose.position())
+            > 5.0
+    );
+    scenario.robot.left_wheels = vec!["no_such_joint".into()];
+    let e = build_robot(RobotKind::Husky, &scenario, &plan)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("no_such_joint"), "{e}");
+    scenario.robot.right_wheels.clear();
+    let e = build_robot(RobotKind::Husky, &scenario, &plan)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("both sides"), "{e}");
+}
