@@ -5,6 +5,8 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::Instant;
 
+use image::ImageEncoder as _;
+
 use crate::error::{Error, Result};
 use crate::output::{ensure_writable_dir, temporary_path, write_atomic};
 use crate::render::{Comparison, ComparisonRenderer, Frame, PendingFrame, RenderOptions};
@@ -111,8 +113,6 @@ pub fn encode_png(frame: &Frame) -> Result<Vec<u8>> {
     .map_err(|e| Error::Image(format!("encoding a PNG: {e}")))?;
     Ok(bytes)
 }
-
-use image::ImageEncoder as _;
 
 /// Renders the whole clip. `progress(done, total)` is called after every frame.
 pub fn render_clip(
