@@ -182,9 +182,9 @@ pub struct Frame {
 /// Where the time of one frame went.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct FrameTiming {
-    /// Posing, uploading, drawing, until the GPU is done.
+    /// Posing, uploading, drawing and copying to the read-back buffer, until the adapter is done.
     pub render: Duration,
-    /// Copying the frame back and removing row padding.
+    /// Taking the frame out of the mapped buffer without its row padding.
     pub readback: Duration,
     /// FXAA and labels, on the CPU.
     pub finish: Duration,
@@ -570,12 +570,23 @@ impl<'a> ComparisonRenderer<'a> {
                 }
             }
         }
-        let render_index = self.gpu.queue.submit([encoder.finish()]);
-        self.wait(render_index)?;
+        // The copy to the read-back buffer rides in the same submission: one wait per frame.
+        self.encode_copy(&mut encoder);
+        let index = self.gpu.queue.submit([encoder.finish()]);
+        let slice = self.readback.slice(..);
+        let (sender, receiver) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |result| {
+            let _ = sender.send(result);
+        });
+        self.wait(index)?;
+        receiver
+            .recv()
+            .map_err(|_| Error::Render("the frame read-back was dropped".into()))?
+            .map_err(|e| Error::Render(format!("reading the frame back: {e}")))?;
         let render = started.elapsed();
 
         let started = Instant::now();
-        let rgba = self.read_back()?;
+        let rgba = self.unpad_mapped()?;
         let readback = started.elapsed();
         let pending = PendingFrame {
             frame: Frame {
@@ -666,9 +677,9 @@ impl<'a> ComparisonRenderer<'a> {
             .write_buffer(&self.camera_buffer, 0, &uniforms);
     }
 
-    fn read_back(&self) -> Result<Vec<u8>> {
+    /// Records the copy of the finished frame into the read-back buffer.
+    fn encode_copy(&self, encoder: &mut wgpu::CommandEncoder) {
         let (width, height) = (self.options.width, self.options.height);
-        let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
         encoder.copy_texture_to_buffer(
             self.resolve_texture.as_image_copy(),
             wgpu::TexelCopyBufferInfo {
@@ -685,20 +696,16 @@ impl<'a> ComparisonRenderer<'a> {
                 depth_or_array_layers: 1,
             },
         );
-        let index = self.gpu.queue.submit([encoder.finish()]);
-        let slice = self.readback.slice(..);
-        let (sender, receiver) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |result| {
-            let _ = sender.send(result);
-        });
-        self.wait(index)?;
-        receiver
-            .recv()
-            .map_err(|_| Error::Render("the frame read-back was dropped".into()))?
-            .map_err(|e| Error::Render(format!("reading the frame back: {e}")))?;
-        let mut rgba = Vec::with_capacity((width * height * 4) as usize);
+    }
+
+    /// The mapped read-back buffer without its row padding; unmaps it.
+    fn unpad_mapped(&self) -> Result<Vec<u8>> {
+        let width = self.options.width;
+        let mut rgba = Vec::with_capacity((width * self.options.height * 4) as usize);
         {
-            let mapped = slice
+            let mapped = self
+                .readback
+                .slice(..)
                 .get_mapped_range()
                 .map_err(|e| Error::Render(format!("reading the frame back: {e}")))?;
             for row in mapped.chunks_exact(self.padded_row as usize) {
