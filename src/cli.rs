@@ -309,7 +309,7 @@ fn run(scenario: &Scenario, args: &RunArgs) -> Result<()> {
 
 fn print_summary(trace: &Trace) {
     let m = &trace.metrics;
-    println!("{} robot, {} loop", trace.robot, trace.mode.as_str());
+    println!("{} robot, {} mode", trace.robot, trace.mode.as_str());
     for end in &trace.segment_ends {
         println!(
             "  segment {:2} {:8} {:6.2} s → t {:6.2} s  ({:6.2}, {:6.2}) yaw {:7.2}°  contacts {}",

@@ -54,15 +54,6 @@ pub enum RobotKind {
     Husky,
 }
 
-impl RobotKind {
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            RobotKind::Ideal => "ideal",
-            RobotKind::Husky => "husky",
-        }
-    }
-}
-
 /// Builds the robot of `kind` at the plan's start pose.
 pub fn build_robot(
     kind: RobotKind,
