@@ -126,21 +126,7 @@ impl Trace {
 
     /// The pose at `t_s`, interpolated between samples (yaw along the shorter way).
     pub fn pose_at(&self, t_s: f64) -> Pose2 {
-        let i = self.samples.partition_point(|s| s.t_s <= t_s);
-        if i == 0 {
-            return self.samples[0].pose;
-        }
-        let a = &self.samples[i - 1];
-        let Some(b) = self.samples.get(i) else {
-            return a.pose;
-        };
-        let f = ((t_s - a.t_s) / (b.t_s - a.t_s)).clamp(0.0, 1.0);
-        let turn = crate::control::wrap(b.pose.yaw - a.pose.yaw);
-        Pose2 {
-            x: a.pose.x + (b.pose.x - a.pose.x) * f,
-            y: a.pose.y + (b.pose.y - a.pose.y) * f,
-            yaw: crate::control::wrap(a.pose.yaw + turn * f),
-        }
+        crate::control::pose_at_time(&self.samples, t_s, |s| (s.t_s, s.pose))
     }
 
     /// The samples as CSV: one row per sample, full precision.

@@ -26,6 +26,32 @@ impl Pose2 {
     pub fn distance_to(&self, p: [f64; 2]) -> f64 {
         (p[0] - self.x).hypot(p[1] - self.y)
     }
+
+    /// The pose a fraction `f` of the way to `other`, turning the shorter way.
+    pub fn lerp(&self, other: Pose2, f: f64) -> Pose2 {
+        Pose2 {
+            x: self.x + (other.x - self.x) * f,
+            y: self.y + (other.y - self.y) * f,
+            yaw: wrap(self.yaw + wrap(other.yaw - self.yaw) * f),
+        }
+    }
+}
+
+/// The pose at `t_s` along time-stamped poses sorted by time, interpolated between neighbours
+/// and held before the first and after the last.
+pub fn pose_at_time<T>(items: &[T], t_s: f64, timed: impl Fn(&T) -> (f64, Pose2)) -> Pose2 {
+    let i = items.partition_point(|item| timed(item).0 <= t_s);
+    let Some(before) = items.get(i.saturating_sub(1)) else {
+        return Pose2::default();
+    };
+    let (ta, a) = timed(before);
+    match items.get(i) {
+        Some(after) if i > 0 => {
+            let (tb, b) = timed(after);
+            a.lerp(b, ((t_s - ta) / (tb - ta)).clamp(0.0, 1.0))
+        }
+        _ => a,
+    }
 }
 
 /// Left and right wheel surface speeds (m/s).

@@ -5,5 +5,5 @@ mod kinematics;
 mod open_loop;
 
 pub use follower::Follower;
-pub use kinematics::{Pose2, WheelSpeeds, arc_step, forward, inverse, limit, wrap};
+pub use kinematics::{Pose2, WheelSpeeds, arc_step, forward, inverse, limit, pose_at_time, wrap};
 pub use open_loop::{Segment, SegmentKind, heading, open_loop_segments};

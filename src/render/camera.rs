@@ -3,7 +3,7 @@
 use rapier3d::glamx::glam::camera::rh::{proj::directx, view::look_at_mat4};
 use rapier3d::glamx::glam::{Mat4, Vec3};
 
-use crate::control::wrap;
+use crate::control::{Pose2, pose_at_time};
 use crate::trace::Trace;
 
 /// Where a chase camera sits relative to the robot.
@@ -38,60 +38,35 @@ impl Default for ChaseSettings {
 /// in any order, at any rate, and come out the same.
 #[derive(Debug, Clone)]
 pub struct ChaseTrack {
-    times: Vec<f64>,
-    states: Vec<[f64; 3]>,
+    /// The smoothed camera pose at each trace sample's time.
+    states: Vec<(f64, Pose2)>,
     settings: ChaseSettings,
 }
 
 impl ChaseTrack {
     pub fn new(trace: &Trace, settings: ChaseSettings) -> Self {
-        let mut times = Vec::with_capacity(trace.samples.len());
-        let mut states: Vec<[f64; 3]> = Vec::with_capacity(trace.samples.len());
+        let mut states: Vec<(f64, Pose2)> = Vec::with_capacity(trace.samples.len());
         for sample in &trace.samples {
-            let p = sample.pose;
-            let state = match (times.last(), states.last()) {
-                (Some(&t0), Some(&[x, y, yaw])) => {
-                    let dt: f64 = sample.t_s - t0;
-                    let a = 1.0 - (-dt / settings.smoothing_s).exp();
-                    [
-                        x + a * (p.x - x),
-                        y + a * (p.y - y),
-                        wrap(yaw + a * wrap(p.yaw - yaw)),
-                    ]
+            let state = match states.last() {
+                Some(&(t0, previous)) => {
+                    let a = 1.0 - (-(sample.t_s - t0) / settings.smoothing_s).exp();
+                    previous.lerp(sample.pose, a)
                 }
-                _ => [p.x, p.y, p.yaw],
+                None => sample.pose,
             };
-            times.push(sample.t_s);
-            states.push(state);
+            states.push((sample.t_s, state));
         }
-        ChaseTrack {
-            times,
-            states,
-            settings,
-        }
+        ChaseTrack { states, settings }
     }
 
-    /// The smoothed (x, y, yaw) at time `t_s`, interpolated between samples.
-    pub fn state_at(&self, t_s: f64) -> [f64; 3] {
-        let i = self.times.partition_point(|&t| t <= t_s);
-        if i == 0 {
-            return self.states[0];
-        }
-        let (a, ta) = (self.states[i - 1], self.times[i - 1]);
-        let Some((&b, &tb)) = self.states.get(i).zip(self.times.get(i)) else {
-            return a;
-        };
-        let f = ((t_s - ta) / (tb - ta)).clamp(0.0, 1.0);
-        [
-            a[0] + (b[0] - a[0]) * f,
-            a[1] + (b[1] - a[1]) * f,
-            wrap(a[2] + wrap(b[2] - a[2]) * f),
-        ]
+    /// The smoothed pose at time `t_s`, interpolated between samples.
+    pub fn state_at(&self, t_s: f64) -> Pose2 {
+        pose_at_time(&self.states, t_s, |&state| state)
     }
 
     /// View-projection matrix at `t_s` for a viewport of `aspect` (width / height).
     pub fn view_proj(&self, t_s: f64, aspect: f32) -> Mat4 {
-        let [x, y, yaw] = self.state_at(t_s);
+        let Pose2 { x, y, yaw } = self.state_at(t_s);
         let s = &self.settings;
         let forward = Vec3::new(yaw.cos() as f32, yaw.sin() as f32, 0.0);
         let robot = Vec3::new(x as f32, y as f32, 0.0);
@@ -122,7 +97,7 @@ pub fn top_down(min: [f32; 2], max: [f32; 2], aspect: f32) -> Mat4 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::{Pose2, WheelSpeeds};
+    use crate::control::WheelSpeeds;
     use crate::trace::{Metrics, Mode, Sample};
 
     fn trace(poses: &[(f64, f64, f64, f64)]) -> Trace {
@@ -151,12 +126,12 @@ mod tests {
             .map(|i| (i as f64 * 0.05, 0.0, 0.0, if i >= 10 { 1.5 } else { 0.0 }))
             .collect();
         let track = ChaseTrack::new(&trace(&samples), ChaseSettings::default());
-        let just_after = track.state_at(0.55)[2];
+        let just_after = track.state_at(0.55).yaw;
         assert!(just_after > 0.0 && just_after < 0.5, "{just_after}");
-        assert!((track.state_at(5.0)[2] - 1.5).abs() < 0.01);
+        assert!((track.state_at(5.0).yaw - 1.5).abs() < 0.01);
         // Between samples the state interpolates.
-        let mid = track.state_at(0.525)[2];
-        assert!(mid > track.state_at(0.5)[2] && mid < just_after);
+        let mid = track.state_at(0.525).yaw;
+        assert!(mid > track.state_at(0.5).yaw && mid < just_after);
     }
 
     #[test]
