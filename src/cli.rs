@@ -292,9 +292,8 @@ fn plan(scenario: &Scenario, json: bool) -> Result<()> {
 }
 
 fn run(scenario: &Scenario, args: &RunArgs) -> Result<()> {
-    let plan = Plan::from_scenario(scenario)?;
-    let mut robot = build_robot(args.robot, scenario, &plan)?;
-    let trace = pathreel::run(robot.as_mut(), &plan, &scenario.control, args.mode);
+    let spec = pathreel::scenario::RunSpec::new("run", args.robot, args.mode, &[]);
+    let trace = pathreel::experiments::execute(&spec, scenario)?;
     if let Some(path) = &args.trace {
         write_atomic(path, trace.to_csv().as_bytes())
             .with_context(|| format!("writing the trace to {}", path.display()))?;

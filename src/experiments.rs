@@ -67,26 +67,31 @@ pub fn run_all(base: &Scenario, specs: &[RunSpec]) -> Result<Vec<Trace>> {
         .map_or(1, |n| n.get())
         .min(specs.len().max(1));
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let mut results: Vec<Option<Result<Trace>>> = (0..specs.len()).map(|_| None).collect();
-    let slots = std::sync::Mutex::new(&mut results);
-    std::thread::scope(|scope| {
-        for _ in 0..threads {
-            scope.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    let Some(spec) = specs.get(i) else { break };
-                    let trace = execute(spec, base);
-                    if let Ok(mut slots) = slots.lock() {
-                        slots[i] = Some(trace);
+    let mut finished: Vec<(usize, Result<Trace>)> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut done = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some(spec) = specs.get(i) else { break };
+                        done.push((i, execute(spec, base)));
                     }
-                }
-            });
-        }
+                    done
+                })
+            })
+            .collect();
+        // A worker that panicked leaves its runs missing, which the count below reports.
+        workers
+            .into_iter()
+            .flat_map(|worker| worker.join().unwrap_or_default())
+            .collect()
     });
-    results
-        .into_iter()
-        .map(|r| r.unwrap_or_else(|| Err(crate::Error::Simulation("a run did not finish".into()))))
-        .collect()
+    if finished.len() != specs.len() {
+        return Err(crate::Error::Simulation("a run did not finish".into()));
+    }
+    finished.sort_by_key(|(i, _)| *i);
+    finished.into_iter().map(|(_, trace)| trace).collect()
 }
 
 /// The straight-line check: the Husky's landing error after a straight at cruise speed.
@@ -119,8 +124,7 @@ pub fn straight_check(scenario: &Scenario, distance_m: f64) -> Result<StraightCh
         waypoints: vec![[2.0, 2.0], [2.0 + distance_m, 2.0]],
         cell_size_m: scenario.map.cell_size_m,
     };
-    let urdf = scenario.urdf_path();
-    let model = RobotModel::load(&scenario.robot.urdf, urdf.as_deref())?;
+    let model = RobotModel::for_scenario(scenario)?;
     let mut robot = HuskyRobot::new(&model, &plan, scenario, Pose2::new(2.0, 2.0, 0.0))?;
     let start = robot.pose();
     let speed = scenario.control.v_cruise;

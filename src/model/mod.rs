@@ -164,6 +164,11 @@ impl RobotModel {
         }
     }
 
+    /// The robot a scenario names in `robot.urdf` (a built-in, or a path from its folder).
+    pub fn for_scenario(scenario: &crate::Scenario) -> Result<Self> {
+        Self::load(&scenario.robot.urdf, scenario.urdf_path().as_deref())
+    }
+
     /// Reads a URDF file.
     pub fn from_file(path: &Path, options: &LoadOptions) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::Robot {

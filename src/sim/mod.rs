@@ -69,8 +69,7 @@ pub fn build_robot(
             plan,
         ))),
         RobotKind::Husky => {
-            let urdf = scenario.urdf_path();
-            let model = crate::model::RobotModel::load(&scenario.robot.urdf, urdf.as_deref())?;
+            let model = crate::model::RobotModel::for_scenario(scenario)?;
             Ok(Box::new(HuskyRobot::new(&model, plan, scenario, start)?))
         }
     }
