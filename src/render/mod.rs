@@ -149,9 +149,7 @@ impl Comparison {
         let plan = Plan::from_scenario(scenario)?;
         let mut runs = Vec::new();
         for (spec, trace) in specs.into_iter().zip(traces) {
-            let run_scenario = spec.scenario(scenario)?;
-            let urdf = run_scenario.urdf_path();
-            let model = RobotModel::load(&run_scenario.robot.urdf, urdf.as_deref())?;
+            let model = RobotModel::for_scenario(&spec.scenario(scenario)?)?;
             runs.push(ComparedRun {
                 colour: spec.rgb()?,
                 spec,
@@ -222,6 +220,8 @@ impl TraceRibbon {
 
 struct RunDrawing {
     parts: Vec<LinkPart>,
+    /// The model's links at rest, for placing robots simulated without links.
+    rest_poses: Vec<Pose>,
     chase: ChaseTrack,
     ribbon: TraceRibbon,
 }
@@ -379,6 +379,7 @@ impl<'a> ComparisonRenderer<'a> {
             robot_vertices += parts.iter().map(|p| p.vertices.len()).sum::<usize>();
             runs.push(RunDrawing {
                 parts,
+                rest_poses: run.model.rest_poses(),
                 chase: ChaseTrack::new(&run.trace, options.chase),
                 ribbon: trace_ribbon(device, &run.trace, run.colour, index),
             });
@@ -623,11 +624,13 @@ impl<'a> ComparisonRenderer<'a> {
         self.robot_scratch.clear();
         self.robot_ranges.clear();
         for (run, drawing) in self.comparison.runs.iter().zip(&self.runs) {
-            let poses = link_poses_at(run, t_s);
+            let poses = link_poses_at(run, &drawing.rest_poses, t_s);
             let start = self.robot_scratch.len() as u32;
             pose_robot(&drawing.parts, &poses, &mut self.robot_scratch);
             let end = self.robot_scratch.len() as u32;
-            let centre = poses.first().map_or(Vector::ZERO, |p| p.translation);
+            let centre = poses
+                .get(run.model.root)
+                .map_or(Vector::ZERO, |p| p.translation);
             let radius = self.robot_scratch[start as usize..end as usize]
                 .iter()
                 .map(|v| Vector::from_array(v.position).distance(centre))
@@ -901,7 +904,7 @@ fn simplify(points: &[Point], tolerance: f64) -> Vec<usize> {
 
 /// Each link's world pose at `t_s`: interpolated from the trace's link poses, or, for robots
 /// simulated without links (the ideal robot), the model at rest on the trace's planar pose.
-fn link_poses_at(run: &ComparedRun, t_s: f64) -> Vec<Pose> {
+fn link_poses_at(run: &ComparedRun, rest_poses: &[Pose], t_s: f64) -> Vec<Pose> {
     let samples = &run.trace.samples;
     let i = samples.partition_point(|s| s.t_s <= t_s);
     let a = &samples[i.saturating_sub(1)];
@@ -911,12 +914,7 @@ fn link_poses_at(run: &ComparedRun, t_s: f64) -> Vec<Pose> {
             Vector::new(p.x as f32, p.y as f32, 0.0),
             Rotation::from_rotation_z(p.yaw as f32),
         );
-        return run
-            .model
-            .rest_poses()
-            .into_iter()
-            .map(|rest| base * rest)
-            .collect();
+        return rest_poses.iter().map(|rest| base * *rest).collect();
     }
     let to_pose = |l: &crate::trace::LinkPose| {
         Pose::from_parts(
