@@ -133,16 +133,7 @@ fn draw_png(
         draw(&root)?;
         root.present().map_err(plot_error)?;
     }
-    let mut png = Vec::new();
-    image::ImageEncoder::write_image(
-        image::codecs::png::PngEncoder::new(&mut png),
-        &rgb,
-        size.0,
-        size.1,
-        image::ExtendedColorType::Rgb8,
-    )
-    .map_err(|e| Error::Image(format!("encoding a figure: {e}")))?;
-    Ok(png)
+    crate::output::encode_png(size.0, size.1, &rgb, image::ExtendedColorType::Rgb8)
 }
 
 /// Planned path (orange) with the open-loop trace on the left map and the closed-loop trace on
@@ -193,32 +184,25 @@ fn map_chart(
         .light_line_style(WHITE.mix(0.0))
         .draw()
         .map_err(plot_error)?;
-    let cell = plan.cell_size_m;
-    let rect = |c: (usize, usize)| {
-        let [x, y] = plan.grid.cell_centre(c, cell);
-        [
-            (x - cell / 2.0, y - cell / 2.0),
-            (x + cell / 2.0, y + cell / 2.0),
-        ]
-    };
-    chart
-        .draw_series(
-            plan.grid
-                .cells_of(Cell::Mud)
-                .map(|c| Rectangle::new(rect(c), MUD_COLOUR.filled())),
-        )
-        .map_err(plot_error)?
-        .label("mud")
-        .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], MUD_COLOUR.filled()));
-    chart
-        .draw_series(
-            plan.grid
-                .cells_of(Cell::Wall)
-                .map(|c| Rectangle::new(rect(c), WALL_COLOUR.filled())),
-        )
-        .map_err(plot_error)?
-        .label("wall")
-        .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], WALL_COLOUR.filled()));
+    for (kind, colour, label) in [
+        (Cell::Mud, MUD_COLOUR, "mud"),
+        (Cell::Wall, WALL_COLOUR, "wall"),
+    ] {
+        let cell = plan.cell_size_m;
+        let squares = plan.grid.cells_of(kind).map(|c| {
+            let [x, y] = plan.grid.cell_centre(c, cell);
+            let corners = [
+                (x - cell / 2.0, y - cell / 2.0),
+                (x + cell / 2.0, y + cell / 2.0),
+            ];
+            Rectangle::new(corners, colour.filled())
+        });
+        chart
+            .draw_series(squares)
+            .map_err(plot_error)?
+            .label(label)
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], colour.filled()));
+    }
     line(
         &mut chart,
         plan.waypoints.iter().map(|p| (p[0], p[1])).collect(),

@@ -24,6 +24,29 @@ pub fn temporary_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.partial"))
 }
 
+/// Encodes 8-bit pixels (`colour` says RGB or RGBA) as PNG bytes, favouring speed over size.
+pub fn encode_png(
+    width: u32,
+    height: u32,
+    pixels: &[u8],
+    colour: image::ExtendedColorType,
+) -> Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    image::ImageEncoder::write_image(
+        image::codecs::png::PngEncoder::new_with_quality(
+            &mut bytes,
+            image::codecs::png::CompressionType::Fast,
+            image::codecs::png::FilterType::Adaptive,
+        ),
+        pixels,
+        width,
+        height,
+        colour,
+    )
+    .map_err(|e| Error::Image(format!("encoding a PNG: {e}")))?;
+    Ok(bytes)
+}
+
 /// Creates `dir` (and parents) and checks a file can be written there, before long work starts.
 pub fn ensure_writable_dir(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;

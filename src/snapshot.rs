@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
-use crate::output::write_atomic;
+use crate::output::{encode_png, write_atomic};
 
 /// How different two images may be. FLIP errors run from 0 (identical) to 1.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -99,11 +99,12 @@ impl Image {
     }
 
     pub fn png(&self) -> Result<Vec<u8>> {
-        crate::video::encode_png(&crate::render::Frame {
-            width: self.width,
-            height: self.height,
-            rgba: self.rgba.clone(),
-        })
+        encode_png(
+            self.width,
+            self.height,
+            &self.rgba,
+            image::ExtendedColorType::Rgba8,
+        )
     }
 
     fn rgb(&self) -> Vec<u8> {
@@ -171,15 +172,12 @@ pub fn write_failure(
 ) -> Result<(PathBuf, PathBuf)> {
     let (actual_path, diff_path) = failure_paths(expected);
     write_atomic(&actual_path, &actual.png()?)?;
-    let mut diff_png = Vec::new();
-    image::ImageEncoder::write_image(
-        image::codecs::png::PngEncoder::new(&mut diff_png),
-        &difference.diff_rgb,
+    let diff_png = encode_png(
         actual.width,
         actual.height,
+        &difference.diff_rgb,
         image::ExtendedColorType::Rgb8,
-    )
-    .map_err(|e| Error::Image(format!("encoding the difference image: {e}")))?;
+    )?;
     write_atomic(&diff_path, &diff_png)?;
     Ok((actual_path, diff_path))
 }

@@ -5,8 +5,6 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::Instant;
 
-use image::ImageEncoder as _;
-
 use crate::error::{Error, Result};
 use crate::output::{ensure_writable_dir, temporary_path, write_atomic};
 use crate::render::{Comparison, ComparisonRenderer, Frame, PendingFrame, RenderOptions};
@@ -98,20 +96,12 @@ pub fn frame_name(k: usize) -> String {
 
 /// Encodes an RGBA frame as PNG bytes.
 pub fn encode_png(frame: &Frame) -> Result<Vec<u8>> {
-    let mut bytes = Vec::new();
-    image::codecs::png::PngEncoder::new_with_quality(
-        &mut bytes,
-        image::codecs::png::CompressionType::Fast,
-        image::codecs::png::FilterType::Adaptive,
-    )
-    .write_image(
-        &frame.rgba,
+    crate::output::encode_png(
         frame.width,
         frame.height,
+        &frame.rgba,
         image::ExtendedColorType::Rgba8,
     )
-    .map_err(|e| Error::Image(format!("encoding a PNG: {e}")))?;
-    Ok(bytes)
 }
 
 /// Renders the whole clip. `progress(done, total)` is called after every frame.
@@ -135,6 +125,11 @@ pub fn render_clip(
         })?),
     };
     clear_old_frames(&frames_dir)?;
+    // GIF sides are 16-bit; the adapter's texture limit is far below that.
+    let gif_size = (
+        render.width.min(u32::from(u16::MAX)) as u16,
+        render.height.min(u32::from(u16::MAX)) as u16,
+    );
     let mut renderer = ComparisonRenderer::new(comparison, render)?;
     let duration = comparison.duration_s();
     let (playing, holding) = clip.frame_counts(duration);
@@ -167,9 +162,10 @@ pub fn render_clip(
         });
         let gif_worker = clip.gif.then(|| {
             let path = gif_path.clone();
-            let fps = clip.fps;
-            let hold_s = clip.hold_s;
-            scope.spawn(move || -> Result<()> { write_gif(&path, gif_receiver, fps, hold_s) })
+            let (fps, hold_s) = (clip.fps, clip.hold_s);
+            scope.spawn(move || -> Result<()> {
+                write_gif(&path, gif_receiver, playing, gif_size, fps, hold_s)
+            })
         });
         let mut send_result = Ok(());
         for k in 0..playing {
@@ -277,47 +273,39 @@ fn write_mp4(ffmpeg: &Path, frames_dir: &Path, out_dir: &Path, fps: f64) -> Resu
     Ok(target)
 }
 
-/// Streams frames into a GIF at `fps`, the last frame held `hold_s` longer; written beside the
-/// target and renamed when complete.
-fn write_gif(path: &Path, frames: mpsc::Receiver<Frame>, fps: f64, hold_s: f64) -> Result<()> {
+/// Streams `expected` frames into a GIF at `fps`, the last held `hold_s` longer, under a temporary
+/// name; it is renamed into place only when every frame arrived.
+fn write_gif(
+    path: &Path,
+    frames: mpsc::Receiver<Frame>,
+    expected: usize,
+    (width, height): (u16, u16),
+    fps: f64,
+    hold_s: f64,
+) -> Result<()> {
     let temporary = temporary_path(path);
     let result = (|| -> Result<()> {
+        let gif_error = |e: gif::EncodingError| Error::Image(format!("writing the GIF: {e}"));
         let file = std::fs::File::create(&temporary).map_err(|e| Error::io(&temporary, e))?;
-        let mut encoder: Option<gif::Encoder<BufWriter<std::fs::File>>> = None;
-        let mut file = Some(BufWriter::new(file));
         let palette = gif_palette::Palette::new();
+        let mut encoder = gif::Encoder::new(BufWriter::new(file), width, height, palette.rgb())
+            .map_err(gif_error)?;
+        encoder
+            .set_repeat(gif::Repeat::Infinite)
+            .map_err(gif_error)?;
+        let centiseconds = |k: usize| (k as f64 * 100.0 / fps).round() as u16;
+        // Each frame waits for the next, so that the last one can be given the hold.
         let mut pending: Option<(gif::Frame<'static>, usize)> = None;
         let mut previous_indices: Option<Vec<u8>> = None;
-        let gif_error = |e: gif::EncodingError| Error::Image(format!("writing the GIF: {e}"));
-        let centiseconds = |k: usize| (k as f64 * 100.0 / fps).round() as u16;
         for (k, frame) in frames.into_iter().enumerate() {
-            if encoder.is_none() {
-                let mut e = gif::Encoder::new(
-                    file.take().expect("the file is taken once"),
-                    frame.width as u16,
-                    frame.height as u16,
-                    palette.rgb(),
-                )
-                .map_err(gif_error)?;
-                e.set_repeat(gif::Repeat::Infinite).map_err(gif_error)?;
-                encoder = Some(e);
-            }
-            let Some(e) = encoder.as_mut() else { break };
             if let Some((mut previous, index)) = pending.take() {
                 previous.delay = centiseconds(index + 1) - centiseconds(index);
-                e.write_frame(&previous).map_err(gif_error)?;
+                encoder.write_frame(&previous).map_err(gif_error)?;
             }
             let indices = palette.index_frame(&frame.rgba);
             // Pixels that did not change are left transparent over the previous frame: long runs
             // of one index, which LZW packs small and fast.
-            let mut gif_frame = gif::Frame {
-                width: frame.width as u16,
-                height: frame.height as u16,
-                dispose: gif::DisposalMethod::Keep,
-                transparent: Some(gif_palette::TRANSPARENT),
-                ..Default::default()
-            };
-            let buffer = match &previous_indices {
+            let buffer: Vec<u8> = match &previous_indices {
                 Some(previous) => indices
                     .iter()
                     .zip(previous)
@@ -331,16 +319,28 @@ fn write_gif(path: &Path, frames: mpsc::Receiver<Frame>, fps: f64, hold_s: f64) 
                     .collect(),
                 None => indices.clone(),
             };
-            gif_frame.buffer = std::borrow::Cow::Owned(buffer);
             previous_indices = Some(indices);
+            let gif_frame = gif::Frame {
+                width,
+                height,
+                dispose: gif::DisposalMethod::Keep,
+                transparent: Some(gif_palette::TRANSPARENT),
+                buffer: std::borrow::Cow::Owned(buffer),
+                ..Default::default()
+            };
             pending = Some((gif_frame, k));
         }
-        if let (Some(e), Some((mut last, index))) = (encoder.as_mut(), pending.take()) {
+        let received = pending.as_ref().map_or(0, |(_, index)| index + 1);
+        if received != expected {
+            return Err(Error::Render(format!(
+                "the clip stopped after {received} of {expected} frames; no GIF written"
+            )));
+        }
+        if let Some((mut last, index)) = pending {
             let hold = (hold_s * 100.0).round() as u16;
             last.delay = (centiseconds(index + 1) - centiseconds(index)).saturating_add(hold);
-            e.write_frame(&last).map_err(gif_error)?;
+            encoder.write_frame(&last).map_err(gif_error)?;
         }
-        drop(encoder);
         Ok(())
     })();
     match result {
