@@ -10,13 +10,89 @@ use pathreel::output::write_atomic;
 use pathreel::render::{
     AdapterChoice, Antialias, Comparison, ComparisonRenderer, Layout, RenderOptions,
 };
-use pathreel::sim::{RobotKind, build_robot};
+use pathreel::run::run_all;
+use pathreel::sim::build_robot;
 use pathreel::video::{ClipOptions, Mp4};
-use pathreel::{Mode, Plan, Scenario, Trace};
+use pathreel::{Mode, Plan, RobotKind, RunSpec, Scenario, Trace};
+
+/// A command-line spelling of a library enum: clap's derive stays here, the library's types stay
+/// free of the command line.
+macro_rules! value_enum {
+    ($(#[$meta:meta])* $name:ident => $target:ty { $($(#[$variant_meta:meta])* $variant:ident),* $(,)? }) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+        enum $name {
+            $($(#[$variant_meta])* $variant,)*
+        }
+
+        impl From<$name> for $target {
+            fn from(value: $name) -> Self {
+                match value {
+                    $($name::$variant => <$target>::$variant,)*
+                }
+            }
+        }
+    };
+}
+
+value_enum!(RobotArg => RobotKind {
+    /// The exact kinematic model.
+    Ideal,
+    /// The rapier Husky of the scenario's URDF.
+    Husky,
+});
+
+value_enum!(ModeArg => Mode {
+    /// The plan replayed as timed wheel commands.
+    Open,
+    /// The follower fed the true pose every control tick.
+    Closed,
+    /// The follower fed a pose dead-reckoned from its own commands.
+    Odometry,
+});
+
+value_enum!(LayoutArg => Layout {
+    /// Left chase camera, map, right chase camera.
+    Three,
+    /// Left and right chase cameras.
+    Two,
+    /// The map alone.
+    Map,
+});
+
+value_enum!(AntialiasArg => Antialias {
+    /// FXAA on the read-back frame (fast on a CPU adapter).
+    Fxaa,
+    /// 4× multisampling where supported: the best edges, about twice as slow on lavapipe.
+    Msaa,
+    /// None.
+    Off,
+});
+
+value_enum!(AdapterArg => AdapterChoice {
+    /// A CPU adapter (Mesa lavapipe through Vulkan, or llvmpipe through GL).
+    Software,
+    /// A hardware GPU.
+    Gpu,
+    /// Whatever wgpu prefers (a GPU if there is one).
+    Auto,
+});
+
+value_enum!(Mp4Arg => Mp4 {
+    /// When ffmpeg is on the PATH.
+    Auto,
+    /// Always; fail without ffmpeg.
+    On,
+    /// Never.
+    Off,
+});
+
+const EXIT_CODES: &str = "Exit codes: 0 done; 1 failed while working (I/O, full disk, graphics \
+adapter, simulation); 2 bad input (command line, scenario, URDF, meshes, images to compare).";
 
 /// Plan a path with A*, drive a simulated Husky along it open loop and closed loop, and compare.
 #[derive(Parser)]
-#[command(name = "pathreel", version, about, long_about = None)]
+#[command(name = "pathreel", version, about, long_about = None, after_help = EXIT_CODES)]
 struct Cli {
     #[command(flatten)]
     scenario: ScenarioArgs,
@@ -37,7 +113,7 @@ struct ScenarioArgs {
 
 impl ScenarioArgs {
     fn load(&self) -> pathreel::Result<Scenario> {
-        Scenario::load(self.scenario.as_deref(), &self.overrides)
+        pathreel::run::load_scenario(self.scenario.as_deref(), &self.overrides)
     }
 }
 
@@ -99,8 +175,8 @@ enum Command {
     },
     /// List the graphics adapters and say which one rendering would use.
     Doctor {
-        #[arg(long, value_enum, default_value_t = AdapterChoice::Software)]
-        adapter: AdapterChoice,
+        #[arg(long, value_enum, default_value = "software")]
+        adapter: AdapterArg,
     },
     /// Measure performance: `physics` times the Husky closed-loop run, `render` a comparison frame
     /// (split into its stages) and the whole default clip.
@@ -111,8 +187,8 @@ enum Command {
         #[arg(long, default_value_t = 5)]
         repeat: usize,
         /// render: edge smoothing.
-        #[arg(long, value_enum, default_value_t = Antialias::Fxaa)]
-        antialias: Antialias,
+        #[arg(long, value_enum, default_value = "fxaa")]
+        antialias: AntialiasArg,
         /// render: skip timing the whole clip.
         #[arg(long)]
         frames_only: bool,
@@ -129,14 +205,14 @@ struct ViewArgs {
     #[arg(long, default_value_t = 480)]
     height: u32,
     /// Panels: three (chase, map, chase), two (chase, chase) or map.
-    #[arg(long, value_enum, default_value_t = Layout::Three)]
-    layout: Layout,
+    #[arg(long, value_enum, default_value = "three")]
+    layout: LayoutArg,
     /// software (lavapipe/llvmpipe, the default), gpu, or auto.
-    #[arg(long, value_enum, default_value_t = AdapterChoice::Software)]
-    adapter: AdapterChoice,
+    #[arg(long, value_enum, default_value = "software")]
+    adapter: AdapterArg,
     /// Edge smoothing: fxaa (fast), msaa (4× multisampling, best edges, slower), off.
-    #[arg(long, value_enum, default_value_t = Antialias::Fxaa)]
-    antialias: Antialias,
+    #[arg(long, value_enum, default_value = "fxaa")]
+    antialias: AntialiasArg,
     /// Label of the run in the left panel (default: the first of [[runs]]).
     #[arg(long)]
     left: Option<String>,
@@ -150,16 +226,48 @@ impl ViewArgs {
         RenderOptions {
             width: self.width,
             height: self.height,
-            layout: self.layout,
-            adapter: self.adapter,
-            antialias: self.antialias,
+            layout: self.layout.into(),
+            adapter: self.adapter.into(),
+            antialias: self.antialias.into(),
             ..Default::default()
         }
     }
 
     fn comparison(&self, scenario: &Scenario) -> pathreel::Result<Comparison> {
-        Comparison::from_scenario(scenario, self.left.as_deref(), self.right.as_deref())
+        let specs = chase_runs(scenario, self.left.as_deref(), self.right.as_deref())?;
+        Comparison::new(run_all(scenario, &specs)?)
     }
+}
+
+/// The runs of the left and right chase panels: picked by `--left` / `--right` label, or the
+/// first two of `[[runs]]`.
+fn chase_runs(
+    scenario: &Scenario,
+    left: Option<&str>,
+    right: Option<&str>,
+) -> pathreel::Result<Vec<RunSpec>> {
+    let pick = |label: Option<&str>, flag: &str, default: usize| match label {
+        Some(label) => scenario
+            .runs
+            .iter()
+            .find(|r| r.label == label)
+            .cloned()
+            .ok_or_else(|| {
+                let known: Vec<&str> = scenario.runs.iter().map(|r| r.label.as_str()).collect();
+                pathreel::Error::Usage(format!(
+                    "{flag} {label:?}: no run has that label in [[runs]] (labels: {})",
+                    known.join(", ")
+                ))
+            }),
+        None => scenario.runs.get(default).cloned().ok_or_else(|| {
+            pathreel::Error::Usage(format!(
+                "the scenario's [[runs]] has {} runs; a comparison needs two (or name them \
+                 with --left and --right)",
+                scenario.runs.len()
+            ))
+        }),
+    };
+    Ok(vec![pick(left, "--left", 0)?, pick(right, "--right", 1)?])
 }
 
 #[derive(Args)]
@@ -179,8 +287,8 @@ struct RenderArgs {
     #[arg(long, default_value = "out")]
     out: PathBuf,
     /// MP4 via ffmpeg: auto (when on the PATH), on, off.
-    #[arg(long, value_enum, default_value_t = Mp4::Auto)]
-    mp4: Mp4,
+    #[arg(long, value_enum, default_value = "auto")]
+    mp4: Mp4Arg,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -198,12 +306,12 @@ enum BenchTarget {
 #[derive(Args)]
 struct RunArgs {
     /// Robot to drive.
-    #[arg(long, value_enum, default_value_t = RobotKind::Husky)]
-    robot: RobotKind,
+    #[arg(long, value_enum, default_value = "husky")]
+    robot: RobotArg,
     /// open: replay the plan as timed commands; closed: follower on the true pose; odometry:
     /// follower on a dead-reckoned pose.
-    #[arg(long, value_enum, default_value_t = Mode::Closed)]
-    mode: Mode,
+    #[arg(long, value_enum, default_value = "closed")]
+    mode: ModeArg,
     /// Print the metrics as JSON.
     #[arg(long)]
     json: bool,
@@ -227,7 +335,7 @@ pub fn main() -> Result<ExitCode> {
         Command::Experiments { json } => experiments(&scenario, json)?,
         Command::Render(args) => render(&scenario, &args)?,
         Command::Frame { time, out, view } => frame(&scenario, time, &out, &view)?,
-        Command::Doctor { adapter } => doctor(adapter)?,
+        Command::Doctor { adapter } => doctor(adapter.into())?,
         Command::Compare {
             expected,
             actual,
@@ -254,7 +362,9 @@ pub fn main() -> Result<ExitCode> {
             frames_only,
         } => match what {
             BenchTarget::Physics => bench_physics(&scenario, repeat.max(1))?,
-            BenchTarget::Render => bench_render(&scenario, repeat.max(1), antialias, frames_only)?,
+            BenchTarget::Render => {
+                bench_render(&scenario, repeat.max(1), antialias.into(), frames_only)?
+            }
         },
     }
     Ok(ExitCode::SUCCESS)
@@ -292,8 +402,8 @@ fn plan(scenario: &Scenario, json: bool) -> Result<()> {
 }
 
 fn run(scenario: &Scenario, args: &RunArgs) -> Result<()> {
-    let spec = pathreel::scenario::RunSpec::new("run", args.robot, args.mode, &[]);
-    let trace = pathreel::experiments::execute(&spec, scenario)?;
+    let spec = RunSpec::new("run", args.robot.into(), args.mode.into(), &[]);
+    let trace = pathreel::run::execute(&spec, scenario)?.trace;
     if let Some(path) = &args.trace {
         write_atomic(path, trace.to_csv().as_bytes())
             .with_context(|| format!("writing the trace to {}", path.display()))?;
@@ -330,6 +440,7 @@ fn print_summary(trace: &Trace) {
     println!("goal error:         {:.3} m", m.goal_error_m);
     println!("max deviation:      {:.3} m", m.max_deviation_m);
     println!("wall-contact steps: {}", m.wall_contact_steps);
+    println!("wall contact:       {:.3} s", m.wall_contact_s);
     println!(
         "final pose:         ({:.3}, {:.3}) yaw {:.2}°",
         m.final_pose.x,
@@ -358,10 +469,11 @@ fn bench_physics(scenario: &Scenario, repeat: usize) -> Result<()> {
     use std::time::Instant;
     let plan = Plan::from_scenario(scenario)?;
     let mut timings = Vec::with_capacity(repeat);
+    let husky = RobotKind::Husky;
     let mut steps = 0;
     for _ in 0..repeat + 1 {
         let started = Instant::now();
-        let mut robot = build_robot(RobotKind::Husky, scenario, &plan)?;
+        let mut robot = build_robot(husky, scenario, &plan)?;
         let trace = pathreel::run(robot.as_mut(), &plan, &scenario.control, Mode::Closed);
         timings.push(started.elapsed().as_secs_f64());
         let physics_s = scenario.physics.settle_s + trace.metrics.time_s;
@@ -391,7 +503,7 @@ fn render(scenario: &Scenario, args: &RenderArgs) -> Result<()> {
         speed: args.speed,
         hold_s: args.hold,
         out_dir: args.out.clone(),
-        mp4: args.mp4,
+        mp4: args.mp4.into(),
         gif: true,
     };
     clip.validate()?;
@@ -475,7 +587,7 @@ fn bench_render(
     frames_only: bool,
 ) -> Result<()> {
     use std::time::{Duration, Instant};
-    let comparison = Comparison::from_scenario(scenario, None, None)?;
+    let comparison = Comparison::new(run_all(scenario, &chase_runs(scenario, None, None)?)?)?;
     let options = RenderOptions {
         antialias,
         ..Default::default()

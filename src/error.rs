@@ -1,13 +1,15 @@
-//! The library's one error type.
+//! The library's one error type, and which exit code each kind of failure maps to.
 
 use std::path::PathBuf;
+
+pub use crate::scenario::ScenarioError;
 
 /// Everything that can go wrong in pathreel, each variant saying where and what to do.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// A scenario (file, embedded default or `--set` override) that cannot be used.
-    #[error("{origin}: {message}")]
-    Scenario { origin: String, message: String },
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
 
     /// A* found no path between the two cells.
     #[error(
@@ -19,14 +21,15 @@ pub enum Error {
         goal: (usize, usize),
     },
 
-    /// A file that could not be read or written.
-    #[error("{}: {source}", path.display())]
+    /// A file that could not be read or written while working. (The I/O error is part of the
+    /// message, not a separate cause, so it is printed once.)
+    #[error("{}: {cause}", path.display())]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        cause: std::io::Error,
     },
 
-    /// A robot description (URDF) that cannot be turned into a robot.
+    /// A robot description (URDF or its meshes) that cannot be turned into a robot.
     #[error("{}: {message}", path.display())]
     Robot { path: PathBuf, message: String },
 
@@ -38,31 +41,120 @@ pub enum Error {
     #[error("render: {0}")]
     Render(String),
 
-    /// Bad command-line options that clap cannot check on its own.
+    /// Bad options that the command line cannot check on its own.
     #[error("{0}")]
     Usage(String),
 
     /// Two images that cannot be compared, or an image that cannot be read.
     #[error("{0}")]
     Image(String),
+
+    /// A worker thread panicked: a bug, reported with what it was doing.
+    #[error("{task} stopped with a panic: {message}")]
+    Panic { task: String, message: String },
 }
 
 /// Result with the library's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// What the program's exit code says about a failure.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FailureKind {
+    /// Exit 2: the input is wrong (command line, scenario, URDF, meshes, images to compare).
+    BadInput,
+    /// Exit 1: the input was fine but the work failed (I/O, full disk, adapter, simulation).
+    Working,
+}
+
+impl FailureKind {
+    pub fn exit_code(self) -> u8 {
+        match self {
+            FailureKind::BadInput => 2,
+            FailureKind::Working => 1,
+        }
+    }
+}
 
 impl Error {
     /// Wraps an I/O error with the path it concerns.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),
-            source,
+            cause: source,
         }
     }
 
     pub(crate) fn scenario(origin: impl Into<String>, message: impl Into<String>) -> Self {
-        Error::Scenario {
-            origin: origin.into(),
-            message: message.into(),
+        Error::Scenario(ScenarioError::new(origin, message))
+    }
+
+    /// A panic payload caught from a worker thread, as an error naming the task.
+    pub fn from_panic(task: impl Into<String>, payload: &(dyn std::any::Any + Send)) -> Self {
+        let message = payload
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "(no message)".into());
+        Error::Panic {
+            task: task.into(),
+            message,
         }
+    }
+
+    /// Whether this is the input's fault (exit 2) or a failure while working (exit 1).
+    pub fn kind(&self) -> FailureKind {
+        match self {
+            Error::Scenario(_)
+            | Error::NoPath { .. }
+            | Error::Robot { .. }
+            | Error::Usage(_)
+            | Error::Image(_) => FailureKind::BadInput,
+            Error::Io { .. } | Error::Simulation(_) | Error::Render(_) | Error::Panic { .. } => {
+                FailureKind::Working
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn input_errors_exit_2_and_working_failures_exit_1() {
+        let input = [
+            Error::scenario("x.toml", "bad"),
+            Error::Usage("--width 0".into()),
+            Error::Robot {
+                path: "r.urdf".into(),
+                message: "no wheels".into(),
+            },
+            Error::NoPath {
+                start: (0, 0),
+                goal: (1, 1),
+            },
+        ];
+        for e in input {
+            assert_eq!(e.kind().exit_code(), 2, "{e}");
+        }
+        let working = [
+            Error::io("out/x.png", std::io::Error::other("disk full")),
+            Error::Render("adapter lost".into()),
+            Error::Simulation("tipped over".into()),
+        ];
+        for e in working {
+            assert_eq!(e.kind().exit_code(), 1, "{e}");
+        }
+    }
+
+    #[test]
+    fn panic_payloads_become_messages() {
+        let caught = std::panic::catch_unwind(|| panic!("boom {}", 7)).unwrap_err();
+        let e = Error::from_panic("run `husky open`", caught.as_ref());
+        assert_eq!(
+            e.to_string(),
+            "run `husky open` stopped with a panic: boom 7"
+        );
+        assert_eq!(e.kind().exit_code(), 1);
     }
 }

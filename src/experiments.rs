@@ -2,13 +2,14 @@
 
 use serde::Serialize;
 
-use crate::control::{Pose2, WheelSpeeds};
 use crate::error::Result;
 use crate::model::RobotModel;
 use crate::plan::{Grid, Path, Plan};
-use crate::scenario::{RunSpec, Scenario};
-use crate::sim::{HuskyRobot, Robot, RobotKind, build_robot};
-use crate::trace::{Metrics, Mode, Trace};
+use crate::planar::{Pose2, WheelSpeeds, wrap};
+use crate::run::{Record, run_all};
+use crate::scenario::{Mode, RobotKind, RunSpec, Scenario};
+use crate::sim::{HuskyRobot, Robot};
+use crate::trace::{Metrics, Trace};
 
 /// The article's runs, in report order.
 pub fn article_runs() -> Vec<RunSpec> {
@@ -45,53 +46,6 @@ pub fn article_runs() -> Vec<RunSpec> {
             &["control.k_omega=5.0"],
         ),
     ]
-}
-
-/// Plans and drives one run on `base` with the run's overrides applied.
-pub fn execute(spec: &RunSpec, base: &Scenario) -> Result<Trace> {
-    let scenario = spec.scenario(base)?;
-    let plan = Plan::from_scenario(&scenario)?;
-    let mut robot = build_robot(spec.robot, &scenario, &plan)?;
-    Ok(crate::run(
-        robot.as_mut(),
-        &plan,
-        &scenario.control,
-        spec.mode,
-    ))
-}
-
-/// Runs every spec, spread over the available cores; results keep the specs' order and do not
-/// depend on the thread count (each run has its own world).
-pub fn run_all(base: &Scenario, specs: &[RunSpec]) -> Result<Vec<Trace>> {
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .min(specs.len().max(1));
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let mut finished: Vec<(usize, Result<Trace>)> = std::thread::scope(|scope| {
-        let workers: Vec<_> = (0..threads)
-            .map(|_| {
-                scope.spawn(|| {
-                    let mut done = Vec::new();
-                    loop {
-                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        let Some(spec) = specs.get(i) else { break };
-                        done.push((i, execute(spec, base)));
-                    }
-                    done
-                })
-            })
-            .collect();
-        // A worker that panicked leaves its runs missing, which the count below reports.
-        workers
-            .into_iter()
-            .flat_map(|worker| worker.join().unwrap_or_default())
-            .collect()
-    });
-    if finished.len() != specs.len() {
-        return Err(crate::Error::Simulation("a run did not finish".into()));
-    }
-    finished.sort_by_key(|(i, _)| *i);
-    finished.into_iter().map(|(_, trace)| trace).collect()
 }
 
 /// The straight-line check: the Husky's landing error after a straight at cruise speed.
@@ -142,7 +96,7 @@ pub fn straight_check(scenario: &Scenario, distance_m: f64) -> Result<StraightCh
         distance_m,
         speed_m_s: speed,
         landing_error_m: end.distance_to(planned),
-        heading_drift_deg: crate::control::wrap(end.yaw - start.yaw).to_degrees(),
+        heading_drift_deg: wrap(end.yaw - start.yaw).to_degrees(),
     })
 }
 
@@ -159,6 +113,11 @@ pub struct Row {
 }
 
 impl Row {
+    /// The row of one run's record.
+    pub fn of(record: &Record) -> Self {
+        Self::new(record.label(), &record.trace)
+    }
+
     pub fn new(label: &str, trace: &Trace) -> Self {
         let first = trace.samples.iter().find(|s| s.contact_steps > 0);
         Row {
@@ -188,13 +147,8 @@ pub struct Report {
 
 /// Runs the article's experiment on `base` and judges the Husky against SPEC's fidelity targets.
 pub fn article_report(base: &Scenario) -> Result<Report> {
-    let specs = article_runs();
-    let traces = run_all(base, &specs)?;
-    let rows: Vec<Row> = specs
-        .iter()
-        .zip(&traces)
-        .map(|(spec, trace)| Row::new(&spec.label, trace))
-        .collect();
+    let records = run_all(base, &article_runs())?;
+    let rows: Vec<Row> = records.iter().map(Row::of).collect();
     let straight = straight_check(base, 17.0)?;
     let fidelity = judge(base, &rows, &straight);
     Ok(Report {
@@ -204,19 +158,33 @@ pub fn article_report(base: &Scenario) -> Result<Report> {
     })
 }
 
+/// Whether `scenario` has the article's map (its rows and cell size): the verdicts about the
+/// wall column, the gap and the first corner only make sense there.
+pub fn is_article_map(scenario: &Scenario) -> bool {
+    Scenario::article().is_ok_and(|article| {
+        article.map.rows == scenario.map.rows && article.map.cell_size_m == scenario.map.cell_size_m
+    })
+}
+
 fn judge(base: &Scenario, rows: &[Row], straight: &StraightCheck) -> Vec<Verdict> {
     let row = |label: &str| rows.iter().find(|r| r.label == label);
     let mut verdicts = vec![Verdict {
-        target: "straight 17 m at 0.8 m/s lands within 0.05 m".into(),
+        target: format!(
+            "straight {:.0} m at {:.1} m/s lands within 0.05 m",
+            straight.distance_m, straight.speed_m_s
+        ),
         measured: format!("{:.4} m", straight.landing_error_m),
         pass: straight.landing_error_m < 0.05,
     }];
+    if !is_article_map(base) {
+        return verdicts;
+    }
     if let Some(open) = row("husky open") {
         let turn = open.metrics.first_turn_deg.unwrap_or(f64::NAN);
         verdicts.push(Verdict {
             target: "first 45° open-loop turn clearly short (< 40°)".into(),
             measured: format!("{turn:.1}°"),
-            pass: turn < 40.0,
+            pass: first_turn_clearly_short(turn),
         });
         // The wall column's near face: the gap is in the wall, so touching before x reaches it
         // means touching before the gap.
@@ -262,13 +230,19 @@ fn judge(base: &Scenario, rows: &[Row], straight: &StraightCheck) -> Vec<Verdict
     verdicts
 }
 
+/// The first turn is commanded at 45°: "clearly short" is under 40° of turning, either way round
+/// (a clockwise turn reports a negative angle).
+fn first_turn_clearly_short(turn_deg: f64) -> bool {
+    turn_deg.abs() < 40.0
+}
+
 impl Report {
     /// The table as text.
     pub fn to_text(&self) -> String {
         let mut out = String::new();
         out.push_str(&format!(
-            "{:<27} {:>7} {:>7} {:>9} {:>9} {:>8} {:>10}\n",
-            "run", "reached", "time s", "goal m", "max dev", "contacts", "1st turn"
+            "{:<27} {:>7} {:>7} {:>9} {:>9} {:>8} {:>9} {:>10}\n",
+            "run", "reached", "time s", "goal m", "max dev", "contacts", "contact s", "1st turn"
         ));
         for r in &self.rows {
             let m = &r.metrics;
@@ -277,17 +251,21 @@ impl Report {
                 None => yes_no(m.reached).to_string(),
             };
             out.push_str(&format!(
-                "{:<27} {:>7} {:>7.2} {:>9.3} {:>9.3} {:>8} {:>10}\n",
+                "{:<27} {:>7} {:>7.2} {:>9.3} {:>9.3} {:>8} {:>9.2} {:>10}\n",
                 r.label,
                 reached,
                 m.time_s,
                 m.goal_error_m,
                 m.max_deviation_m,
                 m.wall_contact_steps,
+                m.wall_contact_s,
                 m.first_turn_deg.map_or("-".into(), |t| format!("{t:.1}°"))
             ));
         }
-        out.push_str("(odometry: reached truly / in its own belief)\n\n");
+        out.push_str(
+            "(odometry: reached truly / in its own belief; contacts: physics steps for the Husky, \
+             control ticks for the ideal robot; contact s: seconds touching a wall, for both)\n\n",
+        );
         out.push_str(&format!(
             "straight {:.0} m at {:.1} m/s: landing error {:.4} m, heading drift {:.3}°\n\n",
             self.straight.distance_m,
@@ -296,6 +274,12 @@ impl Report {
             self.straight.heading_drift_deg
         ));
         out.push_str("fidelity:\n");
+        if self.fidelity.len() == 1 {
+            out.push_str(
+                "  (the wall, gap and first-corner verdicts are for the article's map; this \
+                 scenario's map differs)\n",
+            );
+        }
         for v in &self.fidelity {
             out.push_str(&format!(
                 "  [{}] {} — {}\n",
@@ -310,4 +294,53 @@ impl Report {
 
 fn yes_no(b: bool) -> &'static str {
     if b { "yes" } else { "no" }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_clockwise_short_turn_is_short_too() {
+        assert!(first_turn_clearly_short(17.2));
+        assert!(first_turn_clearly_short(-17.2));
+        assert!(!first_turn_clearly_short(45.0));
+        assert!(!first_turn_clearly_short(-45.0));
+        assert!(!first_turn_clearly_short(f64::NAN));
+    }
+
+    #[test]
+    fn map_verdicts_only_on_the_article_map() {
+        let article = Scenario::article().unwrap();
+        assert!(is_article_map(&article));
+        let wider = Scenario::load(None, &["map.cell_size_m=2.0".into()]).unwrap();
+        assert!(!is_article_map(&wider));
+        let straight = StraightCheck {
+            distance_m: 17.0,
+            speed_m_s: 0.8,
+            landing_error_m: 0.01,
+            heading_drift_deg: 0.0,
+        };
+        let open = Row {
+            label: "husky open".into(),
+            metrics: Metrics {
+                first_turn_deg: Some(-17.0),
+                goal_error_m: 17.0,
+                ..Default::default()
+            },
+            first_contact_s: Some(20.0),
+            first_contact_at: Some([14.0, 14.0]),
+        };
+        let rows = [open];
+        let all = judge(&article, &rows, &straight);
+        assert!(all.len() > 1 && all[1].pass, "{all:?}");
+        let custom = judge(&wider, &rows, &straight);
+        assert_eq!(custom.len(), 1, "only the straight check: {custom:?}");
+        let report = Report {
+            rows: rows.to_vec(),
+            straight,
+            fidelity: custom,
+        };
+        assert!(report.to_text().contains("this scenario's map differs"));
+    }
 }

@@ -6,13 +6,14 @@ use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
+use crate::control::SegmentKind;
 use crate::error::{Error, Result};
-use crate::experiments::run_all;
 use crate::output::{ensure_writable_dir, write_atomic};
 use crate::plan::{Cell, Plan};
-use crate::scenario::{RunSpec, Scenario};
-use crate::sim::RobotKind;
-use crate::trace::{Mode, Trace};
+use crate::planar::{heading, wrap};
+use crate::run::run_all;
+use crate::scenario::{Mode, RobotKind, RunSpec, Scenario};
+use crate::trace::Trace;
 
 const PATH_COLOUR: RGBColor = RGBColor(255, 140, 0);
 const OPEN_COLOUR: RGBColor = RGBColor(230, 25, 75);
@@ -41,7 +42,7 @@ impl FigureRuns {
             RunSpec::new("husky closed", RobotKind::Husky, Mode::Closed, &[]),
             RunSpec::new("ideal closed", RobotKind::Ideal, Mode::Closed, &[]),
         ];
-        let mut traces = run_all(scenario, &specs)?.into_iter();
+        let mut traces = run_all(scenario, &specs)?.into_iter().map(|r| r.trace);
         let mut next = || {
             traces
                 .next()
@@ -264,17 +265,25 @@ fn first_within(trace: &Trace, point: [f64; 2], distance_m: f64) -> Option<f64> 
         .map(|s| s.t_s)
 }
 
+/// Whether the plan turns at all: a first corner needs three waypoints.
+fn has_corner(plan: &Plan) -> bool {
+    plan.waypoints.len() >= 3
+}
+
 /// Yaw through the first corner, from 1 m before it: open loop red with the commanded turn
 /// shaded, closed loop blue, the target heading dashed.
 pub fn heading_first_corner(runs: &FigureRuns) -> Result<Vec<u8>> {
-    let corner = runs.plan.waypoints.get(1).copied().ok_or_else(|| {
-        Error::Image("the plan has no corner: it needs at least three waypoints".into())
-    })?;
+    if !has_corner(&runs.plan) {
+        return Err(Error::Image(
+            "the plan has no corner: the heading figure needs at least three waypoints".into(),
+        ));
+    }
+    let corner = runs.plan.waypoints[1];
     let headings: Vec<f64> = runs
         .plan
         .waypoints
         .windows(2)
-        .map(|w| crate::control::heading(w[0], w[1]).to_degrees())
+        .map(|w| heading(w[0], w[1]).to_degrees())
         .collect();
     let (before, after) = (headings[0], headings.get(1).copied().unwrap_or(headings[0]));
     let window_s = 8.0;
@@ -291,8 +300,8 @@ pub fn heading_first_corner(runs: &FigureRuns) -> Result<Vec<u8>> {
             let yaw = s.pose.yaw.to_degrees();
             // Keep the curve continuous across ±180°.
             let yaw = match previous {
-                Some(p) => p + crate::control::wrap((yaw - p).to_radians()).to_degrees(),
-                None => before + crate::control::wrap((yaw - before).to_radians()).to_degrees(),
+                Some(p) => p + wrap((yaw - p).to_radians()).to_degrees(),
+                None => before + wrap((yaw - before).to_radians()).to_degrees(),
             };
             previous = Some(yaw);
             unwrapped.push((s.t_s - t0, yaw));
@@ -307,7 +316,7 @@ pub fn heading_first_corner(runs: &FigureRuns) -> Result<Vec<u8>> {
         .open
         .segment_ends
         .iter()
-        .position(|e| e.kind == crate::control::SegmentKind::Turn)
+        .position(|e| e.kind == SegmentKind::Turn)
         .map(|i| {
             let end = runs.open.segment_ends[i].t_s - open_t0;
             (end - runs.open.segment_ends[i].commanded_s, end)
@@ -423,7 +432,11 @@ pub fn write_all(scenario: &Scenario, dir: &Path) -> Result<Vec<PathBuf>> {
         Ok(())
     };
     write("trajectories.png", trajectories(&runs)?)?;
-    write("heading_first_corner.png", heading_first_corner(&runs)?)?;
+    if has_corner(&runs.plan) {
+        write("heading_first_corner.png", heading_first_corner(&runs)?)?;
+    } else {
+        eprintln!("note: the plan is one straight line: no heading_first_corner.png");
+    }
     write("deviation.png", deviation(&runs)?)?;
     let metrics = serde_json::json!({
         "husky_open": runs.open.report(),
@@ -441,6 +454,23 @@ pub fn write_all(scenario: &Scenario, dir: &Path) -> Result<Vec<PathBuf>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_heading_figure_needs_a_corner() {
+        let scenario = Scenario::load(
+            None,
+            &[
+                r#"map.rows=["S...G"]"#.into(),
+                "robot.urdf=builtin:husky".into(),
+            ],
+        )
+        .unwrap();
+        let plan = Plan::from_scenario(&scenario).unwrap();
+        assert_eq!(plan.waypoints.len(), 2);
+        assert!(!has_corner(&plan));
+        let article = Plan::from_scenario(&Scenario::article().unwrap()).unwrap();
+        assert!(has_corner(&article));
+    }
 
     #[test]
     fn star_has_ten_corners_within_its_radius() {

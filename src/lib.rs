@@ -1,8 +1,20 @@
 //! pathreel: plan a path with A* on a grid map, drive a simulated Clearpath Husky along it open
 //! loop and closed loop, and render the comparison headlessly.
 //!
-//! Data flows one way: [`scenario`] → [`plan`] → [`control`] → [`sim`] → [`trace`] → rendering and
-//! figures. The controllers see poses, never robots; the renderer draws traces, never controllers.
+//! Data flows one way, and no module imports one above it:
+//!
+//! ```text
+//! scenario, planar      input types (a leaf) and planar geometry (a leaf)
+//!   → plan              grid, A*, waypoints, the start pose
+//!   → control, sensing  controllers (timed open loop, heading follower); pose sources
+//!   → model → sim       URDF robots; the ideal robot and the rapier Husky
+//!   → trace             what a run produced, and the metrics computed from it
+//!   → run               the one run loop, run records, the scenario loader
+//!   → experiments | figures | render → video     tables, plots, frames and clips
+//! ```
+//!
+//! The controllers see poses, never robots; the renderer draws [`run::Record`]s, never runs a
+//! simulation.
 //!
 //! ```
 //! // Plan the article's map and drive the ideal robot along it, closed loop.
@@ -10,7 +22,7 @@
 //! let plan = pathreel::Plan::from_scenario(&scenario)?;
 //! assert_eq!((plan.path.cells.len(), plan.path.expanded), (25, 142));
 //! assert_eq!(plan.waypoints.len(), 8);
-//! let mut robot = pathreel::sim::build_robot(pathreel::sim::RobotKind::Ideal, &scenario, &plan)?;
+//! let mut robot = pathreel::sim::build_robot(pathreel::RobotKind::Ideal, &scenario, &plan)?;
 //! let trace = pathreel::run(robot.as_mut(), &plan, &scenario.control, pathreel::Mode::Closed);
 //! assert!(trace.metrics.reached && trace.metrics.wall_contact_steps == 0);
 //! # Ok::<(), pathreel::Error>(())
@@ -23,16 +35,18 @@ pub mod figures;
 pub mod model;
 pub mod output;
 pub mod plan;
+pub mod planar;
 pub mod render;
 pub mod run;
 pub mod scenario;
+pub mod sensing;
 pub mod sim;
 pub mod snapshot;
 pub mod trace;
 pub mod video;
 
-pub use error::{Error, Result};
+pub use error::{Error, FailureKind, Result, ScenarioError};
 pub use plan::Plan;
-pub use run::{run, start_pose};
-pub use scenario::Scenario;
-pub use trace::{Mode, Trace};
+pub use run::{Record, run};
+pub use scenario::{Mode, RobotKind, RunSpec, Scenario};
+pub use trace::Trace;

@@ -9,8 +9,11 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(error) => {
             eprintln!("error: {error:#}");
-            let input_error = error.downcast_ref::<pathreel::Error>().is_some();
-            ExitCode::from(if input_error { 2 } else { 1 })
+            // The library says whose fault it was; anything else failed while working.
+            let kind = error
+                .downcast_ref::<pathreel::Error>()
+                .map_or(pathreel::FailureKind::Working, pathreel::Error::kind);
+            ExitCode::from(kind.exit_code())
         }
     }
 }

@@ -1,195 +1,281 @@
-//! The run loops: a robot driven open loop, closed loop, or closed loop on dead reckoning.
+//! Runs: one loop that drives any controller on any robot with any pose source, and the record
+//! of each run that the table, the figures and the renderer read.
+//!
+//! [`drive`] is the loop; [`execute`] plans and drives one [`RunSpec`] into a [`Record`];
+//! [`run_all`] does that for many specs on every core. [`load_scenario`] is the loader the
+//! command line uses: the scenario, checked down to its map and every run's overrides.
 
-use crate::control::{
-    Follower, Pose2, SegmentKind, WheelSpeeds, arc_step, forward, heading, inverse,
-    open_loop_segments, wrap,
-};
-use crate::plan::Plan;
-use crate::scenario::ControlParams;
-use crate::sim::Robot;
-use crate::trace::{Metrics, Mode, Sample, SegmentEnd, Trace};
+use std::path::Path;
 
-/// Where every run starts: on waypoint 0, facing waypoint 1.
-pub fn start_pose(plan: &Plan) -> Pose2 {
-    let w = &plan.waypoints;
-    let yaw = w.get(1).map_or(0.0, |next| heading(w[0], *next));
-    Pose2::new(w[0][0], w[0][1], yaw)
-}
+use crate::control::{self, Controller, Hold};
+use crate::error::{Error, Result};
+use crate::plan::{Grid, Plan};
+use crate::planar::{Pose2, WheelSpeeds};
+use crate::scenario::{ControlParams, Mode, RunSpec, Scenario};
+use crate::sensing::{self, Localizer};
+use crate::sim::{Robot, build_robot};
+use crate::trace::{Metrics, Sample, SegmentEnd, Trace};
 
-/// Drives `robot` along `plan` in `mode` and records what happened.
-pub fn run(robot: &mut dyn Robot, plan: &Plan, control: &ControlParams, mode: Mode) -> Trace {
-    let mut recorder = Recorder::new(robot, mode);
-    match mode {
-        Mode::Open => open_loop(&mut recorder, robot, plan, control),
-        Mode::Closed | Mode::Odometry => closed_loop(&mut recorder, robot, plan, control, mode),
+/// Loads the scenario (`path` on top of the embedded default, then `overrides`) and checks what
+/// the scenario alone cannot: that its map and the map of every run parse into a grid.
+pub fn load_scenario(path: Option<&Path>, overrides: &[String]) -> Result<Scenario> {
+    let scenario = Scenario::load(path, overrides)?;
+    let origin = path.map_or("scenario".to_string(), |p| p.display().to_string());
+    Grid::from_map(&scenario.map).map_err(|e| in_origin(&origin, e))?;
+    for spec in &scenario.runs {
+        let run = spec.scenario(&scenario)?;
+        Grid::from_map(&run.map)
+            .map_err(|e| in_origin(&format!("{origin}: [[runs]] `{}`", spec.label), e))?;
     }
-    recorder.finish(robot, plan, control)
+    Ok(scenario)
 }
 
-/// Collects samples and contact counts as a run goes.
+fn in_origin(origin: &str, error: Error) -> Error {
+    match error {
+        Error::Scenario(e) => Error::scenario(format!("{origin}: {}", e.origin), e.message),
+        other => other,
+    }
+}
+
+/// Drives `robot` along `plan` in `mode` (the mode's controller and pose source) and records what
+/// happened.
+pub fn run(robot: &mut dyn Robot, plan: &Plan, control: &ControlParams, mode: Mode) -> Trace {
+    let mut controller = control::for_mode(mode, &plan.waypoints, control);
+    let mut localizer = sensing::for_mode(mode, control.tread_m);
+    drive(
+        robot,
+        controller.as_mut(),
+        localizer.as_mut(),
+        plan,
+        control,
+        mode,
+    )
+}
+
+/// The run loop. At each decision the localizer gives the controller a pose, the controller a
+/// command; a tick command is held one control period, a segment for its duration (sampled at
+/// every control tick on the way). The decision on which the controller reports done still
+/// holds its command before the loop ends; a run stops at the timeout.
+pub fn drive(
+    robot: &mut dyn Robot,
+    controller: &mut dyn Controller,
+    localizer: &mut dyn Localizer,
+    plan: &Plan,
+    control: &ControlParams,
+    mode: Mode,
+) -> Trace {
+    let period = 1.0 / control.rate_hz;
+    let max_ticks = (control.timeout_s * control.rate_hz).round() as usize;
+    let mut recorder = Recorder::new(robot, mode, controller.name(), localizer.name());
+    let mut t = 0.0;
+    // The index of the next control tick to reach (tick k is at k × period).
+    let mut tick = 1usize;
+    while !controller.done() && tick - 1 < max_ticks {
+        let measured = localizer.estimate(t, robot.pose());
+        let command = controller.step(t, measured);
+        let estimate = (!localizer.is_truth()).then_some(measured);
+        recorder.sample(robot, t, command.wheels, estimate);
+        robot.set_wheels(command.wheels);
+        match command.hold {
+            Hold::Tick => {
+                recorder.advance(robot, localizer, command.wheels, period);
+                t = tick as f64 * period;
+                tick += 1;
+            }
+            Hold::Segment {
+                index,
+                kind,
+                duration_s,
+            } => {
+                let end = t + robot.hold_duration(duration_s);
+                loop {
+                    let next_tick = tick as f64 * period;
+                    if next_tick >= end - 1e-9 {
+                        break;
+                    }
+                    recorder.advance(robot, localizer, command.wheels, next_tick - t);
+                    t = next_tick;
+                    tick += 1;
+                    let estimate = estimate_of(localizer, t, robot.pose());
+                    recorder.sample(robot, t, command.wheels, estimate);
+                }
+                recorder.advance(robot, localizer, command.wheels, end - t);
+                t = end;
+                while (tick as f64 * period) <= t + 1e-9 {
+                    tick += 1;
+                }
+                recorder.trace.segment_ends.push(SegmentEnd {
+                    index,
+                    kind,
+                    commanded_s: duration_s,
+                    t_s: t,
+                    pose: robot.pose(),
+                    contact_steps: recorder.contact_steps,
+                });
+            }
+        }
+    }
+    robot.set_wheels(WheelSpeeds::STOP);
+    let estimate = estimate_of(localizer, t, robot.pose());
+    recorder.sample(robot, t, WheelSpeeds::STOP, estimate);
+    let mut trace = recorder.trace;
+    trace.finished = controller.done();
+    trace.metrics = Metrics::from_trace(&trace, plan, control.rate_hz, control.goal_tolerance_m);
+    trace
+}
+
+fn estimate_of(localizer: &mut dyn Localizer, t_s: f64, truth: Pose2) -> Option<Pose2> {
+    (!localizer.is_truth()).then(|| localizer.estimate(t_s, truth))
+}
+
+/// Collects samples and contact totals as a run goes.
 struct Recorder {
     trace: Trace,
     contact_steps: usize,
-    control_steps: usize,
-    belief: Option<(bool, Pose2)>,
+    contact_s: f64,
 }
 
 impl Recorder {
-    fn new(robot: &dyn Robot, mode: Mode) -> Self {
+    fn new(robot: &dyn Robot, mode: Mode, controller: &str, sensing: &str) -> Self {
         Recorder {
             trace: Trace {
                 robot: robot.name().to_string(),
                 mode,
+                controller: controller.into(),
+                sensing: sensing.into(),
+                finished: false,
                 link_names: robot.link_names(),
                 samples: Vec::new(),
                 segment_ends: Vec::new(),
                 metrics: Metrics::default(),
             },
             contact_steps: 0,
-            control_steps: 0,
-            belief: None,
+            contact_s: 0.0,
         }
     }
 
-    fn sample(&mut self, robot: &dyn Robot, t_s: f64, wheels: WheelSpeeds) {
+    fn sample(
+        &mut self,
+        robot: &dyn Robot,
+        t_s: f64,
+        wheels: WheelSpeeds,
+        estimate: Option<Pose2>,
+    ) {
         self.trace.samples.push(Sample {
             t_s,
             pose: robot.pose(),
             wheels,
             contact_steps: self.contact_steps,
+            contact_s: self.contact_s,
+            estimate,
             links: robot.link_poses(),
         });
     }
 
-    fn advance(&mut self, robot: &mut dyn Robot, dt_s: f64) {
-        self.contact_steps += robot.advance(dt_s);
-    }
-
-    fn finish(mut self, robot: &dyn Robot, plan: &Plan, control: &ControlParams) -> Trace {
-        let final_pose = robot.pose();
-        let goal = plan.goal();
-        let goal_error_m = final_pose.distance_to(goal);
-        let m = &mut self.trace.metrics;
-        m.final_pose = final_pose;
-        m.goal_error_m = goal_error_m;
-        m.wall_contact_steps = self.contact_steps;
-        m.control_steps = self.control_steps;
-        m.time_s = self.trace.samples.last().map_or(0.0, |s| s.t_s);
-        m.max_deviation_m = self
-            .trace
-            .samples
-            .iter()
-            .map(|s| plan.deviation(s.pose.position()))
-            .fold(0.0, f64::max);
-        match (self.trace.mode, self.belief) {
-            (Mode::Open, _) => m.reached = goal_error_m < control.goal_tolerance_m,
-            (Mode::Odometry, Some((done, believed))) => {
-                m.reached = goal_error_m < control.goal_tolerance_m;
-                m.believed_reached = Some(done);
-                m.believed_goal_error_m = Some(believed.distance_to(goal));
-            }
-            (_, belief) => m.reached = belief.is_some_and(|(done, _)| done),
-        }
-        self.trace.metrics.first_turn_deg = first_turn_deg(&self.trace);
-        self.trace
+    fn advance(
+        &mut self,
+        robot: &mut dyn Robot,
+        localizer: &mut dyn Localizer,
+        wheels: WheelSpeeds,
+        dt_s: f64,
+    ) {
+        let contact = robot.advance(dt_s);
+        self.contact_steps += contact.steps;
+        self.contact_s += contact.seconds;
+        localizer.advanced(wheels, dt_s);
     }
 }
 
-/// The yaw change over the first open-loop turn segment, in degrees.
-fn first_turn_deg(trace: &Trace) -> Option<f64> {
-    let ends = &trace.segment_ends;
-    let turn = ends.iter().position(|e| e.kind == SegmentKind::Turn)?;
-    let before = match turn {
-        0 => trace.samples.first()?.pose.yaw,
-        i => ends[i - 1].pose.yaw,
-    };
-    Some(wrap(ends[turn].pose.yaw - before).to_degrees())
+/// One run, as every consumer reads it: what was asked, the scenario and plan it ran on, and
+/// what it did.
+#[derive(Debug, Clone)]
+pub struct Record {
+    pub spec: RunSpec,
+    /// The run's own scenario: the base with its `set` overrides applied.
+    pub scenario: Scenario,
+    pub plan: Plan,
+    pub trace: Trace,
+    /// The run's colour (sRGB bytes).
+    pub colour: [u8; 3],
 }
 
-/// Replays the open-loop segments, sampling at control rate and at each segment's end.
-fn open_loop(recorder: &mut Recorder, robot: &mut dyn Robot, plan: &Plan, control: &ControlParams) {
-    let period = 1.0 / control.rate_hz;
-    let segments = open_loop_segments(&plan.waypoints, control);
-    let mut t = 0.0;
-    let mut tick = 1usize;
-    let mut segment_start = 0.0;
-    recorder.sample(robot, 0.0, WheelSpeeds::STOP);
-    for (index, segment) in segments.iter().enumerate() {
-        let wheels = inverse(segment.v, segment.omega, control.tread_m);
-        robot.set_wheels(wheels);
-        if let Some(last) = recorder.trace.samples.last_mut() {
-            last.wheels = wheels;
-        }
-        let end = segment_start + robot.hold_duration(segment.duration_s);
-        loop {
-            let next_tick = tick as f64 * period;
-            if next_tick >= end - 1e-9 {
-                break;
-            }
-            recorder.advance(robot, next_tick - t);
-            t = next_tick;
-            tick += 1;
-            recorder.sample(robot, t, wheels);
-        }
-        recorder.advance(robot, end - t);
-        t = end;
-        segment_start = end;
-        while (tick as f64 * period) <= t + 1e-9 {
-            tick += 1;
-        }
-        recorder.sample(robot, t, wheels);
-        recorder.trace.segment_ends.push(SegmentEnd {
-            index,
-            kind: segment.kind,
-            commanded_s: segment.duration_s,
-            t_s: t,
-            pose: robot.pose(),
-            contact_steps: recorder.contact_steps,
+impl Record {
+    pub fn label(&self) -> &str {
+        &self.spec.label
+    }
+}
+
+/// Plans and drives one run on `base` with the run's overrides applied.
+pub fn execute(spec: &RunSpec, base: &Scenario) -> Result<Record> {
+    let scenario = spec.scenario(base)?;
+    let plan = Plan::from_scenario(&scenario)?;
+    let mut robot = build_robot(spec.robot, &scenario, &plan)?;
+    let trace = run(robot.as_mut(), &plan, &scenario.control, spec.mode);
+    Ok(Record {
+        colour: spec.rgb()?,
+        spec: spec.clone(),
+        scenario,
+        plan,
+        trace,
+    })
+}
+
+/// Runs every spec, spread over the available cores; results keep the specs' order and do not
+/// depend on the thread count (each run has its own world). A run that panics is reported as an
+/// error naming its label.
+pub fn run_all(base: &Scenario, specs: &[RunSpec]) -> Result<Vec<Record>> {
+    run_all_with(specs, |spec| execute(spec, base))
+}
+
+/// [`run_all`] with any job per spec.
+fn run_all_with<T: Send>(
+    specs: &[RunSpec],
+    job: impl Fn(&RunSpec) -> Result<T> + Sync,
+) -> Result<Vec<T>> {
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(specs.len().max(1));
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let mut finished: Vec<(usize, Result<T>)> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut done = Vec::new();
+                    loop {
+                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some(spec) = specs.get(i) else { break };
+                        let result =
+                            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| job(spec)))
+                                .unwrap_or_else(|payload| {
+                                    Err(Error::from_panic(
+                                        format!("run `{}`", spec.label),
+                                        payload.as_ref(),
+                                    ))
+                                });
+                        done.push((i, result));
+                    }
+                    done
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|worker| worker.join().unwrap_or_default())
+            .collect()
+    });
+    if finished.len() != specs.len() {
+        return Err(Error::Panic {
+            task: "a run worker".into(),
+            message: "it stopped before reporting its runs".into(),
         });
     }
-    robot.set_wheels(WheelSpeeds::STOP);
-    if let Some(last) = recorder.trace.samples.last_mut() {
-        last.wheels = WheelSpeeds::STOP;
-    }
-    recorder.control_steps = (t * control.rate_hz).round() as usize;
-}
-
-/// The follower at control rate, fed the true pose (closed) or a dead-reckoned one (odometry).
-fn closed_loop(
-    recorder: &mut Recorder,
-    robot: &mut dyn Robot,
-    plan: &Plan,
-    control: &ControlParams,
-    mode: Mode,
-) {
-    let period = 1.0 / control.rate_hz;
-    let max_steps = (control.timeout_s * control.rate_hz).round() as usize;
-    let mut follower = Follower::new(plan.waypoints.clone(), control.clone());
-    let mut belief = robot.pose();
-    let mut steps = 0;
-    while !follower.done() && steps < max_steps {
-        let measured = match mode {
-            Mode::Odometry => belief,
-            _ => robot.pose(),
-        };
-        let wheels = follower.step(measured);
-        recorder.sample(robot, steps as f64 * period, wheels);
-        robot.set_wheels(wheels);
-        recorder.advance(robot, period);
-        let (v, omega) = forward(wheels, control.tread_m);
-        belief = arc_step(belief, v, omega, period);
-        steps += 1;
-    }
-    robot.set_wheels(WheelSpeeds::STOP);
-    recorder.sample(robot, steps as f64 * period, WheelSpeeds::STOP);
-    recorder.control_steps = steps;
-    recorder.belief = Some((follower.done(), belief));
+    finished.sort_by_key(|(i, _)| *i);
+    finished.into_iter().map(|(_, result)| result).collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::Scenario;
     use crate::sim::IdealRobot;
 
     fn setup(overrides: &[&str]) -> (Scenario, Plan, IdealRobot) {
@@ -197,7 +283,7 @@ mod tests {
         let scenario = Scenario::load(None, &overrides).unwrap();
         let plan = Plan::from_scenario(&scenario).unwrap();
         let robot = IdealRobot::new(
-            start_pose(&plan),
+            plan.start_pose(),
             scenario.control.tread_m,
             scenario.robot.footprint_m,
             &plan,
@@ -217,6 +303,7 @@ mod tests {
         assert!(trace.metrics.max_deviation_m < 1e-6);
         let first = trace.metrics.first_turn_deg.unwrap();
         assert!((first - 45.0).abs() < 1e-9, "{first}");
+        assert_eq!(trace.controller, "open_loop");
     }
 
     #[test]
@@ -230,6 +317,10 @@ mod tests {
         assert!(m.time_s < 75.0);
         assert_eq!(trace.samples.len(), m.control_steps + 1);
         assert_eq!(m.time_s, m.control_steps as f64 / 20.0);
+        assert_eq!(
+            (m.control_steps, format!("{:.3}", m.max_deviation_m)),
+            (1057, "0.331".into())
+        );
     }
 
     #[test]
@@ -240,6 +331,8 @@ mod tests {
         assert_eq!(m.believed_reached, Some(true));
         assert!(m.reached);
         assert!((m.believed_goal_error_m.unwrap() - m.goal_error_m).abs() < 1e-9);
+        assert_eq!(trace.sensing, "odometry");
+        assert!(trace.samples.iter().all(|s| s.estimate.is_some()));
     }
 
     #[test]
@@ -259,5 +352,75 @@ mod tests {
             assert_eq!(a.to_csv(), b.to_csv());
             assert_eq!(a, b);
         }
+    }
+
+    #[test]
+    fn metrics_recompute_from_the_trace_alone() {
+        let (scenario, plan, mut robot) = setup(&[]);
+        for mode in [Mode::Open, Mode::Closed, Mode::Odometry] {
+            let trace = run(&mut robot.clone(), &plan, &scenario.control, mode);
+            let again = Metrics::from_trace(&trace, &plan, 20.0, 0.1);
+            assert_eq!(again, trace.metrics, "{mode:?}");
+        }
+        let _ = &mut robot;
+    }
+
+    #[test]
+    fn contact_seconds_agree_between_robots_in_kind() {
+        // The narrow gap: the ideal robot touches, and its seconds in contact are sampled at the
+        // physics step like the Husky's.
+        let scenario = Scenario::load(None, &["map.cell_size_m=1.09".into()]).unwrap();
+        let spec = RunSpec::new(
+            "ideal",
+            crate::scenario::RobotKind::Ideal,
+            Mode::Closed,
+            &[],
+        );
+        let record = execute(&spec, &scenario).unwrap();
+        let m = &record.trace.metrics;
+        assert!(m.wall_contact_steps > 0, "{m:?}");
+        assert!(m.wall_contact_s > 0.0);
+        // A control tick is 0.05 s; contact seconds are whole physics steps (1/240 s).
+        let steps = m.wall_contact_s * 240.0;
+        assert!((steps - steps.round()).abs() < 1e-6, "{steps}");
+        assert!(m.wall_contact_s <= m.wall_contact_steps as f64 * 0.05 + 1e-9);
+    }
+
+    #[test]
+    fn a_panicking_run_is_reported_with_its_label() {
+        let specs = [
+            RunSpec::new("fine", crate::scenario::RobotKind::Ideal, Mode::Open, &[]),
+            RunSpec::new("broken", crate::scenario::RobotKind::Ideal, Mode::Open, &[]),
+        ];
+        let result = run_all_with(&specs, |spec| {
+            if spec.label == "broken" {
+                panic!("the follower divided by zero");
+            }
+            Ok(spec.label.clone())
+        });
+        let e = result.unwrap_err().to_string();
+        assert!(
+            e.contains("run `broken`") && e.contains("divided by zero"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_loader_checks_the_map_and_every_run() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("m.toml");
+        std::fs::write(&file, "[map]\nrows = [\"S..\", \"..\", \"..G\"]\n").unwrap();
+        let e = load_scenario(Some(&file), &[]).unwrap_err().to_string();
+        assert!(e.contains("m.toml") && e.contains("row 1 has 2"), "{e}");
+        std::fs::write(
+            &file,
+            "[[runs]]\nlabel = \"typo\"\nrobot = \"ideal\"\nmode = \"closed\"\nset = [\"control.k_omga=1\"]\n",
+        )
+        .unwrap();
+        let e = load_scenario(Some(&file), &[]).unwrap_err().to_string();
+        assert!(
+            e.contains("m.toml") && e.contains("`typo`") && e.contains("k_omga"),
+            "{e}"
+        );
     }
 }

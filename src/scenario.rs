@@ -4,15 +4,76 @@
 //! other scenario: a file or a `--set KEY=VALUE` override changes only the keys it names, so a file
 //! with just `[control] k_omega = 5.0` is a complete scenario. Every constant of the experiment lives
 //! in that one file.
+//!
+//! This module owns every input type and checks every value's range; it imports nothing of the
+//! rest of the crate. The map's text is turned into a grid (and checked cell by cell) by
+//! [`crate::plan`], which the loader calls for validation.
 
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
-use crate::plan::Grid;
-use crate::sim::RobotKind;
-use crate::trace::Mode;
+/// A scenario (file, embedded default or `--set` override) that cannot be used: where the values
+/// came from, and what is wrong with them.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{origin}: {message}")]
+pub struct ScenarioError {
+    pub origin: String,
+    pub message: String,
+}
+
+impl ScenarioError {
+    pub fn new(origin: impl Into<String>, message: impl Into<String>) -> Self {
+        ScenarioError {
+            origin: origin.into(),
+            message: message.into(),
+        }
+    }
+}
+
+/// Result with a [`ScenarioError`].
+pub type Result<T, E = ScenarioError> = std::result::Result<T, E>;
+
+/// Which robot a run drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RobotKind {
+    /// The exact kinematic model.
+    Ideal,
+    /// The rapier Husky of the scenario's URDF.
+    Husky,
+}
+
+impl RobotKind {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            RobotKind::Ideal => "ideal",
+            RobotKind::Husky => "husky",
+        }
+    }
+}
+
+/// How a run is driven: which controller, and where its pose comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// The plan replayed as timed wheel commands.
+    Open,
+    /// The follower fed the true pose every control tick.
+    Closed,
+    /// The follower fed a pose dead-reckoned from its own commands.
+    Odometry,
+}
+
+impl Mode {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Mode::Open => "open",
+            Mode::Closed => "closed",
+            Mode::Odometry => "odometry",
+        }
+    }
+}
 
 /// The embedded default scenario, as TOML text.
 pub const ARTICLE_TOML: &str = include_str!("../assets/scenarios/article.toml");
@@ -43,7 +104,7 @@ macro_rules! section {
 
             fn complete(self) -> Result<$name> {
                 Ok($name {
-                    $($field: self.$field.ok_or_else(|| Error::scenario(
+                    $($field: self.$field.ok_or_else(|| ScenarioError::new(
                         "embedded default scenario",
                         format!("missing key `{}.{}`", $key, stringify!($field)),
                     ))?,)*
@@ -161,18 +222,24 @@ impl RunSpec {
     /// The colour as linear-free sRGB bytes.
     pub fn rgb(&self) -> Result<[u8; 3]> {
         parse_colour(&self.colour).ok_or_else(|| {
-            Error::scenario(
+            ScenarioError::new(
                 format!("run `{}`", self.label),
                 format!("colour {:?} is not #rrggbb", self.colour),
             )
         })
     }
 
-    /// The scenario this run sees: `base` with the run's overrides.
+    /// The scenario this run sees: `base` with the run's overrides. An error names the run and,
+    /// where the run came from a file, that file.
     pub fn scenario(&self, base: &Scenario) -> Result<Scenario> {
         let mut scenario = base.clone();
+        let file = base
+            .source
+            .as_ref()
+            .map_or(String::new(), |p| format!("{}: ", p.display()));
         for assignment in &self.set {
-            scenario.set(assignment)?;
+            let origin = format!("{file}[[runs]] `{}`: set {assignment:?}", self.label);
+            scenario.set_from(&origin, assignment)?;
         }
         Ok(scenario)
     }
@@ -202,6 +269,9 @@ pub struct Scenario {
     /// directory for the embedded default).
     #[serde(skip)]
     pub base_dir: PathBuf,
+    /// The scenario file read on top of the embedded default, if any.
+    #[serde(skip)]
+    pub source: Option<PathBuf>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -223,7 +293,7 @@ struct ScenarioPatch {
 
 impl ScenarioPatch {
     fn parse(origin: &str, text: &str) -> Result<Self> {
-        toml::from_str(text).map_err(|e| Error::scenario(origin, e.to_string().trim_end()))
+        toml::from_str(text).map_err(|e| ScenarioError::new(origin, e.to_string().trim_end()))
     }
 
     fn apply(self, to: &mut Scenario) {
@@ -253,7 +323,7 @@ impl Scenario {
     pub fn article() -> Result<Self> {
         let origin = "embedded default scenario";
         let patch = ScenarioPatch::parse(origin, ARTICLE_TOML)?;
-        let missing = |name: &str| Error::scenario(origin, format!("missing section [{name}]"));
+        let missing = |name: &str| ScenarioError::new(origin, format!("missing section [{name}]"));
         let scenario = Scenario {
             map: patch.map.ok_or_else(|| missing("map"))?.complete()?,
             planner: patch
@@ -271,6 +341,7 @@ impl Scenario {
             robot: patch.robot.ok_or_else(|| missing("robot"))?.complete()?,
             runs: patch.runs.ok_or_else(|| missing("runs"))?,
             base_dir: PathBuf::from("."),
+            source: None,
         };
         scenario.validate(origin)?;
         Ok(scenario)
@@ -278,7 +349,13 @@ impl Scenario {
 
     /// The article's experiment with a scenario file read on top of it.
     pub fn from_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            let why = match e.kind() {
+                std::io::ErrorKind::NotFound => "no such file".to_string(),
+                _ => format!("cannot read the scenario: {e}"),
+            };
+            ScenarioError::new(path.display().to_string(), why)
+        })?;
         let mut scenario = Self::article()?;
         scenario.merge_toml(&path.display().to_string(), &text)?;
         scenario.base_dir = path
@@ -286,6 +363,7 @@ impl Scenario {
             .map(Path::to_path_buf)
             .filter(|p| !p.as_os_str().is_empty())
             .unwrap_or_else(|| PathBuf::from("."));
+        scenario.source = Some(path.to_path_buf());
         Ok(scenario)
     }
 
@@ -313,16 +391,21 @@ impl Scenario {
     /// Applies one `KEY=VALUE` override, e.g. `control.k_omega=5.0`. The value is TOML (`true`,
     /// `0.2`, `["..#"]`); anything that does not parse as TOML is taken as a string.
     pub fn set(&mut self, assignment: &str) -> Result<()> {
-        let origin = format!("--set {assignment}");
+        self.set_from(&format!("--set {assignment}"), assignment)
+    }
+
+    /// [`Scenario::set`], with errors reported against `origin`.
+    pub fn set_from(&mut self, origin: &str, assignment: &str) -> Result<()> {
+        let origin = origin.to_string();
         let Some((key, value)) = assignment.split_once('=') else {
-            return Err(Error::scenario(
+            return Err(ScenarioError::new(
                 origin,
                 "expected KEY=VALUE, e.g. control.k_omega=5.0",
             ));
         };
         let key = key.trim();
         let Some((section, field)) = key.split_once('.') else {
-            return Err(Error::scenario(
+            return Err(ScenarioError::new(
                 origin,
                 format!("`{key}` is not a key: keys are SECTION.NAME, e.g. control.k_omega"),
             ));
@@ -341,16 +424,13 @@ impl Scenario {
         toml::to_string_pretty(self).unwrap_or_else(|e| format!("# cannot print scenario: {e}\n"))
     }
 
-    /// The map parsed into a grid.
-    pub fn grid(&self) -> Result<Grid> {
-        Grid::parse(&self.map.rows, self.map.mud_weight)
-            .map_err(|message| Error::scenario("map.rows", message))
-    }
-
     /// Checks every value's range; `origin` names where the values came from.
     pub fn validate(&self, origin: &str) -> Result<()> {
         let err = |key: &str, value: f64, why: &str| {
-            Err(Error::scenario(origin, format!("`{key}` = {value}: {why}")))
+            Err(ScenarioError::new(
+                origin,
+                format!("`{key}` = {value}: {why}"),
+            ))
         };
         let positive = [
             ("map.cell_size_m", self.map.cell_size_m),
@@ -389,7 +469,7 @@ impl Scenario {
             );
         }
         if self.physics.solver_iterations == 0 {
-            return Err(Error::scenario(
+            return Err(ScenarioError::new(
                 origin,
                 "`physics.solver_iterations` = 0: must be at least 1",
             ));
@@ -402,11 +482,34 @@ impl Scenario {
                 "must be a finite number of at least 0",
             );
         }
-        Grid::parse(&self.map.rows, self.map.mud_weight)
-            .map_err(|message| Error::scenario(origin, format!("`map.rows`: {message}")))?;
-        for run in &self.runs {
+        // The Husky is stepped a whole number of physics steps per control tick: any other ratio
+        // would stretch simulated time against the reported clock.
+        let ratio = self.physics.rate_hz / self.control.rate_hz;
+        if (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0) || ratio.round() < 1.0 {
+            return Err(ScenarioError::new(
+                origin,
+                format!(
+                    "`physics.rate_hz` = {} is not a whole multiple of `control.rate_hz` = {}: \
+                     each control tick must be a whole number of physics steps (e.g. 240 and 20)",
+                    self.physics.rate_hz, self.control.rate_hz
+                ),
+            ));
+        }
+        for (i, run) in self.runs.iter().enumerate() {
             run.rgb()
-                .map_err(|e| Error::scenario(origin, format!("[[runs]]: {e}")))?;
+                .map_err(|e| ScenarioError::new(origin, format!("[[runs]]: {e}")))?;
+            if let Some(first) = self.runs[..i].iter().position(|r| r.label == run.label) {
+                return Err(ScenarioError::new(
+                    origin,
+                    format!(
+                        "[[runs]] {} and {} are both labelled {:?}: labels pick runs, so each \
+                         must be unique",
+                        first + 1,
+                        i + 1,
+                        run.label
+                    ),
+                ));
+            }
         }
         Ok(())
     }

@@ -189,6 +189,8 @@ pub enum SnapshotOutcome {
     Matched(Difference),
     /// There was no golden (or `PATHREEL_BLESS=1`): it was written.
     Written(PathBuf),
+    /// There was no golden and `CI` is set: nothing was written, and the check fails.
+    Missing(PathBuf),
     /// Outside tolerance: the actual and difference images were written beside the golden.
     Mismatch {
         difference: Difference,
@@ -197,11 +199,54 @@ pub enum SnapshotOutcome {
     },
 }
 
-/// Checks `actual` against the golden at `golden`: a missing golden is written (and said so),
-/// `PATHREEL_BLESS=1` rewrites it, a mismatch leaves `-actual` and `-diff` images beside it.
+/// What to do about goldens: rewrite them all (`PATHREEL_BLESS=1`), and whether a missing one
+/// is written (on a developer's machine) or a failure (under CI, where writing it would make a
+/// test pass that compared nothing).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct GoldenPolicy {
+    pub bless: bool,
+    pub missing_fails: bool,
+}
+
+impl GoldenPolicy {
+    /// `PATHREEL_BLESS=1` blesses; `CI` set to anything but empty, `0` or `false` makes a
+    /// missing golden fail.
+    pub fn from_env() -> Self {
+        let ci = std::env::var("CI").is_ok_and(|v| !matches!(v.trim(), "" | "0" | "false"));
+        GoldenPolicy {
+            bless: std::env::var("PATHREEL_BLESS").is_ok_and(|v| v == "1"),
+            missing_fails: ci,
+        }
+    }
+}
+
+/// The message for a golden missing under CI: which file, and how to make it.
+pub fn missing_golden_message(golden: &Path) -> String {
+    format!(
+        "golden {} is missing and CI is set, so nothing was compared: run the tests once \
+         without CI (or with PATHREEL_BLESS=1) to write it, look at it, and commit it",
+        golden.display()
+    )
+}
+
+/// Checks `actual` against the golden at `golden` under the environment's [`GoldenPolicy`]: a
+/// missing golden is written (or, under CI, reported missing), `PATHREEL_BLESS=1` rewrites it, a
+/// mismatch leaves `-actual` and `-diff` images beside it, a match removes stale ones.
 pub fn check(golden: &Path, actual: &Image, tolerance: &Tolerance) -> Result<SnapshotOutcome> {
-    let bless = std::env::var("PATHREEL_BLESS").is_ok_and(|v| v == "1");
-    if bless || !golden.exists() {
+    check_with(golden, actual, tolerance, GoldenPolicy::from_env())
+}
+
+/// [`check`] with an explicit policy.
+pub fn check_with(
+    golden: &Path,
+    actual: &Image,
+    tolerance: &Tolerance,
+    policy: GoldenPolicy,
+) -> Result<SnapshotOutcome> {
+    if !policy.bless && !golden.exists() && policy.missing_fails {
+        return Ok(SnapshotOutcome::Missing(golden.to_path_buf()));
+    }
+    if policy.bless || !golden.exists() {
         if let Some(dir) = golden.parent() {
             std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
         }
@@ -281,6 +326,29 @@ mod tests {
         });
         let d = compare(&a, &moved, &Tolerance::default()).unwrap();
         assert!(!d.pass, "{d}");
+    }
+
+    #[test]
+    fn a_missing_golden_fails_under_ci_and_is_written_elsewhere() {
+        let dir = tempfile::tempdir().unwrap();
+        let golden = dir.path().join("g.png");
+        let a = image(4, 4, |_, _| [9; 3]);
+        let ci = GoldenPolicy {
+            bless: false,
+            missing_fails: true,
+        };
+        let outcome = check_with(&golden, &a, &Tolerance::default(), ci).unwrap();
+        assert_eq!(outcome, SnapshotOutcome::Missing(golden.clone()));
+        assert!(!golden.exists(), "nothing is written under CI");
+        assert!(missing_golden_message(&golden).contains("g.png"));
+        let here = GoldenPolicy::default();
+        let outcome = check_with(&golden, &a, &Tolerance::default(), here).unwrap();
+        assert_eq!(outcome, SnapshotOutcome::Written(golden.clone()));
+        let outcome = check_with(&golden, &a, &Tolerance::default(), ci).unwrap();
+        assert!(
+            matches!(outcome, SnapshotOutcome::Matched(_)),
+            "{outcome:?}"
+        );
     }
 
     #[test]

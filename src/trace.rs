@@ -1,39 +1,15 @@
-//! What a run produced: the one record every consumer (reports, figures, renderer) reads.
+//! What a run produced: the one record every consumer (reports, figures, renderer) reads, and
+//! the metrics computed from it.
 
 use std::fmt::Write as _;
 
 use serde::Serialize;
 
-use crate::control::{Pose2, SegmentKind, WheelSpeeds};
-
-/// How a run was driven.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum Mode {
-    /// The plan replayed as timed wheel commands.
-    Open,
-    /// The follower fed the true pose every control tick.
-    Closed,
-    /// The follower fed a pose dead-reckoned from its own commands.
-    Odometry,
-}
-
-impl Mode {
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            Mode::Open => "open",
-            Mode::Closed => "closed",
-            Mode::Odometry => "odometry",
-        }
-    }
-}
-
-/// A rigid pose in the world: translation (m) and unit quaternion (x, y, z, w).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct LinkPose {
-    pub translation: [f32; 3],
-    pub rotation: [f32; 4],
-}
+use crate::control::SegmentKind;
+use crate::plan::Plan;
+pub use crate::planar::LinkPose;
+use crate::planar::{Pose2, WheelSpeeds};
+pub use crate::scenario::Mode;
 
 /// The robot at one instant.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -42,8 +18,13 @@ pub struct Sample {
     pub pose: Pose2,
     /// Wheel speeds commanded from this instant on.
     pub wheels: WheelSpeeds,
-    /// Wall-contact steps so far.
+    /// Wall-contact steps so far (the robot's own steps: see [`crate::sim::Contact`]).
     pub contact_steps: usize,
+    /// Seconds in wall contact so far.
+    pub contact_s: f64,
+    /// The pose the controller was given, where it was not the truth.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub estimate: Option<Pose2>,
     /// World pose of every link, for drawing (empty for robots without a model).
     #[serde(skip)]
     pub links: Vec<LinkPose>,
@@ -70,11 +51,13 @@ pub struct Metrics {
     pub goal_error_m: f64,
     pub max_deviation_m: f64,
     pub wall_contact_steps: usize,
+    /// Seconds in wall contact, measured the same way for every robot.
+    pub wall_contact_s: f64,
     pub final_pose: Pose2,
-    /// Odometry mode: whether the follower believed it reached the goal.
+    /// Runs on an estimated pose: whether the follower believed it reached the goal.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub believed_reached: Option<bool>,
-    /// Odometry mode: distance from the believed final position to the goal (m).
+    /// Runs on an estimated pose: distance from the believed final position to the goal (m).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub believed_goal_error_m: Option<f64>,
     /// Yaw change over the first in-place turn (degrees), where the run had one.
@@ -87,6 +70,12 @@ pub struct Metrics {
 pub struct Trace {
     pub robot: String,
     pub mode: Mode,
+    /// The controller that drove it ("open_loop", "heading").
+    pub controller: String,
+    /// Where its pose came from ("truth", "odometry").
+    pub sensing: String,
+    /// Whether the controller said it was done (at the goal, or its plan played out).
+    pub finished: bool,
     /// Names of the links in each sample's `links`.
     #[serde(skip)]
     pub link_names: Vec<String>,
@@ -104,7 +93,63 @@ pub struct Report<'a> {
     pub metrics: &'a Metrics,
 }
 
+impl Metrics {
+    /// The metrics of `trace` on `plan`, from the samples alone, so a saved trace gives the same
+    /// numbers. `control_rate_hz` counts the periods; `goal_tolerance_m` judges open-loop and
+    /// estimated-pose runs by where they truly ended.
+    pub fn from_trace(
+        trace: &Trace,
+        plan: &Plan,
+        control_rate_hz: f64,
+        goal_tolerance_m: f64,
+    ) -> Metrics {
+        let Some(last) = trace.samples.last() else {
+            return Metrics::default();
+        };
+        let goal = plan.goal();
+        let goal_error_m = last.pose.distance_to(goal);
+        let truly_there = goal_error_m < goal_tolerance_m;
+        let (reached, believed_reached, believed_goal_error_m) = match (trace.mode, last.estimate) {
+            (Mode::Open, _) => (truly_there, None, None),
+            (_, Some(belief)) => (
+                truly_there,
+                Some(trace.finished),
+                Some(belief.distance_to(goal)),
+            ),
+            (_, None) => (trace.finished, None, None),
+        };
+        Metrics {
+            reached,
+            time_s: last.t_s,
+            control_steps: (last.t_s * control_rate_hz).round() as usize,
+            goal_error_m,
+            max_deviation_m: trace
+                .samples
+                .iter()
+                .map(|s| plan.deviation(s.pose.position()))
+                .fold(0.0, f64::max),
+            wall_contact_steps: last.contact_steps,
+            wall_contact_s: last.contact_s,
+            final_pose: last.pose,
+            believed_reached,
+            believed_goal_error_m,
+            first_turn_deg: trace.first_turn_deg(),
+        }
+    }
+}
+
 impl Trace {
+    /// The yaw change over the first open-loop turn segment, in degrees.
+    pub fn first_turn_deg(&self) -> Option<f64> {
+        let ends = &self.segment_ends;
+        let turn = ends.iter().position(|e| e.kind == SegmentKind::Turn)?;
+        let before = match turn {
+            0 => self.samples.first()?.pose.yaw,
+            i => ends[i - 1].pose.yaw,
+        };
+        Some(crate::planar::wrap(ends[turn].pose.yaw - before).to_degrees())
+    }
+
     pub fn report(&self) -> Report<'_> {
         Report {
             robot: &self.robot,
@@ -126,7 +171,7 @@ impl Trace {
 
     /// The pose at `t_s`, interpolated between samples (yaw along the shorter way).
     pub fn pose_at(&self, t_s: f64) -> Pose2 {
-        crate::control::pose_at_time(&self.samples, t_s, |s| (s.t_s, s.pose))
+        crate::planar::pose_at_time(&self.samples, t_s, |s| (s.t_s, s.pose))
     }
 
     /// The samples as CSV: one row per sample, full precision.

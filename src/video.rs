@@ -10,7 +10,7 @@ use crate::output::{ensure_writable_dir, temporary_path, write_atomic};
 use crate::render::{Comparison, ComparisonRenderer, Frame, PendingFrame, RenderOptions};
 
 /// Whether to make an MP4.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Mp4 {
     /// When ffmpeg is on the PATH.
     #[default]
@@ -149,7 +149,7 @@ pub fn render_clip(
         // FXAA and labels run here, beside the adapter drawing the next frame.
         let (finish_sender, finish_receiver) = mpsc::sync_channel::<(usize, PendingFrame)>(2);
         let gif_enabled = clip.gif;
-        let finisher = scope.spawn(move || {
+        let finisher = scope.spawn(move || -> Result<()> {
             for (k, pending) in finish_receiver {
                 let frame = pending.finish();
                 if gif_enabled && gif_sender.send(frame.clone()).is_err() {
@@ -159,6 +159,7 @@ pub fn render_clip(
                     break;
                 }
             }
+            Ok(())
         });
         let gif_worker = clip.gif.then(|| {
             let path = gif_path.clone();
@@ -183,15 +184,15 @@ pub fn render_clip(
             progress(k + 1, total);
         }
         drop(finish_sender);
-        let _ = finisher.join();
-        let png_result = png_worker
-            .join()
-            .unwrap_or_else(|_| Err(Error::Render("the PNG writer stopped".into())));
-        let gif_result = gif_worker.map_or(Ok(()), |w| {
-            w.join()
-                .unwrap_or_else(|_| Err(Error::Render("the GIF writer stopped".into())))
-        });
-        send_result.and(png_result).and(gif_result)
+        // A worker that panicked is a bug: report it with its message, before any error it
+        // caused downstream (a writer whose input stopped early).
+        let finish_result = joined(finisher, "the frame finisher");
+        let png_result = joined(png_worker, "the PNG writer");
+        let gif_result = gif_worker.map_or(Ok(()), |w| joined(w, "the GIF writer"));
+        finish_result
+            .and(send_result)
+            .and(png_result)
+            .and(gif_result)
     });
     result?;
 
@@ -217,6 +218,13 @@ pub fn render_clip(
         adapter: crate::render::gpu::describe(renderer.adapter_info()),
         samples: renderer.sample_count(),
     })
+}
+
+/// The result of a worker thread; a panic becomes an error naming the `task` and its message.
+fn joined<T>(handle: std::thread::ScopedJoinHandle<'_, Result<T>>, task: &str) -> Result<T> {
+    handle
+        .join()
+        .unwrap_or_else(|payload| Err(Error::from_panic(task, payload.as_ref())))
 }
 
 /// Removes the numbered frames of an earlier render (and half-written files), so the folder holds

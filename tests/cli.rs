@@ -230,3 +230,98 @@ fn experiments_report_passes_every_fidelity_target() {
         "{text}"
     );
 }
+
+#[test]
+fn a_fixed_joint_named_as_a_wheel_is_an_input_error() {
+    let e = input_error(&[
+        "--set",
+        r#"robot.left_wheels=["rear_left_wheel"]"#,
+        "--set",
+        r#"robot.right_wheels=["top_plate"]"#,
+        "run",
+        "--robot",
+        "husky",
+    ]);
+    assert!(e.contains("`top_plate`") && e.contains("fixed"), "{e}");
+}
+
+#[test]
+fn physics_rate_must_be_a_whole_multiple_of_the_control_rate() {
+    let e = input_error(&["run", "--robot", "ideal", "--set", "physics.rate_hz=50"]);
+    assert!(
+        e.contains("physics.rate_hz") && e.contains("control.rate_hz"),
+        "{e}"
+    );
+    let e = input_error(&["plan", "--set", "control.rate_hz=7"]);
+    assert!(e.contains("whole multiple"), "{e}");
+    // 480 Hz physics at 20 Hz control is fine, and the clock stays the simulated time.
+    let v = json(&[
+        "run",
+        "--robot",
+        "ideal",
+        "--set",
+        "physics.rate_hz=480",
+        "--json",
+    ]);
+    assert_eq!(v["control_steps"], 1057);
+    assert_eq!(v["time_s"], 52.85);
+}
+
+#[test]
+fn duplicate_run_labels_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = "[[runs]]\nlabel = \"twin\"\nrobot = \"ideal\"\nmode = \"closed\"\n";
+    let file = scenario_file(&dir, "twins.toml", &format!("{run}{run}"));
+    let e = input_error(&["--scenario", &file, "scenario"]);
+    assert!(e.contains("twins.toml") && e.contains("\"twin\""), "{e}");
+}
+
+#[test]
+fn a_typo_in_a_runs_set_names_the_file_and_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = scenario_file(
+        &dir,
+        "typo.toml",
+        "[[runs]]\nlabel = \"fast\"\nrobot = \"ideal\"\nmode = \"closed\"\nset = [\"control.k_omga=1\"]\n",
+    );
+    let e = input_error(&["--scenario", &file, "plan"]);
+    assert!(
+        e.contains("typo.toml") && e.contains("`fast`") && e.contains("k_omga"),
+        "{e}"
+    );
+}
+
+#[test]
+fn wall_contact_seconds_are_reported_for_every_run() {
+    let v = json(&["run", "--robot", "ideal", "--json"]);
+    assert_eq!(v["wall_contact_s"], 0.0);
+    let v = json(&[
+        "run",
+        "--robot",
+        "ideal",
+        "--set",
+        "map.cell_size_m=1.09",
+        "--json",
+    ]);
+    let steps = v["wall_contact_steps"].as_u64().unwrap();
+    let seconds = v["wall_contact_s"].as_f64().unwrap();
+    assert!(steps > 0 && seconds > 0.0, "{v}");
+    assert!(seconds <= steps as f64 * 0.05 + 1e-9, "{v}");
+}
+
+#[test]
+fn a_custom_map_prints_the_table_without_the_article_verdicts() {
+    let v = json(&["experiments", "--json", "--set", "map.cell_size_m=2.0"]);
+    let fidelity = v["fidelity"].as_array().unwrap();
+    assert_eq!(fidelity.len(), 1, "{fidelity:?}");
+    assert!(fidelity[0]["target"].as_str().unwrap().contains("straight"));
+}
+
+#[test]
+fn help_lists_the_exit_codes() {
+    let text = stdout(&["--help"]);
+    assert!(
+        text.contains("Exit codes") && text.contains("2 bad input"),
+        "{text}"
+    );
+}

@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 
 use pathreel::experiments::{Report, article_report};
 use pathreel::model::{Geometry, LoadOptions, RobotModel, mesh::load_mesh};
-use pathreel::sim::{RobotKind, build_robot};
-use pathreel::{Mode, Plan, Scenario};
+use pathreel::sim::build_robot;
+use pathreel::{Mode, Plan, RobotKind, Scenario};
 
 fn fixture(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -6,11 +6,13 @@ use std::process::{Command, Output};
 
 use pathreel::Scenario;
 use pathreel::render::{Antialias, Comparison, ComparisonRenderer, Layout, RenderOptions};
+use pathreel::run::run_all;
 
 fn comparison() -> &'static Comparison {
     static COMPARISON: std::sync::OnceLock<Comparison> = std::sync::OnceLock::new();
     COMPARISON.get_or_init(|| {
-        Comparison::from_scenario(&Scenario::article().unwrap(), None, None).unwrap()
+        let scenario = Scenario::article().unwrap();
+        Comparison::new(run_all(&scenario, &scenario.runs[..2]).unwrap()).unwrap()
     })
 }
 
@@ -95,8 +97,8 @@ fn map_panel_shows_the_scene_colours() {
     let mut r = ComparisonRenderer::new(comparison(), options).unwrap();
     let frame = r.render(60.0).unwrap();
     let count = |rgb: [u8; 3]| frame.rgba.chunks(4).filter(|p| p[..3] == rgb).count();
-    let red_trace = comparison().runs[0].colour;
-    let blue_trace = comparison().runs[1].colour;
+    let red_trace = comparison().runs[0].record.colour;
+    let blue_trace = comparison().runs[1].record.colour;
     assert!(
         count(red_trace) > 10,
         "open-loop trace drawn in its exact colour"
@@ -166,7 +168,8 @@ fn no_adapter_names_the_package() {
         &[("WGPU_BACKEND", "dx12")],
     );
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    // Not the input's fault: the machine lacks an adapter, so it failed while working.
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("mesa-vulkan-drivers"), "{stderr}");
     assert!(!stderr.contains("panicked"));
 }
@@ -188,8 +191,12 @@ fn bad_render_options_are_explained() {
     assert!(e.contains("--fps"), "{e}");
     let e = input_error(&["render", "--speed=-5", "--out", "/tmp/pathreel-never"]);
     assert!(e.contains("--speed"), "{e}");
-    let e = input_error(&["render", "--out", "/proc/pathreel-cannot-write"]);
+    // An output folder that cannot be made fails while working: exit 1, the error said once.
+    let out = pathreel(&["render", "--out", "/proc/pathreel-cannot-write"], &[]);
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{e}");
     assert!(e.contains("/proc/pathreel-cannot-write"), "{e}");
+    assert_eq!(e.matches("os error").count(), 1, "{e}");
     let e = input_error(&[
         "render",
         "--left",

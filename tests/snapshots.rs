@@ -1,12 +1,15 @@
 //! Snapshot tests: small rendered frames, the three figures, and the article's traces and metrics,
-//! against goldens in tests/snapshots/. A missing golden is written (and the test says so);
-//! `PATHREEL_BLESS=1 cargo test` rewrites them. Frames are kept per backend (Vulkan and GL differ
+//! against goldens in tests/snapshots/. A missing golden is written (and the test says so), except
+//! under `CI`, where it fails the test; `PATHREEL_BLESS=1 cargo test` rewrites them. Frames are kept per backend (Vulkan and GL differ
 //! by a few levels); figures are drawn on the CPU and shared.
 
 use std::path::{Path, PathBuf};
 
 use pathreel::render::{Comparison, ComparisonRenderer, RenderOptions};
-use pathreel::snapshot::{Image, SnapshotOutcome, Tolerance, check};
+use pathreel::run::run_all;
+use pathreel::snapshot::{
+    GoldenPolicy, Image, SnapshotOutcome, Tolerance, check, missing_golden_message,
+};
 use pathreel::{Scenario, figures};
 
 /// Says so on the terminal even when the test harness captures output.
@@ -28,6 +31,7 @@ fn assert_snapshot(golden: &Path, actual: &Image) {
                 path.display()
             ));
         }
+        SnapshotOutcome::Missing(path) => panic!("{}", missing_golden_message(&path)),
         SnapshotOutcome::Mismatch {
             difference,
             actual,
@@ -50,8 +54,13 @@ fn snapshot_options() -> RenderOptions {
     }
 }
 
+/// The scenario's first two runs, simulated: the default left and right panels.
+fn comparison(scenario: &Scenario) -> Comparison {
+    Comparison::new(run_all(scenario, &scenario.runs[..2]).unwrap()).unwrap()
+}
+
 fn frame_image(scenario: &Scenario, t: f64) -> Image {
-    let comparison = Comparison::from_scenario(scenario, None, None).unwrap();
+    let comparison = comparison(scenario);
     let mut renderer = ComparisonRenderer::new(&comparison, snapshot_options()).unwrap();
     renderer.render(t).unwrap().into()
 }
@@ -59,7 +68,7 @@ fn frame_image(scenario: &Scenario, t: f64) -> Image {
 #[test]
 fn comparison_frames_match_their_goldens() {
     let scenario = Scenario::article().unwrap();
-    let comparison = Comparison::from_scenario(&scenario, None, None).unwrap();
+    let comparison = comparison(&scenario);
     let mut renderer = ComparisonRenderer::new(&comparison, snapshot_options()).unwrap();
     let backend = format!("{:?}", renderer.adapter_info().backend).to_lowercase();
     for t in [10.0, 26.0, 45.0] {
@@ -77,10 +86,7 @@ fn a_changed_wall_fails_its_snapshot_with_a_diff_image() {
     let dir = tempfile::tempdir().unwrap();
     let golden = dir.path().join("frame_t10.png");
     let reference = frame_image(&Scenario::article().unwrap(), 10.0);
-    assert!(matches!(
-        check(&golden, &reference, &Tolerance::default()).unwrap(),
-        SnapshotOutcome::Written(_)
-    ));
+    std::fs::write(&golden, reference.png().unwrap()).unwrap();
     // One more wall cell beside the diagonal, off the path: the plan is the same, the picture not.
     let mut rows = Scenario::article().unwrap().map.rows;
     rows[15].replace_range(6..7, "#");
@@ -131,8 +137,10 @@ fn figures_match_their_goldens() {
 
 /// Text snapshots match exactly.
 fn assert_text_snapshot(golden: &Path, actual: &str) {
-    let bless = std::env::var("PATHREEL_BLESS").is_ok_and(|v| v == "1");
+    let policy = GoldenPolicy::from_env();
+    let bless = policy.bless;
     match std::fs::read_to_string(golden) {
+        Err(_) if !bless && policy.missing_fails => panic!("{}", missing_golden_message(golden)),
         Ok(expected) if !bless => assert!(
             expected == actual,
             "{} differs from this run (PATHREEL_BLESS=1 rewrites it)",

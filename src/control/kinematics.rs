@@ -1,72 +1,6 @@
 //! Differential-drive kinematics under the no-side-slip assumption, shared by every robot.
 
-use std::f64::consts::{PI, TAU};
-
-use serde::Serialize;
-
-/// A planar pose: position (m) and heading (rad, counter-clockwise from +x).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct Pose2 {
-    pub x: f64,
-    pub y: f64,
-    #[serde(rename = "yaw_rad")]
-    pub yaw: f64,
-}
-
-impl Pose2 {
-    pub fn new(x: f64, y: f64, yaw: f64) -> Self {
-        Pose2 { x, y, yaw }
-    }
-
-    pub fn position(&self) -> [f64; 2] {
-        [self.x, self.y]
-    }
-
-    /// Distance from this pose's position to `p`.
-    pub fn distance_to(&self, p: [f64; 2]) -> f64 {
-        (p[0] - self.x).hypot(p[1] - self.y)
-    }
-
-    /// The pose a fraction `f` of the way to `other`, turning the shorter way.
-    pub fn lerp(&self, other: Pose2, f: f64) -> Pose2 {
-        Pose2 {
-            x: self.x + (other.x - self.x) * f,
-            y: self.y + (other.y - self.y) * f,
-            yaw: wrap(self.yaw + wrap(other.yaw - self.yaw) * f),
-        }
-    }
-}
-
-/// The pose at `t_s` along time-stamped poses sorted by time, interpolated between neighbours
-/// and held before the first and after the last.
-pub fn pose_at_time<T>(items: &[T], t_s: f64, timed: impl Fn(&T) -> (f64, Pose2)) -> Pose2 {
-    let i = items.partition_point(|item| timed(item).0 <= t_s);
-    let Some(before) = items.get(i.saturating_sub(1)) else {
-        return Pose2::default();
-    };
-    let (ta, a) = timed(before);
-    match items.get(i) {
-        Some(after) if i > 0 => {
-            let (tb, b) = timed(after);
-            a.lerp(b, ((t_s - ta) / (tb - ta)).clamp(0.0, 1.0))
-        }
-        _ => a,
-    }
-}
-
-/// Left and right wheel surface speeds (m/s).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-pub struct WheelSpeeds {
-    pub left: f64,
-    pub right: f64,
-}
-
-impl WheelSpeeds {
-    pub const STOP: WheelSpeeds = WheelSpeeds {
-        left: 0.0,
-        right: 0.0,
-    };
-}
+use crate::planar::{Pose2, WheelSpeeds, wrap};
 
 /// Wheel speeds for a body speed `v` (m/s) and yaw rate `omega` (rad/s).
 pub fn inverse(v: f64, omega: f64, tread_m: f64) -> WheelSpeeds {
@@ -96,11 +30,6 @@ pub fn limit(wheels: WheelSpeeds, v_max: f64) -> WheelSpeeds {
     } else {
         wheels
     }
-}
-
-/// Wraps an angle into [-π, π) with a floor-style modulo.
-pub fn wrap(angle: f64) -> f64 {
-    (angle + PI).rem_euclid(TAU) - PI
 }
 
 /// Moves `pose` along the exact arc of constant (v, ω) for `dt` seconds.
@@ -160,18 +89,6 @@ mod tests {
             right: -1.0,
         };
         assert_eq!(limit(inside, 1.0), inside);
-    }
-
-    #[test]
-    fn wrap_handles_negative_and_large_angles() {
-        assert_eq!(wrap(0.0), 0.0);
-        assert!((wrap(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-12);
-        assert!((wrap(-3.0 * PI / 2.0) - PI / 2.0).abs() < 1e-12);
-        assert!((wrap(-7.0) - (-7.0 + TAU)).abs() < 1e-12);
-        assert!((wrap(13.0) - (13.0 - 2.0 * TAU)).abs() < 1e-12);
-        assert_eq!(wrap(PI), -PI, "π maps to -π: the range is [-π, π)");
-        assert_eq!(wrap(-PI), -PI);
-        assert!((wrap(-0.1) + 0.1).abs() < 1e-15);
     }
 
     #[test]

@@ -2,8 +2,9 @@
 
 use serde::Serialize;
 
-use super::kinematics::wrap;
-use crate::plan::Point;
+use super::kinematics::inverse;
+use super::{Command, Controller, Hold};
+use crate::planar::{Point, Pose2, WheelSpeeds, heading, wrap};
 use crate::scenario::ControlParams;
 
 /// What a segment does.
@@ -23,11 +24,6 @@ pub struct Segment {
     /// Yaw rate (rad/s).
     pub omega: f64,
     pub duration_s: f64,
-}
-
-/// The heading from `a` to `b` (rad).
-pub fn heading(a: Point, b: Point) -> f64 {
-    (b[1] - a[1]).atan2(b[0] - a[0])
 }
 
 /// Turns then straights that drive the waypoint polyline, starting aligned with the first leg.
@@ -58,6 +54,51 @@ pub fn open_loop_segments(waypoints: &[Point], params: &ControlParams) -> Vec<Se
         yaw = target;
     }
     segments
+}
+
+/// The open loop as a controller: each segment's wheel speeds (inverse kinematics, no limit),
+/// held for the segment's duration whatever the pose.
+#[derive(Debug, Clone)]
+pub struct OpenLoop {
+    segments: Vec<Segment>,
+    tread_m: f64,
+    next: usize,
+}
+
+impl OpenLoop {
+    pub fn new(waypoints: &[Point], params: &ControlParams) -> Self {
+        OpenLoop {
+            segments: open_loop_segments(waypoints, params),
+            tread_m: params.tread_m,
+            next: 0,
+        }
+    }
+}
+
+impl Controller for OpenLoop {
+    fn name(&self) -> &'static str {
+        "open_loop"
+    }
+
+    fn step(&mut self, _t_s: f64, _pose: Pose2) -> Command {
+        let Some(segment) = self.segments.get(self.next) else {
+            return Command::tick(WheelSpeeds::STOP);
+        };
+        let index = self.next;
+        self.next += 1;
+        Command {
+            wheels: inverse(segment.v, segment.omega, self.tread_m),
+            hold: Hold::Segment {
+                index,
+                kind: segment.kind,
+                duration_s: segment.duration_s,
+            },
+        }
+    }
+
+    fn done(&self) -> bool {
+        self.next >= self.segments.len()
+    }
 }
 
 #[cfg(test)]
@@ -92,5 +133,23 @@ mod tests {
         assert_eq!(segments.len(), 2);
         assert!(segments.iter().all(|s| s.kind == SegmentKind::Straight));
         assert!(open_loop_segments(&[[0.0, 0.0]], &params).is_empty());
+    }
+
+    #[test]
+    fn the_controller_plays_each_segment_once_then_is_done() {
+        let params = Scenario::article().unwrap().control;
+        let mut open = OpenLoop::new(&[[0.0, 0.0], [4.0, 0.0], [4.0, 4.0]], &params);
+        let pose = Pose2::default();
+        let first = open.step(0.0, pose);
+        assert_eq!((first.wheels.left, first.wheels.right), (0.8, 0.8));
+        assert!(
+            matches!(first.hold, Hold::Segment { index: 0, duration_s, .. } if duration_s == 5.0)
+        );
+        let turn = open.step(5.0, pose);
+        assert_eq!(turn.wheels.left, -turn.wheels.right);
+        assert!(!open.done());
+        open.step(6.0, pose);
+        assert!(open.done());
+        assert_eq!(open.step(7.0, pose), Command::tick(WheelSpeeds::STOP));
     }
 }

@@ -9,8 +9,9 @@
 //!   file (macros, `xacro:include`) must be expanded with ROS's `xacro` first.
 //! - Joints: fixed, continuous and revolute. Prismatic, floating, planar and spherical joints are
 //!   treated as fixed, with a warning; joint limits, dynamics and mimic joints are ignored.
-//! - Collision meshes are not supported (boxes, cylinders, spheres and capsules are); visual meshes
-//!   may be OBJ or STL, COLLADA (`.dae`) visuals are drawn as placeholders.
+//! - Collision shapes: boxes, cylinders, spheres and capsules exactly; OBJ and STL collision
+//!   meshes become their convex hulls. Visual meshes may be OBJ or STL; COLLADA (`.dae`) visuals
+//!   are drawn as placeholders.
 //! - Textures are ignored; a visual's colour is its material's `rgba`.
 
 pub mod mesh;
@@ -21,6 +22,7 @@ use std::path::{Path, PathBuf};
 use rapier3d::math::{Pose, Rotation, Vector};
 
 use crate::error::{Error, Result};
+use crate::scenario::Scenario;
 
 pub use urdf::expand_xacro_leftovers;
 
@@ -165,7 +167,7 @@ impl RobotModel {
     }
 
     /// The robot a scenario names in `robot.urdf` (a built-in, or a path from its folder).
-    pub fn for_scenario(scenario: &crate::Scenario) -> Result<Self> {
+    pub fn for_scenario(scenario: &Scenario) -> Result<Self> {
         Self::load(&scenario.robot.urdf, scenario.urdf_path().as_deref())
     }
 
@@ -203,11 +205,6 @@ impl RobotModel {
         self.links.iter().position(|l| l.name == name)
     }
 
-    /// The joint whose child is `link`, if any.
-    pub fn parent_joint(&self, link: usize) -> Option<&Joint> {
-        self.joints.iter().find(|j| j.child == link)
-    }
-
     /// Each link's pose in the root frame with every joint at zero.
     pub fn rest_poses(&self) -> Vec<Pose> {
         let mut poses = vec![None; self.links.len()];
@@ -230,7 +227,8 @@ impl RobotModel {
     }
 
     /// The continuous joints, split into left and right by the sign of their y in the root frame;
-    /// `names`, when given, picks the (left, right) joints by name instead.
+    /// `names`, when given, picks the (left, right) joints by name instead (continuous or
+    /// revolute). Every wheel must roll on the same radius.
     pub fn drive_wheels(&self, names: Option<(&[String], &[String])>) -> Result<DriveWheels> {
         let error = |message: String| Error::Robot {
             path: self.source.clone(),
@@ -240,10 +238,18 @@ impl RobotModel {
         let (left, right): (Vec<usize>, Vec<usize>) = match names {
             Some((left, right)) => {
                 let find = |name: &String| {
-                    self.joints
+                    let j = self
+                        .joints
                         .iter()
                         .position(|j| &j.name == name)
-                        .ok_or_else(|| error(format!("no joint named `{name}`")))
+                        .ok_or_else(|| error(format!("no joint named `{name}`")))?;
+                    if self.joints[j].kind == JointKind::Fixed {
+                        return Err(error(format!(
+                            "joint `{name}` is fixed: a drive wheel must be a continuous or \
+                             revolute joint (check robot.left_wheels / robot.right_wheels)"
+                        )));
+                    }
+                    Ok(j)
                 };
                 (
                     left.iter().map(find).collect::<Result<_>>()?,
@@ -267,12 +273,26 @@ impl RobotModel {
                 right.len()
             )));
         }
-        let radius_m = self.wheel_radius(left[0]).ok_or_else(|| {
-            error(format!(
-                "wheel link `{}` has no cylinder or sphere collision shape to roll on",
-                self.links[self.joints[left[0]].child].name
-            ))
-        })?;
+        let radius_of = |j: usize| {
+            self.wheel_radius(j).ok_or_else(|| {
+                error(format!(
+                    "wheel link `{}` (joint `{}`) has no cylinder or sphere collision shape to \
+                     roll on",
+                    self.links[self.joints[j].child].name, self.joints[j].name
+                ))
+            })
+        };
+        let radius_m = radius_of(left[0])?;
+        for &j in left.iter().chain(&right) {
+            let r = radius_of(j)?;
+            if (r - radius_m).abs() > 1e-6 {
+                return Err(error(format!(
+                    "wheels of different radii: joint `{}` rolls on {r} m but joint `{}` on \
+                     {radius_m} m; one wheel speed per side needs one radius",
+                    self.joints[j].name, self.joints[left[0]].name
+                )));
+            }
+        }
         Ok(DriveWheels {
             left,
             right,
@@ -367,5 +387,47 @@ mod tests {
         let wrong = vec!["nope".to_string()];
         let e = husky.drive_wheels(Some((&wrong, &right))).unwrap_err();
         assert!(e.to_string().contains("nope"), "{e}");
+    }
+
+    #[test]
+    fn a_fixed_joint_named_as_a_wheel_is_an_input_error() {
+        let husky = RobotModel::builtin_husky().unwrap();
+        let fixed = husky
+            .joints
+            .iter()
+            .find(|j| j.kind == JointKind::Fixed)
+            .unwrap()
+            .name
+            .clone();
+        let left = vec!["rear_left_wheel".to_string()];
+        let e = husky
+            .drive_wheels(Some((&left, std::slice::from_ref(&fixed))))
+            .unwrap_err();
+        assert!(matches!(e, Error::Robot { .. }));
+        assert!(
+            e.to_string().contains(&fixed) && e.to_string().contains("fixed"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn wheels_of_different_radii_are_refused() {
+        let mut husky = RobotModel::builtin_husky().unwrap();
+        let j = husky
+            .joints
+            .iter()
+            .position(|j| j.name == "rear_right_wheel")
+            .unwrap();
+        let link = husky.joints[j].child;
+        for c in &mut husky.links[link].collisions {
+            if let Geometry::Cylinder { radius, .. } = &mut c.geometry {
+                *radius = 0.2;
+            }
+        }
+        let e = husky.drive_wheels(None).unwrap_err().to_string();
+        assert!(
+            e.contains("different radii") && e.contains("rear_right_wheel"),
+            "{e}"
+        );
     }
 }

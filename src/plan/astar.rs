@@ -146,7 +146,7 @@ mod tests {
     use crate::scenario::Scenario;
 
     fn article_grid() -> Grid {
-        Scenario::article().unwrap().grid().unwrap()
+        Grid::from_map(&Scenario::article().unwrap().map).unwrap()
     }
 
     #[test]

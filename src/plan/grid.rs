@@ -1,5 +1,8 @@
 //! The grid map: cells, their costs and where they stand in the world.
 
+use crate::error::{Error, Result};
+use crate::scenario::MapParams;
+
 /// What a grid cell holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Cell {
@@ -23,6 +26,12 @@ pub struct Grid {
 }
 
 impl Grid {
+    /// The grid of a scenario's `[map]`; the error names the key and the cell at fault.
+    pub fn from_map(map: &MapParams) -> Result<Self> {
+        Self::parse(&map.rows, map.mud_weight)
+            .map_err(|message| Error::scenario("`map.rows`", message))
+    }
+
     /// Parses ASCII-art rows (`.` free, `#` wall, `~` mud, `S` start, `G` goal; S and G are free).
     /// The error message names the row and column of the problem.
     pub fn parse(rows: &[String], mud_weight: f64) -> Result<Self, String> {

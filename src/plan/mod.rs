@@ -1,4 +1,7 @@
 //! Grid map, A* and waypoints: pure arithmetic, no physics and no rendering.
+//!
+//! Owns the map text → [`Grid`] conversion (the scenario loader calls it to check a map), the
+//! search, the waypoints and where every run starts ([`Plan::start_pose`]).
 
 mod astar;
 mod grid;
@@ -7,10 +10,9 @@ pub use astar::{Path, astar, octile};
 pub use grid::{Cell, CellIndex, Grid};
 
 use crate::error::Result;
-use crate::scenario::Scenario;
-
-/// A point in world metres (x right, y up).
-pub type Point = [f64; 2];
+pub use crate::planar::Point;
+use crate::planar::{Pose2, distance_to_polyline, heading};
+use crate::scenario::{MapParams, PlannerParams, Scenario};
 
 /// The plan every run follows: the grid, the A* path and the waypoints derived from it.
 #[derive(Debug, Clone, PartialEq)]
@@ -23,17 +25,29 @@ pub struct Plan {
 }
 
 impl Plan {
-    /// Parses the scenario's map and plans on it.
-    pub fn from_scenario(scenario: &Scenario) -> Result<Self> {
-        let grid = scenario.grid()?;
-        let path = astar(&grid, scenario.planner.cut_corners)?;
-        let waypoints = waypoints(&grid, &path.cells, scenario.map.cell_size_m);
+    /// Parses the map and plans on it with the planner's options.
+    pub fn new(map: &MapParams, planner: &PlannerParams) -> Result<Self> {
+        let grid = Grid::from_map(map)?;
+        let path = astar(&grid, planner.cut_corners)?;
+        let waypoints = waypoints(&grid, &path.cells, map.cell_size_m);
         Ok(Plan {
             grid,
             path,
             waypoints,
-            cell_size_m: scenario.map.cell_size_m,
+            cell_size_m: map.cell_size_m,
         })
+    }
+
+    /// [`Plan::new`] on a scenario's map and planner.
+    pub fn from_scenario(scenario: &Scenario) -> Result<Self> {
+        Self::new(&scenario.map, &scenario.planner)
+    }
+
+    /// Where every run starts: on waypoint 0, facing waypoint 1.
+    pub fn start_pose(&self) -> Pose2 {
+        let w = &self.waypoints;
+        let yaw = w.get(1).map_or(0.0, |next| heading(w[0], *next));
+        Pose2::new(w[0][0], w[0][1], yaw)
     }
 
     /// The goal: the last waypoint.
@@ -71,27 +85,6 @@ pub fn waypoints(grid: &Grid, cells: &[CellIndex], cell_size_m: f64) -> Vec<Poin
     kept
 }
 
-/// Shortest distance from `p` to a polyline (to the single point if it has one vertex).
-pub fn distance_to_polyline(p: Point, line: &[Point]) -> f64 {
-    if line.len() == 1 {
-        return (p[0] - line[0][0]).hypot(p[1] - line[0][1]);
-    }
-    line.windows(2)
-        .map(|w| distance_to_segment(p, w[0], w[1]))
-        .fold(f64::INFINITY, f64::min)
-}
-
-fn distance_to_segment(p: Point, a: Point, b: Point) -> f64 {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let length2 = dx * dx + dy * dy;
-    let t = if length2 > 0.0 {
-        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / length2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p[0] - (a[0] + t * dx)).hypot(p[1] - (a[1] + t * dy))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -114,11 +107,18 @@ mod tests {
     }
 
     #[test]
-    fn polyline_distance() {
-        let line = [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]];
-        assert_eq!(distance_to_polyline([5.0, 3.0], &line), 3.0);
-        assert_eq!(distance_to_polyline([-3.0, -4.0], &line), 5.0);
-        assert_eq!(distance_to_polyline([12.0, 5.0], &line), 2.0);
-        assert_eq!(distance_to_polyline([1.0, 1.0], &[[1.0, 4.0]]), 3.0);
+    fn runs_start_on_waypoint_0_facing_waypoint_1() {
+        let plan = Plan::from_scenario(&Scenario::article().unwrap()).unwrap();
+        let start = plan.start_pose();
+        assert_eq!((start.x, start.y), (2.25, 2.25));
+        assert!((start.yaw - std::f64::consts::FRAC_PI_4).abs() < 1e-15);
+    }
+
+    #[test]
+    fn a_bad_map_names_its_file_and_cell() {
+        let mut scenario = Scenario::article().unwrap();
+        scenario.map.rows[3] = "S".into();
+        let e = Plan::from_scenario(&scenario).unwrap_err().to_string();
+        assert!(e.contains("map.rows") && e.contains("row 3 has 1"), "{e}");
     }
 }

@@ -3,7 +3,7 @@
 use rapier3d::glamx::glam::camera::rh::{proj::directx, view::look_at_mat4};
 use rapier3d::glamx::glam::{Mat4, Vec3};
 
-use crate::control::{Pose2, pose_at_time};
+use crate::planar::{Pose2, pose_at_time};
 use crate::trace::Trace;
 
 /// Where a chase camera sits relative to the robot.
@@ -97,13 +97,16 @@ pub fn top_down(min: [f32; 2], max: [f32; 2], aspect: f32) -> Mat4 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::control::WheelSpeeds;
+    use crate::planar::WheelSpeeds;
     use crate::trace::{Metrics, Mode, Sample};
 
     fn trace(poses: &[(f64, f64, f64, f64)]) -> Trace {
         Trace {
             robot: "ideal".into(),
             mode: Mode::Closed,
+            controller: "heading".into(),
+            sensing: "truth".into(),
+            finished: false,
             link_names: Vec::new(),
             samples: poses
                 .iter()
@@ -112,6 +115,8 @@ mod tests {
                     pose: Pose2::new(x, y, yaw),
                     wheels: WheelSpeeds::STOP,
                     contact_steps: 0,
+                    contact_s: 0.0,
+                    estimate: None,
                     links: Vec::new(),
                 })
                 .collect(),

@@ -5,7 +5,8 @@ use std::f32::consts::TAU;
 use rapier3d::math::{Pose, Vector};
 
 use crate::model::{Geometry, RobotModel, mesh};
-use crate::plan::{Cell, Plan, Point};
+use crate::plan::{Cell, Plan};
+use crate::planar::Point;
 
 /// One vertex as the shader reads it. The colour's alpha selects the material (see scene.wgsl).
 #[repr(C)]
@@ -225,6 +226,13 @@ pub mod layer {
 }
 
 /// The world that never moves: ground with grid, walls, mud, planned path, start and goal.
+/// A planned path as the orange ribbon on the ground.
+pub fn path_ribbon(waypoints: &[Point]) -> Vec<Vertex> {
+    let mut b = MeshBuilder::default();
+    b.ribbon(waypoints, 0.12, layer::PATH, tagged(palette::PATH, UNLIT));
+    b.vertices
+}
+
 pub fn static_world(plan: &Plan, wall_height_m: f32) -> Vec<Vertex> {
     let mut b = MeshBuilder::default();
     let [w, h] = plan.extent_m().map(|v| v as f32);
@@ -261,12 +269,7 @@ pub fn static_world(plan: &Plan, wall_height_m: f32) -> Vec<Vertex> {
             tagged(palette::MUD, LIT),
         );
     }
-    b.ribbon(
-        &plan.waypoints,
-        0.12,
-        layer::PATH,
-        tagged(palette::PATH, UNLIT),
-    );
+    b.vertices.extend(path_ribbon(&plan.waypoints));
     let square = |b: &mut MeshBuilder, p: Point, side: f32, colour| {
         let (x, y, s) = (p[0] as f32, p[1] as f32, side / 2.0);
         b.ground_rect([x - s, y - s], [x + s, y + s], layer::MARKER, colour);

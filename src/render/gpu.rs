@@ -3,7 +3,7 @@
 use crate::error::{Error, Result};
 
 /// Which adapter to render on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum AdapterChoice {
     /// A CPU adapter (Mesa lavapipe through Vulkan, or llvmpipe through GL): the same pixels on
     /// every machine with the same Mesa.

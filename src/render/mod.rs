@@ -19,9 +19,10 @@ use wgpu::util::DeviceExt;
 
 use crate::error::{Error, Result};
 use crate::model::RobotModel;
-use crate::plan::{Plan, Point};
-use crate::scenario::{RunSpec, Scenario};
-use crate::trace::Trace;
+use crate::plan::Plan;
+use crate::planar::{Point, distance_to_polyline};
+use crate::run::Record;
+use crate::trace::{LinkPose, Trace};
 use camera::{ChaseSettings, ChaseTrack, top_down};
 use geometry::{LinkPart, Vertex, layer, palette, pose_robot, robot_parts, static_world};
 pub use gpu::{AdapterChoice, Gpu};
@@ -37,7 +38,7 @@ const UNIFORM_STRIDE: u64 = 256;
 const MAX_PANELS: usize = 3;
 
 /// How the frame is split into panels.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Layout {
     /// Left chase camera, map, right chase camera.
     #[default]
@@ -49,7 +50,7 @@ pub enum Layout {
 }
 
 /// How edges are smoothed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Antialias {
     /// FXAA on the read-back frame: smooth edges for a fraction of multisampling's cost on a CPU
     /// adapter.
@@ -99,63 +100,48 @@ impl Default for RenderOptions {
     }
 }
 
-/// One compared run: what it was, what it did, and what it looks like.
+/// One compared run: its record, and the robot model it is drawn with.
 pub struct ComparedRun {
-    pub spec: RunSpec,
-    pub trace: Trace,
-    pub colour: [u8; 3],
+    pub record: Record,
     pub model: RobotModel,
 }
 
-/// The plan and the two runs a comparison shows.
+/// The runs a comparison shows, on the map of the first. The first two are the left and right
+/// chase panels.
 pub struct Comparison {
     pub plan: Plan,
     pub runs: Vec<ComparedRun>,
 }
 
 impl Comparison {
-    /// Simulates the scenario's runs: `left` and `right` pick runs by label (default: the first
-    /// two of `[[runs]]`).
-    pub fn from_scenario(
-        scenario: &Scenario,
-        left: Option<&str>,
-        right: Option<&str>,
-    ) -> Result<Self> {
-        let pick = |label: Option<&str>, default: usize| -> Result<RunSpec> {
-            match label {
-                Some(label) => scenario
-                    .runs
-                    .iter()
-                    .find(|r| r.label == label)
-                    .cloned()
-                    .ok_or_else(|| {
-                        let known: Vec<&str> =
-                            scenario.runs.iter().map(|r| r.label.as_str()).collect();
-                        Error::Usage(format!(
-                            "no run labelled {label:?} in [[runs]] (labels: {})",
-                            known.join(", ")
-                        ))
-                    }),
-                None => scenario.runs.get(default).cloned().ok_or_else(|| {
-                    Error::Usage(format!(
-                        "the scenario's [[runs]] has {} runs; a comparison needs two",
-                        scenario.runs.len()
-                    ))
-                }),
-            }
-        };
-        let specs = vec![pick(left, 0)?, pick(right, 1)?];
-        let traces = crate::experiments::run_all(scenario, &specs)?;
-        let plan = Plan::from_scenario(scenario)?;
+    /// The comparison of already simulated runs: each is drawn with the robot of its own
+    /// scenario, whose links must be the ones its trace recorded.
+    pub fn new(records: Vec<Record>) -> Result<Self> {
+        let plan = records
+            .first()
+            .map(|r| r.plan.clone())
+            .ok_or_else(|| Error::Usage("a comparison needs at least one run".into()))?;
         let mut runs = Vec::new();
-        for (spec, trace) in specs.into_iter().zip(traces) {
-            let model = RobotModel::for_scenario(&spec.scenario(scenario)?)?;
-            runs.push(ComparedRun {
-                colour: spec.rgb()?,
-                spec,
-                trace,
-                model,
-            });
+        for record in records {
+            let model = RobotModel::for_scenario(&record.scenario)?;
+            let names: Vec<&str> = model.links.iter().map(|l| l.name.as_str()).collect();
+            let recorded = &record.trace.link_names;
+            if !recorded.is_empty()
+                && recorded
+                    .iter()
+                    .map(String::as_str)
+                    .ne(names.iter().copied())
+            {
+                return Err(Error::Usage(format!(
+                    "run `{}`: its trace recorded the links [{}] but its robot `{}` has [{}]: \
+                     render it with the robot it was simulated with",
+                    record.label(),
+                    recorded.join(", "),
+                    model.source.display(),
+                    names.join(", ")
+                )));
+            }
+            runs.push(ComparedRun { record, model });
         }
         Ok(Comparison { plan, runs })
     }
@@ -164,7 +150,7 @@ impl Comparison {
     pub fn duration_s(&self) -> f64 {
         self.runs
             .iter()
-            .map(|r| r.trace.duration_s())
+            .map(|r| r.record.trace.duration_s())
             .fold(0.0, f64::max)
     }
 }
@@ -226,60 +212,15 @@ struct RunDrawing {
     ribbon: TraceRibbon,
 }
 
-/// Renders frames of one comparison.
-pub struct ComparisonRenderer<'a> {
-    gpu: Gpu,
-    comparison: &'a Comparison,
-    options: RenderOptions,
-    samples: u32,
+/// What is made once per device: the shader, the pipeline and the per-panel camera uniforms.
+struct ScenePipeline {
     pipeline: wgpu::RenderPipeline,
     camera_buffer: wgpu::Buffer,
     camera_bind_group: wgpu::BindGroup,
-    world_buffer: wgpu::Buffer,
-    world_vertices: u32,
-    robot_buffer: wgpu::Buffer,
-    robot_scratch: Vec<Vertex>,
-    /// Per run: its vertex range in `robot_buffer` and its bounding sphere (centre, radius m).
-    robot_ranges: Vec<(std::ops::Range<u32>, Vector, f32)>,
-    /// The trace tails' vertex range in `robot_buffer`.
-    tail_range: std::ops::Range<u32>,
-    /// Per panel: its view-projection matrix for the current frame.
-    view_projs: Vec<Mat4>,
-    runs: Vec<RunDrawing>,
-    msaa_view: Option<wgpu::TextureView>,
-    resolve_texture: wgpu::Texture,
-    resolve_view: wgpu::TextureView,
-    depth_view: wgpu::TextureView,
-    readback: wgpu::Buffer,
-    padded_row: u32,
-    panels: Vec<(PanelKind, [u32; 4])>,
-    /// Meshes that could not be read (drawn as placeholders).
-    pub warnings: Vec<String>,
 }
 
-impl<'a> ComparisonRenderer<'a> {
-    /// Opens the adapter and uploads the comparison's static geometry.
-    pub fn new(comparison: &'a Comparison, options: RenderOptions) -> Result<Self> {
-        if options.width == 0 || options.height == 0 {
-            return Err(Error::Usage(format!(
-                "frame size {}×{}: both sides must be at least 1 pixel",
-                options.width, options.height
-            )));
-        }
-        let gpu = Gpu::new(options.adapter)?;
-        let max = gpu.device.limits().max_texture_dimension_2d;
-        if options.width > max || options.height > max {
-            return Err(Error::Usage(format!(
-                "frame size {}×{} is beyond this adapter's texture limit of {max} pixels a side",
-                options.width, options.height
-            )));
-        }
-        let samples = match options.antialias {
-            Antialias::Msaa => gpu.sample_count(COLOUR_FORMAT, 4),
-            Antialias::Fxaa | Antialias::Off => 1,
-        };
-        let device = &gpu.device;
-
+impl ScenePipeline {
+    fn new(device: &wgpu::Device, samples: u32) -> Self {
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("scene.wgsl"),
             source: wgpu::ShaderSource::Wgsl(SHADER.into()),
@@ -367,39 +308,30 @@ impl<'a> ComparisonRenderer<'a> {
             }],
         });
 
-        // ── Static world, trace ribbons, robot parts ─────────────
-        let world = static_world(&comparison.plan, WALL_HEIGHT_M);
-        let world_buffer = vertex_buffer(device, "world", &world);
-        let mut warnings = Vec::new();
-        let mut runs = Vec::new();
-        let mut robot_vertices = 0;
-        for (index, run) in comparison.runs.iter().enumerate() {
-            let (parts, part_warnings) = robot_parts(&run.model);
-            warnings.extend(part_warnings);
-            robot_vertices += parts.iter().map(|p| p.vertices.len()).sum::<usize>();
-            runs.push(RunDrawing {
-                parts,
-                rest_poses: run.model.rest_poses(),
-                chase: ChaseTrack::new(&run.trace, options.chase),
-                ribbon: trace_ribbon(device, &run.trace, run.colour, index),
-            });
+        ScenePipeline {
+            pipeline,
+            camera_buffer,
+            camera_bind_group,
         }
-        for warning in &warnings {
-            eprintln!("warning: {warning}");
-        }
-        let robot_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("robots"),
-            // Each robot, plus the six vertices of its trace's growing tail.
-            size: ((robot_vertices + 6 * comparison.runs.len()).max(3)
-                * std::mem::size_of::<Vertex>()) as u64,
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+    }
+}
 
-        // ── Targets ──────────────────────────────────────────────
+/// What is made once per frame size: the colour, multisample and depth targets and the
+/// read-back buffer (rows padded to the copy alignment).
+struct FrameTargets {
+    msaa_view: Option<wgpu::TextureView>,
+    resolve_texture: wgpu::Texture,
+    resolve_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    padded_row: u32,
+}
+
+impl FrameTargets {
+    fn new(device: &wgpu::Device, width: u32, height: u32, samples: u32) -> Self {
         let size = wgpu::Extent3d {
-            width: options.width,
-            height: options.height,
+            width,
+            height,
             depth_or_array_layers: 1,
         };
         let texture = |label, format, sample_count, usage| {
@@ -437,40 +369,149 @@ impl<'a> ComparisonRenderer<'a> {
         )
         .create_view(&Default::default());
         let resolve_view = resolve_texture.create_view(&Default::default());
-        let padded_row = (options.width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+        let padded_row = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
             * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let readback = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
-            size: u64::from(padded_row) * u64::from(options.height),
+            size: u64::from(padded_row) * u64::from(height),
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let panels = panels(options.layout, options.width, options.height);
-        Ok(ComparisonRenderer {
-            world_vertices: world.len() as u32,
-            gpu,
-            comparison,
-            samples,
-            pipeline,
-            camera_buffer,
-            camera_bind_group,
-            world_buffer,
-            robot_buffer,
-            robot_scratch: Vec::with_capacity(robot_vertices),
-            robot_ranges: Vec::new(),
-            tail_range: 0..0,
-            view_projs: Vec::new(),
-            runs,
+        FrameTargets {
             msaa_view,
             resolve_texture,
             resolve_view,
             depth_view,
             readback,
             padded_row,
-            panels,
+        }
+    }
+}
+
+/// What is made once per comparison: the static world, each run's drawing (robot parts, chase
+/// track, trace ribbon) and the buffer the posed robots are written to every frame.
+struct SceneDrawing {
+    world_buffer: wgpu::Buffer,
+    world_vertices: u32,
+    runs: Vec<RunDrawing>,
+    robot_buffer: wgpu::Buffer,
+    /// Vertices of every robot together, for sizing the per-frame scratch.
+    robot_vertices: usize,
+    /// Meshes that could not be read (drawn as placeholders).
+    warnings: Vec<String>,
+}
+
+impl SceneDrawing {
+    fn new(device: &wgpu::Device, comparison: &Comparison, chase: ChaseSettings) -> Self {
+        let mut world = static_world(&comparison.plan, WALL_HEIGHT_M);
+        // Runs planned on their own overrides may follow another path: draw each one.
+        let mut drawn: Vec<&[Point]> = vec![&comparison.plan.waypoints];
+        for run in &comparison.runs {
+            let waypoints = run.record.plan.waypoints.as_slice();
+            if !drawn.contains(&waypoints) {
+                drawn.push(waypoints);
+                world.extend(geometry::path_ribbon(waypoints));
+            }
+        }
+        let world_buffer = vertex_buffer(device, "world", &world);
+        let mut warnings = Vec::new();
+        let mut runs = Vec::new();
+        let mut robot_vertices = 0;
+        for (index, run) in comparison.runs.iter().enumerate() {
+            let (parts, part_warnings) = robot_parts(&run.model);
+            warnings.extend(part_warnings);
+            robot_vertices += parts.iter().map(|p| p.vertices.len()).sum::<usize>();
+            runs.push(RunDrawing {
+                parts,
+                rest_poses: run.model.rest_poses(),
+                chase: ChaseTrack::new(&run.record.trace, chase),
+                ribbon: trace_ribbon(device, &run.record.trace, run.record.colour, index),
+            });
+        }
+        let robot_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("robots"),
+            // Each robot, plus the six vertices of its trace's growing tail.
+            size: ((robot_vertices + 6 * comparison.runs.len()).max(3)
+                * std::mem::size_of::<Vertex>()) as u64,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        SceneDrawing {
+            world_vertices: world.len() as u32,
+            world_buffer,
+            runs,
+            robot_buffer,
+            robot_vertices,
             warnings,
+        }
+    }
+}
+
+/// Renders frames of one comparison.
+pub struct ComparisonRenderer<'a> {
+    gpu: Gpu,
+    comparison: &'a Comparison,
+    options: RenderOptions,
+    samples: u32,
+    pipeline: ScenePipeline,
+    targets: FrameTargets,
+    scene: SceneDrawing,
+    robot_scratch: Vec<Vertex>,
+    /// Per run: its vertex range in the robot buffer and its bounding sphere (centre, radius m).
+    robot_ranges: Vec<(std::ops::Range<u32>, Vector, f32)>,
+    /// The trace tails' vertex range in the robot buffer.
+    tail_range: std::ops::Range<u32>,
+    /// Per panel: its view-projection matrix for the current frame.
+    view_projs: Vec<Mat4>,
+    panels: Vec<(PanelKind, [u32; 4])>,
+}
+
+impl<'a> ComparisonRenderer<'a> {
+    /// Opens the adapter and uploads the comparison's static geometry.
+    pub fn new(comparison: &'a Comparison, options: RenderOptions) -> Result<Self> {
+        if options.width == 0 || options.height == 0 {
+            return Err(Error::Usage(format!(
+                "frame size {}×{}: both sides must be at least 1 pixel",
+                options.width, options.height
+            )));
+        }
+        let gpu = Gpu::new(options.adapter)?;
+        let max = gpu.device.limits().max_texture_dimension_2d;
+        if options.width > max || options.height > max {
+            return Err(Error::Usage(format!(
+                "frame size {}×{} is beyond this adapter's texture limit of {max} pixels a side",
+                options.width, options.height
+            )));
+        }
+        let samples = match options.antialias {
+            Antialias::Msaa => gpu.sample_count(COLOUR_FORMAT, 4),
+            Antialias::Fxaa | Antialias::Off => 1,
+        };
+        let pipeline = ScenePipeline::new(&gpu.device, samples);
+        let targets = FrameTargets::new(&gpu.device, options.width, options.height, samples);
+        let scene = SceneDrawing::new(&gpu.device, comparison, options.chase);
+        for warning in &scene.warnings {
+            eprintln!("warning: {warning}");
+        }
+        Ok(ComparisonRenderer {
+            robot_scratch: Vec::with_capacity(scene.robot_vertices),
+            panels: panels(options.layout, options.width, options.height),
+            gpu,
+            comparison,
+            samples,
+            pipeline,
+            targets,
+            scene,
+            robot_ranges: Vec::new(),
+            tail_range: 0..0,
+            view_projs: Vec::new(),
             options,
         })
+    }
+
+    /// Meshes that could not be read (drawn as placeholders).
+    pub fn warnings(&self) -> &[String] {
+        &self.scene.warnings
     }
 
     /// The adapter in use.
@@ -509,9 +550,9 @@ impl<'a> ComparisonRenderer<'a> {
         let device = &self.gpu.device;
         let mut encoder = device.create_command_encoder(&Default::default());
         {
-            let (view, resolve_target) = match &self.msaa_view {
-                Some(msaa) => (msaa, Some(&self.resolve_view)),
-                None => (&self.resolve_view, None),
+            let (view, resolve_target) = match &self.targets.msaa_view {
+                Some(msaa) => (msaa, Some(&self.targets.resolve_view)),
+                None => (&self.targets.resolve_view, None),
             };
             let sky = geometry::linear(palette::SKY);
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -531,7 +572,7 @@ impl<'a> ComparisonRenderer<'a> {
                     },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.depth_view,
+                    view: &self.targets.depth_view,
                     depth_ops: Some(wgpu::Operations {
                         load: wgpu::LoadOp::Clear(1.0),
                         store: wgpu::StoreOp::Discard,
@@ -542,25 +583,25 @@ impl<'a> ComparisonRenderer<'a> {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_pipeline(&self.pipeline);
+            pass.set_pipeline(&self.pipeline.pipeline);
             for (i, &(_, [x, y, w, h])) in self.panels.iter().enumerate() {
                 pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
                 pass.set_scissor_rect(x, y, w, h);
                 pass.set_bind_group(
                     0,
-                    &self.camera_bind_group,
+                    &self.pipeline.camera_bind_group,
                     &[(i as u64 * UNIFORM_STRIDE) as u32],
                 );
-                pass.set_vertex_buffer(0, self.world_buffer.slice(..));
-                pass.draw(0..self.world_vertices, 0..1);
-                for run in &self.runs {
+                pass.set_vertex_buffer(0, self.scene.world_buffer.slice(..));
+                pass.draw(0..self.scene.world_vertices, 0..1);
+                for run in &self.scene.runs {
                     let pieces = run.ribbon.piece_end_s.partition_point(|&end| end <= t_s) as u32;
                     if pieces > 0 {
                         pass.set_vertex_buffer(0, run.ribbon.buffer.slice(..));
                         pass.draw(0..pieces * 6, 0..1);
                     }
                 }
-                pass.set_vertex_buffer(0, self.robot_buffer.slice(..));
+                pass.set_vertex_buffer(0, self.scene.robot_buffer.slice(..));
                 for (range, centre, radius) in &self.robot_ranges {
                     if !range.is_empty() && sphere_visible(&self.view_projs[i], *centre, *radius) {
                         pass.draw(range.clone(), 0..1);
@@ -574,7 +615,7 @@ impl<'a> ComparisonRenderer<'a> {
         // The copy to the read-back buffer rides in the same submission: one wait per frame.
         self.encode_copy(&mut encoder);
         let index = self.gpu.queue.submit([encoder.finish()]);
-        let slice = self.readback.slice(..);
+        let slice = self.targets.readback.slice(..);
         let (sender, receiver) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |result| {
             let _ = sender.send(result);
@@ -623,7 +664,7 @@ impl<'a> ComparisonRenderer<'a> {
     fn upload(&mut self, t_s: f64) {
         self.robot_scratch.clear();
         self.robot_ranges.clear();
-        for (run, drawing) in self.comparison.runs.iter().zip(&self.runs) {
+        for (run, drawing) in self.comparison.runs.iter().zip(&self.scene.runs) {
             let poses = link_poses_at(run, &drawing.rest_poses, t_s);
             let start = self.robot_scratch.len() as u32;
             pose_robot(&drawing.parts, &poses, &mut self.robot_scratch);
@@ -639,14 +680,14 @@ impl<'a> ComparisonRenderer<'a> {
         }
         // The traces' growing tails go last, drawn in every panel.
         let tails = self.robot_scratch.len() as u32;
-        for (run, drawing) in self.comparison.runs.iter().zip(&self.runs) {
+        for (run, drawing) in self.comparison.runs.iter().zip(&self.scene.runs) {
             drawing
                 .ribbon
-                .tail(&run.trace, t_s, &mut self.robot_scratch);
+                .tail(&run.record.trace, t_s, &mut self.robot_scratch);
         }
         if !self.robot_scratch.is_empty() {
             self.gpu.queue.write_buffer(
-                &self.robot_buffer,
+                &self.scene.robot_buffer,
                 0,
                 bytemuck::cast_slice(&self.robot_scratch),
             );
@@ -658,7 +699,7 @@ impl<'a> ComparisonRenderer<'a> {
         for (i, &(kind, [_, _, w, h])) in self.panels.iter().enumerate() {
             let aspect = w as f32 / h as f32;
             let (view_proj, ambient) = match kind {
-                PanelKind::Chase(run) => (self.runs[run].chase.view_proj(t_s, aspect), 0.45),
+                PanelKind::Chase(run) => (self.scene.runs[run].chase.view_proj(t_s, aspect), 0.45),
                 PanelKind::Map => {
                     let m = 0.4;
                     (top_down([-m, -m], [map_w + m, map_h + m], aspect), 0.75)
@@ -677,19 +718,19 @@ impl<'a> ComparisonRenderer<'a> {
         }
         self.gpu
             .queue
-            .write_buffer(&self.camera_buffer, 0, &uniforms);
+            .write_buffer(&self.pipeline.camera_buffer, 0, &uniforms);
     }
 
     /// Records the copy of the finished frame into the read-back buffer.
     fn encode_copy(&self, encoder: &mut wgpu::CommandEncoder) {
         let (width, height) = (self.options.width, self.options.height);
         encoder.copy_texture_to_buffer(
-            self.resolve_texture.as_image_copy(),
+            self.targets.resolve_texture.as_image_copy(),
             wgpu::TexelCopyBufferInfo {
-                buffer: &self.readback,
+                buffer: &self.targets.readback,
                 layout: wgpu::TexelCopyBufferLayout {
                     offset: 0,
-                    bytes_per_row: Some(self.padded_row),
+                    bytes_per_row: Some(self.targets.padded_row),
                     rows_per_image: Some(height),
                 },
             },
@@ -707,15 +748,16 @@ impl<'a> ComparisonRenderer<'a> {
         let mut rgba = Vec::with_capacity((width * self.options.height * 4) as usize);
         {
             let mapped = self
+                .targets
                 .readback
                 .slice(..)
                 .get_mapped_range()
                 .map_err(|e| Error::Render(format!("reading the frame back: {e}")))?;
-            for row in mapped.chunks_exact(self.padded_row as usize) {
+            for row in mapped.chunks_exact(self.targets.padded_row as usize) {
                 rgba.extend_from_slice(&row[..(width * 4) as usize]);
             }
         }
-        self.readback.unmap();
+        self.targets.readback.unmap();
         Ok(rgba)
     }
 
@@ -730,12 +772,18 @@ impl<'a> ComparisonRenderer<'a> {
                 let margin = (size * 0.5).round();
                 let lines = match kind {
                     PanelKind::Chase(run) => {
-                        let run = &self.comparison.runs[run];
-                        let contacts = run.trace.sample_at(t_s).contact_steps;
+                        let record = &self.comparison.runs[run].record;
+                        let sample = record.trace.sample_at(t_s);
                         vec![
-                            (run.spec.label.clone(), brighten(run.colour)),
+                            (record.spec.label.clone(), brighten(record.colour)),
                             (clock.clone(), white),
-                            (format!("wall contacts: {contacts}"), white),
+                            (
+                                format!(
+                                    "wall contact: {:.1} s ({} steps)",
+                                    sample.contact_s, sample.contact_steps
+                                ),
+                                white,
+                            ),
                         ]
                     }
                     PanelKind::Map => vec![("map".to_string(), white), (clock.clone(), white)],
@@ -888,7 +936,7 @@ fn simplify(points: &[Point], tolerance: f64) -> Vec<usize> {
     while let Some((a, b)) = stack.pop() {
         let (mut worst, mut worst_distance) = (a, 0.0);
         for i in a + 1..b {
-            let d = crate::plan::distance_to_polyline(points[i], &[points[a], points[b]]);
+            let d = distance_to_polyline(points[i], &[points[a], points[b]]);
             if d > worst_distance {
                 (worst, worst_distance) = (i, d);
             }
@@ -905,18 +953,19 @@ fn simplify(points: &[Point], tolerance: f64) -> Vec<usize> {
 /// Each link's world pose at `t_s`: interpolated from the trace's link poses, or, for robots
 /// simulated without links (the ideal robot), the model at rest on the trace's planar pose.
 fn link_poses_at(run: &ComparedRun, rest_poses: &[Pose], t_s: f64) -> Vec<Pose> {
-    let samples = &run.trace.samples;
+    let trace = &run.record.trace;
+    let samples = &trace.samples;
     let i = samples.partition_point(|s| s.t_s <= t_s);
     let a = &samples[i.saturating_sub(1)];
     if a.links.is_empty() {
-        let p = run.trace.pose_at(t_s);
+        let p = trace.pose_at(t_s);
         let base = Pose::from_parts(
             Vector::new(p.x as f32, p.y as f32, 0.0),
             Rotation::from_rotation_z(p.yaw as f32),
         );
         return rest_poses.iter().map(|rest| base * *rest).collect();
     }
-    let to_pose = |l: &crate::trace::LinkPose| {
+    let to_pose = |l: &LinkPose| {
         Pose::from_parts(
             Vector::from_array(l.translation),
             Rotation::from_array(l.rotation),
@@ -984,6 +1033,27 @@ mod tests {
             "overlapping the edge"
         );
         assert!(!sphere_visible(&m, Vector::new(40.0, 15.0, 0.0), 0.5));
+    }
+
+    #[test]
+    fn a_trace_recorded_with_other_links_is_refused() {
+        let scenario = crate::Scenario::article().unwrap();
+        let spec = crate::RunSpec::new(
+            "ideal",
+            crate::RobotKind::Ideal,
+            crate::Mode::Closed,
+            &["control.timeout_s=1"],
+        );
+        let record = crate::run::execute(&spec, &scenario).unwrap();
+        assert!(
+            Comparison::new(vec![record.clone()]).is_ok(),
+            "no links: drawn at rest"
+        );
+        let mut wrong = record;
+        wrong.trace.link_names = vec!["base_link".into(), "arm".into()];
+        let e = Comparison::new(vec![wrong]).err().unwrap().to_string();
+        assert!(e.contains("`ideal`") && e.contains("arm"), "{e}");
+        assert!(Comparison::new(Vec::new()).is_err());
     }
 
     #[test]

@@ -7,13 +7,12 @@
 
 use rapier3d::prelude::*;
 
-use super::Robot;
-use crate::control::{Pose2, WheelSpeeds, wrap};
+use super::{Contact, Robot};
 use crate::error::{Error, Result};
 use crate::model::{Geometry, JointKind, RobotModel};
 use crate::plan::{Cell, Plan};
+use crate::planar::{LinkPose, Pose2, WheelSpeeds, wrap};
 use crate::scenario::Scenario;
-use crate::trace::LinkPose;
 
 /// Friction of the ground and of the robot's collision shapes.
 const FRICTION: f32 = 1.0;
@@ -92,7 +91,26 @@ impl HuskyRobot {
         let names = (!named.left_wheels.is_empty())
             .then_some((named.left_wheels.as_slice(), named.right_wheels.as_slice()));
         let wheels = model.drive_wheels(names)?;
-        let joint_of = |j: usize| built.joint_handles[j].expect("wheel joints are movable");
+        // `drive_wheels` only returns movable joints, and every movable joint got a handle.
+        let joint_of = |j: usize| {
+            built.joint_handles[j].ok_or_else(|| Error::Robot {
+                path: model.source.clone(),
+                message: format!(
+                    "joint `{}` is not a continuous or revolute joint, so it cannot drive a wheel",
+                    model.joints[j].name
+                ),
+            })
+        };
+        let left = wheels
+            .left
+            .iter()
+            .map(|&j| joint_of(j))
+            .collect::<Result<Vec<_>>>()?;
+        let right = wheels
+            .right
+            .iter()
+            .map(|&j| joint_of(j))
+            .collect::<Result<Vec<_>>>()?;
 
         let mut robot = HuskyRobot {
             world,
@@ -103,8 +121,8 @@ impl HuskyRobot {
             root_link: model.root,
             robot_colliders: built.colliders,
             walls,
-            left: wheels.left.iter().map(|&j| joint_of(j)).collect(),
-            right: wheels.right.iter().map(|&j| joint_of(j)).collect(),
+            left,
+            right,
             wheel_radius_m: wheels.radius_m,
             physics_dt_s: 1.0 / physics.rate_hz,
             wheels: WheelSpeeds::STOP,
@@ -364,14 +382,17 @@ impl Robot for HuskyRobot {
         }
     }
 
-    fn advance(&mut self, dt_s: f64) -> usize {
+    fn advance(&mut self, dt_s: f64) -> Contact {
         let steps = (dt_s / self.physics_dt_s).round() as usize;
         let mut touching = 0;
         for _ in 0..steps {
             self.world.step();
             touching += usize::from(self.touches_wall());
         }
-        touching
+        Contact {
+            steps: touching,
+            seconds: touching as f64 * self.physics_dt_s,
+        }
     }
 
     fn hold_duration(&self, duration_s: f64) -> f64 {

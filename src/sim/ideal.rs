@@ -1,8 +1,9 @@
 //! The ideal differential-drive robot: the kinematic model, integrated exactly.
 
-use super::Robot;
-use crate::control::{Pose2, WheelSpeeds, arc_step, forward};
+use super::{Contact, Robot};
+use crate::control::{arc_step, forward};
 use crate::plan::{Cell, Plan};
+use crate::planar::{Pose2, WheelSpeeds};
 
 /// Moves along exact arcs of the commanded (v, ω): what the no-side-slip model promises.
 #[derive(Debug, Clone)]
@@ -14,6 +15,8 @@ pub struct IdealRobot {
     half_extent_m: [f64; 2],
     /// Wall cells as axis-aligned boxes: centre x, centre y, half side.
     walls: Vec<[f64; 3]>,
+    /// Longest sub-interval over which contact time is sampled (s); `None`: whole advances.
+    contact_step_s: Option<f64>,
 }
 
 impl IdealRobot {
@@ -34,18 +37,30 @@ impl IdealRobot {
             tread_m,
             half_extent_m: [footprint_m[0] / 2.0, footprint_m[1] / 2.0],
             walls,
+            contact_step_s: None,
         }
+    }
+
+    /// Samples contact time at sub-intervals of at most `step_s` (the physics step, so that
+    /// seconds in contact mean the same as the Husky's).
+    pub fn with_contact_step_s(mut self, step_s: f64) -> Self {
+        self.contact_step_s = (step_s.is_finite() && step_s > 0.0).then_some(step_s);
+        self
     }
 
     /// True when the footprint box overlaps any wall cell (separating-axis test).
     pub fn touches_wall(&self) -> bool {
-        let (sin, cos) = self.pose.yaw.sin_cos();
+        self.touches_wall_at(self.pose)
+    }
+
+    fn touches_wall_at(&self, pose: Pose2) -> bool {
+        let (sin, cos) = pose.yaw.sin_cos();
         let [hl, hw] = self.half_extent_m;
         // Half the footprint's projection on the world x and y axes.
         let reach_x = hl * cos.abs() + hw * sin.abs();
         let reach_y = hl * sin.abs() + hw * cos.abs();
         self.walls.iter().any(|&[wx, wy, half]| {
-            let (dx, dy) = (wx - self.pose.x, wy - self.pose.y);
+            let (dx, dy) = (wx - pose.x, wy - pose.y);
             if dx.abs() > reach_x + half || dy.abs() > reach_y + half {
                 return false;
             }
@@ -71,10 +86,25 @@ impl Robot for IdealRobot {
         self.wheels = wheels;
     }
 
-    fn advance(&mut self, dt_s: f64) -> usize {
+    fn advance(&mut self, dt_s: f64) -> Contact {
+        let start = self.pose;
         let (v, omega) = forward(self.wheels, self.tread_m);
-        self.pose = arc_step(self.pose, v, omega, dt_s);
-        usize::from(self.touches_wall())
+        self.pose = arc_step(start, v, omega, dt_s);
+        let touching = self.touches_wall();
+        // Contact time on the same grid as the physics step: the pose itself is one exact arc,
+        // the sub-interval poses only feed the contact check.
+        let pieces = self
+            .contact_step_s
+            .map_or(1, |step| ((dt_s / step) - 1e-9).ceil().max(1.0) as usize);
+        let piece_s = dt_s / pieces as f64;
+        let touching_pieces = (1..pieces)
+            .filter(|&k| self.touches_wall_at(arc_step(start, v, omega, piece_s * k as f64)))
+            .count()
+            + usize::from(touching);
+        Contact {
+            steps: usize::from(touching),
+            seconds: touching_pieces as f64 * piece_s,
+        }
     }
 }
 
@@ -123,5 +153,30 @@ mod tests {
         });
         r.advance(2.5);
         assert!((r.pose().x - 4.25).abs() < 1e-12 && r.pose().y == 2.25);
+    }
+
+    #[test]
+    fn contact_time_is_sampled_at_the_physics_step() {
+        // Driving into the wall column (x 15.0..16.5) from 0.05 m short of touching it: the nose
+        // (0.5 m ahead) meets it after 0.0625 s at 0.8 m/s.
+        let forward = WheelSpeeds {
+            left: 0.8,
+            right: 0.8,
+        };
+        let mut coarse = robot_at(14.45, 14.25, 0.0);
+        coarse.set_wheels(forward);
+        let c = coarse.advance(0.25);
+        assert_eq!(c.steps, 1);
+        assert_eq!(c.seconds, 0.25, "without a step: the whole advance");
+        let mut fine = robot_at(14.45, 14.25, 0.0).with_contact_step_s(0.05);
+        fine.set_wheels(forward);
+        let c = fine.advance(0.25);
+        assert_eq!(c.steps, 1);
+        assert!(
+            (c.seconds - 0.2).abs() < 1e-12,
+            "4 of 5 pieces touch: {}",
+            c.seconds
+        );
+        assert_eq!(fine.pose(), coarse.pose(), "the pose is the same exact arc");
     }
 }

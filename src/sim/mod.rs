@@ -9,7 +9,23 @@ mod ideal;
 pub use husky::HuskyRobot;
 pub use ideal::IdealRobot;
 
-use crate::control::{Pose2, WheelSpeeds};
+use crate::error::Result;
+use crate::model::RobotModel;
+use crate::plan::Plan;
+use crate::planar::{LinkPose, Pose2, WheelSpeeds};
+pub use crate::scenario::RobotKind;
+use crate::scenario::Scenario;
+
+/// Wall contact during one advance.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Contact {
+    /// The robot's own steps that ended touching a wall: 240 Hz physics steps for the Husky,
+    /// advances (control ticks) for the ideal robot.
+    pub steps: usize,
+    /// Simulated time in contact (s), the same measure for every robot: the sub-intervals of at
+    /// most one physics step that end touching a wall.
+    pub seconds: f64,
+}
 
 /// A robot the run loop can drive.
 pub trait Robot {
@@ -22,8 +38,8 @@ pub trait Robot {
     /// Sets the wheel surface speeds held from now on (m/s).
     fn set_wheels(&mut self, wheels: WheelSpeeds);
 
-    /// Advances the simulation by `dt_s`, returning how many of its steps ended touching a wall.
-    fn advance(&mut self, dt_s: f64) -> usize;
+    /// Advances the simulation by `dt_s` and reports the wall contact on the way.
+    fn advance(&mut self, dt_s: f64) -> Contact;
 
     /// How long a command meant for `duration_s` is really held: the ideal robot holds it exactly,
     /// a stepped simulation for a whole number of steps.
@@ -32,7 +48,7 @@ pub trait Robot {
     }
 
     /// The world pose of each link, in the order of [`Robot::link_names`], for drawing.
-    fn link_poses(&self) -> Vec<crate::trace::LinkPose> {
+    fn link_poses(&self) -> Vec<LinkPose> {
         Vec::new()
     }
 
@@ -42,34 +58,25 @@ pub trait Robot {
     }
 }
 
-/// Which robot a run drives.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
-)]
-#[serde(rename_all = "lowercase")]
-pub enum RobotKind {
-    /// The exact kinematic model.
-    Ideal,
-    /// The rapier Husky of the scenario's URDF.
-    Husky,
-}
-
 /// Builds the robot of `kind` at the plan's start pose.
 pub fn build_robot(
     kind: RobotKind,
-    scenario: &crate::Scenario,
-    plan: &crate::Plan,
-) -> crate::Result<Box<dyn Robot + Send>> {
-    let start = crate::run::start_pose(plan);
+    scenario: &Scenario,
+    plan: &Plan,
+) -> Result<Box<dyn Robot + Send>> {
+    let start = plan.start_pose();
     match kind {
-        RobotKind::Ideal => Ok(Box::new(IdealRobot::new(
-            start,
-            scenario.control.tread_m,
-            scenario.robot.footprint_m,
-            plan,
-        ))),
+        RobotKind::Ideal => Ok(Box::new(
+            IdealRobot::new(
+                start,
+                scenario.control.tread_m,
+                scenario.robot.footprint_m,
+                plan,
+            )
+            .with_contact_step_s(1.0 / scenario.physics.rate_hz),
+        )),
         RobotKind::Husky => {
-            let model = crate::model::RobotModel::for_scenario(scenario)?;
+            let model = RobotModel::for_scenario(scenario)?;
             Ok(Box::new(HuskyRobot::new(&model, plan, scenario, start)?))
         }
     }

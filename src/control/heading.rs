@@ -1,24 +1,25 @@
-//! The closed-loop waypoint follower: heading-error feedback on the same kinematic formulas.
+//! The article's closed-loop waypoint follower: heading-error feedback on the same kinematic
+//! formulas.
 
-use super::kinematics::{Pose2, WheelSpeeds, inverse, limit, wrap};
-use super::open_loop::heading;
-use crate::plan::Point;
+use super::kinematics::{inverse, limit};
+use super::{Command, Controller};
+use crate::planar::{Point, Pose2, WheelSpeeds, heading, wrap};
 use crate::scenario::ControlParams;
 
 /// Steers towards one waypoint at a time and advances when close enough.
 #[derive(Debug, Clone)]
-pub struct Follower {
+pub struct HeadingFollower {
     waypoints: Vec<Point>,
     target: usize,
     done: bool,
     params: ControlParams,
 }
 
-impl Follower {
+impl HeadingFollower {
     /// A follower that starts heading for waypoint 1 (waypoint 0 is the start).
     pub fn new(waypoints: Vec<Point>, params: ControlParams) -> Self {
         let done = waypoints.len() < 2;
-        Follower {
+        HeadingFollower {
             waypoints,
             target: 1,
             done,
@@ -65,14 +66,32 @@ impl Follower {
     }
 }
 
+impl Controller for HeadingFollower {
+    fn name(&self) -> &'static str {
+        "heading"
+    }
+
+    fn step(&mut self, _t_s: f64, pose: Pose2) -> Command {
+        Command::tick(HeadingFollower::step(self, pose))
+    }
+
+    fn done(&self) -> bool {
+        self.done
+    }
+
+    fn target(&self) -> Option<usize> {
+        Some(self.target)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::scenario::Scenario;
 
-    fn follower() -> Follower {
+    fn follower() -> HeadingFollower {
         let params = Scenario::article().unwrap().control;
-        Follower::new(vec![[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]], params)
+        HeadingFollower::new(vec![[0.0, 0.0], [10.0, 0.0], [10.0, 10.0]], params)
     }
 
     #[test]
