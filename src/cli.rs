@@ -213,7 +213,8 @@ struct ViewArgs {
     /// Edge smoothing: fxaa (fast), msaa (4× multisampling, best edges, slower), off.
     #[arg(long, value_enum, default_value = "fxaa")]
     antialias: AntialiasArg,
-    /// Label of the run in the left panel (default: the first of [[runs]]).
+    /// Label of the run in the left panel (default: the first of [[runs]]). Runs in neither
+    /// panel are drawn on the map.
     #[arg(long)]
     left: Option<String>,
     /// Label of the run in the right panel (default: the second of [[runs]]).
@@ -239,8 +240,8 @@ impl ViewArgs {
     }
 }
 
-/// The runs of the left and right chase panels: picked by `--left` / `--right` label, or the
-/// first two of `[[runs]]`.
+/// The runs of the left and right chase panels (picked by `--left` / `--right` label, or the
+/// first two of `[[runs]]`), then the scenario's other runs, which the map shows too.
 fn chase_runs(
     scenario: &Scenario,
     left: Option<&str>,
@@ -267,7 +268,14 @@ fn chase_runs(
             ))
         }),
     };
-    Ok(vec![pick(left, "--left", 0)?, pick(right, "--right", 1)?])
+    let chase = [pick(left, "--left", 0)?, pick(right, "--right", 1)?];
+    // Every other run is drawn on the map (and in view of the chase cameras) too.
+    let others = scenario
+        .runs
+        .iter()
+        .filter(|r| chase.iter().all(|c| c.label != r.label))
+        .cloned();
+    Ok(chase.iter().cloned().chain(others).collect())
 }
 
 #[derive(Args)]

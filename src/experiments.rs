@@ -7,15 +7,16 @@ use crate::model::RobotModel;
 use crate::plan::{Grid, Path, Plan};
 use crate::planar::{Pose2, WheelSpeeds, wrap};
 use crate::run::{Record, run_all};
-use crate::scenario::{Mode, RobotKind, RunSpec, Scenario};
+use crate::scenario::{FollowerKind, Mode, RobotKind, RunSpec, Scenario};
 use crate::sim::{HuskyRobot, Robot};
 use crate::trace::{Metrics, Trace};
 
-/// The article's runs, in report order.
+/// The article's runs, then each follower on the article's map and on the narrow gap, in
+/// report order.
 pub fn article_runs() -> Vec<RunSpec> {
     use Mode::*;
     use RobotKind::*;
-    vec![
+    let mut runs = vec![
         RunSpec::new("husky open", Husky, Open, &[]),
         RunSpec::new("husky closed", Husky, Closed, &[]),
         RunSpec::new("husky odometry", Husky, Odometry, &[]),
@@ -45,8 +46,33 @@ pub fn article_runs() -> Vec<RunSpec> {
             Closed,
             &["control.k_omega=5.0"],
         ),
-    ]
+    ];
+    let followers = [FollowerKind::PurePursuit, FollowerKind::Stanley];
+    for follower in followers {
+        for robot in [Husky, Ideal] {
+            let set = format!("control.follower={}", follower.as_str());
+            let label = format!("{} closed {}", robot.as_str(), follower.as_str());
+            runs.push(RunSpec::new(&label, robot, Closed, &[&set]));
+        }
+    }
+    for follower in [FollowerKind::Heading].into_iter().chain(followers) {
+        for robot in [Husky, Ideal] {
+            let set = format!("control.follower={}", follower.as_str());
+            let label = format!("{} narrow {}", robot.as_str(), follower.as_str());
+            runs.push(RunSpec::new(
+                &label,
+                robot,
+                Closed,
+                &[&set, NARROW_GAP_CELL_SIZE],
+            ));
+        }
+    }
+    runs
 }
+
+/// The narrow-gap experiment's one change to the article: cells of 1.09 m leave 0.2 m each side
+/// of the Husky's 0.69 m body in the one-cell gap (`assets/scenarios/narrow_gap.toml`).
+pub const NARROW_GAP_CELL_SIZE: &str = "map.cell_size_m=1.09";
 
 /// The straight-line check: the Husky's landing error after a straight at cruise speed.
 #[derive(Debug, Clone, PartialEq, Serialize)]

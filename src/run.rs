@@ -120,7 +120,7 @@ pub fn drive(
     recorder.sample(robot, t, WheelSpeeds::STOP, estimate);
     let mut trace = recorder.trace;
     trace.finished = controller.done();
-    trace.metrics = Metrics::from_trace(&trace, plan, control.rate_hz, control.goal_tolerance_m);
+    trace.metrics = Metrics::from_trace(&trace, plan, control);
     trace
 }
 
@@ -359,7 +359,7 @@ mod tests {
         let (scenario, plan, mut robot) = setup(&[]);
         for mode in [Mode::Open, Mode::Closed, Mode::Odometry] {
             let trace = run(&mut robot.clone(), &plan, &scenario.control, mode);
-            let again = Metrics::from_trace(&trace, &plan, 20.0, 0.1);
+            let again = Metrics::from_trace(&trace, &plan, &scenario.control);
             assert_eq!(again, trace.metrics, "{mode:?}");
         }
         let _ = &mut robot;

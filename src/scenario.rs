@@ -80,26 +80,36 @@ pub const ARTICLE_TOML: &str = include_str!("../assets/scenarios/article.toml");
 
 /// Declares a scenario section twice: the complete struct, and a private patch where every key is
 /// optional. Patches are what TOML text deserialises into, so unknown keys and wrong types are
-/// reported by the TOML parser with their line and column.
+/// reported by the TOML parser with their line and column. Keys listed under `optional` may be
+/// absent from the embedded default too (TOML has no null): absent means "not asked for".
 macro_rules! section {
     ($(#[$meta:meta])* $name:ident, $patch:ident, $key:literal {
         $($(#[$field_meta:meta])* $field:ident : $ty:ty),* $(,)?
-    }) => {
+    } $(optional {
+        $($(#[$opt_meta:meta])* $opt:ident : $opt_ty:ty),* $(,)?
+    })?) => {
         $(#[$meta])*
         #[derive(Debug, Clone, PartialEq, Serialize)]
         pub struct $name {
             $($(#[$field_meta])* pub $field: $ty,)*
+            $($(
+                $(#[$opt_meta])*
+                #[serde(skip_serializing_if = "Option::is_none")]
+                pub $opt: Option<$opt_ty>,
+            )*)?
         }
 
         #[derive(Debug, Default, Deserialize)]
         #[serde(deny_unknown_fields)]
         struct $patch {
             $(#[serde(default)] $field: Option<$ty>,)*
+            $($(#[serde(default)] $opt: Option<$opt_ty>,)*)?
         }
 
         impl $patch {
             fn apply(self, to: &mut $name) {
                 $(if let Some(value) = self.$field { to.$field = value; })*
+                $($(if let Some(value) = self.$opt { to.$opt = Some(value); })*)?
             }
 
             fn complete(self) -> Result<$name> {
@@ -108,6 +118,7 @@ macro_rules! section {
                         "embedded default scenario",
                         format!("missing key `{}.{}`", $key, stringify!($field)),
                     ))?,)*
+                    $($($opt: self.$opt,)*)?
                 })
             }
         }
@@ -135,7 +146,7 @@ section! {
 }
 
 section! {
-    /// `[control]`: the kinematics and both controllers, shared by every robot.
+    /// `[control]`: the kinematics and the controllers, shared by every robot.
     ControlParams, ControlPatch, "control" {
         /// Distance between the left and right wheel contact lines (m). Default 0.555.
         tread_m: f64,
@@ -157,6 +168,59 @@ section! {
         rate_hz: f64,
         /// Closed-loop run timeout (s). Default 120.
         timeout_s: f64,
+        /// The closed-loop path follower. Default `heading` (the article's).
+        follower: FollowerKind,
+        /// Pure pursuit: distance along the path from the robot's progress to the point it
+        /// steers for (m). Default 0.4.
+        lookahead_m: f64,
+        /// Pure pursuit: rotate in place while the lookahead point is further off the heading
+        /// than this (degrees). Default 30 (Nav2's is 45).
+        rotate_to_heading_deg: f64,
+        /// Pure pursuit: slow down where the path's radius of curvature to the lookahead point
+        /// is below this (m). Default 0.9 (Nav2's).
+        regulated_min_radius_m: f64,
+        /// Pure pursuit and Stanley: slow down linearly within this distance of the goal (m).
+        /// Default 0.6 (Nav2's).
+        approach_distance_m: f64,
+        /// Pure pursuit and Stanley: the slowest forward speed of the slow-downs (m/s).
+        /// Default 0.1.
+        min_speed: f64,
+        /// Stanley: gain on the cross-track error in atan(k·e / (v + ε)) (1/s). Default 2.0.
+        k_cross: f64,
+        /// Stanley: slow down within this distance of a corner that needs an in-place turn (m).
+        /// Default 1.0.
+        corner_slowdown_m: f64,
+        /// Stanley: take the next segment as the line this far before its corner (m). Default
+        /// 0.15.
+        corner_switch_m: f64,
+        /// Goal heading: done once within this of `goal_heading_deg` (degrees). Default 2.
+        heading_tolerance_deg: f64,
+    } optional {
+        /// Heading to turn to, closed loop and in place, once at the goal (degrees, counter-
+        /// clockwise from +x). Absent (the default): the article's behaviour, no final turn.
+        goal_heading_deg: f64,
+    }
+}
+
+/// Which path follower a closed-loop run uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FollowerKind {
+    /// The article's: steer at the next waypoint, switch within `r_switch_m`.
+    Heading,
+    /// Regulated pure pursuit of a lookahead point on the path.
+    PurePursuit,
+    /// Stanley: heading error to the segment plus atan of the cross-track error.
+    Stanley,
+}
+
+impl FollowerKind {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            FollowerKind::Heading => "heading",
+            FollowerKind::PurePursuit => "pure_pursuit",
+            FollowerKind::Stanley => "stanley",
+        }
     }
 }
 
@@ -443,6 +507,18 @@ impl Scenario {
             ("control.goal_tolerance_m", self.control.goal_tolerance_m),
             ("control.rate_hz", self.control.rate_hz),
             ("control.timeout_s", self.control.timeout_s),
+            ("control.lookahead_m", self.control.lookahead_m),
+            (
+                "control.regulated_min_radius_m",
+                self.control.regulated_min_radius_m,
+            ),
+            (
+                "control.approach_distance_m",
+                self.control.approach_distance_m,
+            ),
+            ("control.min_speed", self.control.min_speed),
+            ("control.corner_slowdown_m", self.control.corner_slowdown_m),
+            ("control.corner_switch_m", self.control.corner_switch_m),
             ("physics.rate_hz", self.physics.rate_hz),
             ("robot.footprint_m[0]", self.robot.footprint_m[0]),
             ("robot.footprint_m[1]", self.robot.footprint_m[1]),
@@ -452,12 +528,45 @@ impl Scenario {
                 return err(key, value, "must be a finite number greater than 0");
             }
         }
-        let gate = self.control.angle_gate_deg;
-        if !(gate > 0.0 && gate <= 180.0) {
+        for (key, value) in [
+            ("control.angle_gate_deg", self.control.angle_gate_deg),
+            (
+                "control.rotate_to_heading_deg",
+                self.control.rotate_to_heading_deg,
+            ),
+            (
+                "control.heading_tolerance_deg",
+                self.control.heading_tolerance_deg,
+            ),
+        ] {
+            if !(value > 0.0 && value <= 180.0) {
+                return err(key, value, "must be in (0, 180] degrees");
+            }
+        }
+        let k_cross = self.control.k_cross;
+        if !(k_cross.is_finite() && k_cross >= 0.0) {
             return err(
-                "control.angle_gate_deg",
-                gate,
-                "must be in (0, 180] degrees",
+                "control.k_cross",
+                k_cross,
+                "must be a finite number of at least 0",
+            );
+        }
+        if let Some(heading) = self.control.goal_heading_deg
+            && !(heading.is_finite() && heading.abs() <= 360.0)
+        {
+            return err(
+                "control.goal_heading_deg",
+                heading,
+                "must be a number of degrees in [-360, 360]",
+            );
+        }
+        let cols = self.map.rows.first().map_or(0, |r| r.chars().count());
+        let extent_m = self.map.rows.len().max(cols) as f64 * self.map.cell_size_m;
+        if self.control.lookahead_m > extent_m {
+            return err(
+                "control.lookahead_m",
+                self.control.lookahead_m,
+                &format!("is larger than the map ({extent_m} m across)"),
             );
         }
         let mud = self.map.mud_weight;
@@ -639,6 +748,21 @@ mod tests {
         assert_eq!(s.control.r_switch_m, 0.2);
         let s = Scenario::from_file(&dir.join("k_omega_5.toml")).unwrap();
         assert_eq!(s.control.k_omega, 5.0);
+        let s = Scenario::from_file(&dir.join("narrow_gap.toml")).unwrap();
+        assert_eq!(s.map.cell_size_m, 1.09);
+        let article = Scenario::article().unwrap();
+        assert_eq!(
+            (&s.control, &s.map.rows, &s.robot),
+            (&article.control, &article.map.rows, &article.robot),
+            "the narrow gap changes only the cell size"
+        );
+        let s = Scenario::from_file(&dir.join("pure_pursuit.toml")).unwrap();
+        assert_eq!(s.control.follower, FollowerKind::PurePursuit);
+        let s = Scenario::from_file(&dir.join("stanley.toml")).unwrap();
+        assert_eq!(s.control.follower, FollowerKind::Stanley);
+        let s = Scenario::from_file(&dir.join("followers.toml")).unwrap();
+        assert_eq!(s.runs.len(), 3);
+        assert_eq!(s.control.goal_heading_deg, None);
     }
 
     #[test]

@@ -8,7 +8,8 @@ use serde::Serialize;
 use crate::control::SegmentKind;
 use crate::plan::Plan;
 pub use crate::planar::LinkPose;
-use crate::planar::{Pose2, WheelSpeeds};
+use crate::planar::{Pose2, WheelSpeeds, wrap};
+use crate::scenario::ControlParams;
 pub use crate::scenario::Mode;
 
 /// The robot at one instant.
@@ -54,6 +55,11 @@ pub struct Metrics {
     /// Seconds in wall contact, measured the same way for every robot.
     pub wall_contact_s: f64,
     pub final_pose: Pose2,
+    /// The final heading (degrees, in [-180, 180)).
+    pub final_yaw_deg: f64,
+    /// How far the final heading is from `control.goal_heading_deg` (degrees); null when no
+    /// goal heading was asked for.
+    pub goal_heading_error_deg: Option<f64>,
     /// Runs on an estimated pose: whether the follower believed it reached the goal.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub believed_reached: Option<bool>,
@@ -95,14 +101,10 @@ pub struct Report<'a> {
 
 impl Metrics {
     /// The metrics of `trace` on `plan`, from the samples alone, so a saved trace gives the same
-    /// numbers. `control_rate_hz` counts the periods; `goal_tolerance_m` judges open-loop and
+    /// numbers. The control rate counts the periods; the goal tolerance judges open-loop and
     /// estimated-pose runs by where they truly ended.
-    pub fn from_trace(
-        trace: &Trace,
-        plan: &Plan,
-        control_rate_hz: f64,
-        goal_tolerance_m: f64,
-    ) -> Metrics {
+    pub fn from_trace(trace: &Trace, plan: &Plan, control: &ControlParams) -> Metrics {
+        let (control_rate_hz, goal_tolerance_m) = (control.rate_hz, control.goal_tolerance_m);
         let Some(last) = trace.samples.last() else {
             return Metrics::default();
         };
@@ -131,6 +133,10 @@ impl Metrics {
             wall_contact_steps: last.contact_steps,
             wall_contact_s: last.contact_s,
             final_pose: last.pose,
+            final_yaw_deg: last.pose.yaw.to_degrees(),
+            goal_heading_error_deg: control
+                .goal_heading_deg
+                .map(|goal| wrap(goal.to_radians() - last.pose.yaw).to_degrees()),
             believed_reached,
             believed_goal_error_m,
             first_turn_deg: trace.first_turn_deg(),
@@ -147,7 +153,7 @@ impl Trace {
             0 => self.samples.first()?.pose.yaw,
             i => ends[i - 1].pose.yaw,
         };
-        Some(crate::planar::wrap(ends[turn].pose.yaw - before).to_degrees())
+        Some(wrap(ends[turn].pose.yaw - before).to_degrees())
     }
 
     pub fn report(&self) -> Report<'_> {

@@ -220,7 +220,7 @@ fn husky_runs_through_the_cli() {
 #[test]
 fn experiments_report_passes_every_fidelity_target() {
     let v = json(&["experiments", "--json"]);
-    assert_eq!(v["rows"].as_array().unwrap().len(), 9);
+    assert_eq!(v["rows"].as_array().unwrap().len(), 19);
     let fidelity = v["fidelity"].as_array().unwrap();
     assert!(fidelity.len() >= 6);
     assert!(fidelity.iter().all(|f| f["pass"] == true), "{fidelity:?}");
@@ -324,4 +324,56 @@ fn help_lists_the_exit_codes() {
         text.contains("Exit codes") && text.contains("2 bad input"),
         "{text}"
     );
+}
+
+#[test]
+fn bad_follower_keys_are_named() {
+    let e = input_error(&["plan", "--set", "control.follower=carrot"]);
+    assert!(
+        e.contains("carrot") && e.contains("pure_pursuit") && e.contains("stanley"),
+        "{e}"
+    );
+    for (set, key) in [
+        ("control.lookahead_m=0", "control.lookahead_m"),
+        ("control.lookahead_m=100", "control.lookahead_m"),
+        ("control.k_cross=-1", "control.k_cross"),
+        (
+            "control.heading_tolerance_deg=0",
+            "control.heading_tolerance_deg",
+        ),
+        (
+            "control.heading_tolerance_deg=181",
+            "control.heading_tolerance_deg",
+        ),
+        (
+            "control.rotate_to_heading_deg=-5",
+            "control.rotate_to_heading_deg",
+        ),
+        ("control.goal_heading_deg=nan", "control.goal_heading_deg"),
+    ] {
+        let e = input_error(&["plan", "--set", set]);
+        assert!(e.contains(key), "{set}: {e}");
+    }
+}
+
+#[test]
+fn followers_run_from_the_cli_and_report_the_final_heading() {
+    let v = json(&[
+        "run",
+        "--robot",
+        "ideal",
+        "--set",
+        "control.follower=stanley",
+        "--set",
+        "control.goal_heading_deg=180",
+        "--json",
+    ]);
+    assert_eq!(v["reached"], true, "{v}");
+    assert!(
+        v["goal_heading_error_deg"].as_f64().unwrap().abs() < 2.0,
+        "{v}"
+    );
+    assert!(v["final_yaw_deg"].as_f64().is_some());
+    let v = json(&["run", "--robot", "ideal", "--json"]);
+    assert!(v["goal_heading_error_deg"].is_null(), "{v}");
 }

@@ -1,8 +1,8 @@
 //! The article's closed-loop waypoint follower: heading-error feedback on the same kinematic
 //! formulas.
 
+use super::TickFollower;
 use super::kinematics::{inverse, limit};
-use super::{Command, Controller};
 use crate::planar::{Point, Pose2, WheelSpeeds, heading, wrap};
 use crate::scenario::ControlParams;
 
@@ -66,21 +66,19 @@ impl HeadingFollower {
     }
 }
 
-impl Controller for HeadingFollower {
-    fn name(&self) -> &'static str {
-        "heading"
+impl TickFollower for HeadingFollower {
+    const NAME: &'static str = "heading";
+
+    fn wheels(&mut self, pose: Pose2) -> WheelSpeeds {
+        self.step(pose)
     }
 
-    fn step(&mut self, _t_s: f64, pose: Pose2) -> Command {
-        Command::tick(HeadingFollower::step(self, pose))
-    }
-
-    fn done(&self) -> bool {
+    fn finished(&self) -> bool {
         self.done
     }
 
-    fn target(&self) -> Option<usize> {
-        Some(self.target)
+    fn heading_for(&self) -> usize {
+        self.target
     }
 }
 

@@ -6,16 +6,24 @@
 //! the article's heading follower ([`HeadingFollower`]) is a feedback one. A new controller is one
 //! new file here plus one line in [`for_mode`].
 
+mod goal_heading;
 mod heading;
 mod kinematics;
 mod open_loop;
+mod path;
+mod pure_pursuit;
+mod stanley;
 
+pub use goal_heading::GoalHeading;
 pub use heading::HeadingFollower;
 pub use kinematics::{arc_step, forward, inverse, limit};
 pub use open_loop::{OpenLoop, Segment, SegmentKind, open_loop_segments};
+pub use path::{PathProgress, Projection};
+pub use pure_pursuit::PurePursuit;
+pub use stanley::Stanley;
 
 use crate::planar::{Point, Pose2, WheelSpeeds};
-use crate::scenario::{ControlParams, Mode};
+use crate::scenario::{ControlParams, FollowerKind, Mode};
 
 /// How long a command is held before the controller is asked again.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -65,13 +73,55 @@ pub trait Controller {
     }
 }
 
-/// The controller a run of `mode` uses: the open loop, or the heading follower (whatever the
-/// pose source).
-pub fn for_mode(mode: Mode, waypoints: &[Point], params: &ControlParams) -> Box<dyn Controller> {
-    match mode {
-        Mode::Open => Box::new(OpenLoop::new(waypoints, params)),
-        Mode::Closed | Mode::Odometry => {
-            Box::new(HeadingFollower::new(waypoints.to_vec(), params.clone()))
+/// A feedback follower that decides anew at every control tick: its wheel speeds for a measured
+/// pose. Every such follower is a [`Controller`] through this.
+trait TickFollower {
+    const NAME: &'static str;
+
+    /// The wheel speeds for `pose` (stop, once finished).
+    fn wheels(&mut self, pose: Pose2) -> WheelSpeeds;
+
+    /// True once at the goal.
+    fn finished(&self) -> bool;
+
+    /// The waypoint it heads for.
+    fn heading_for(&self) -> usize;
+}
+
+impl<T: TickFollower> Controller for T {
+    fn name(&self) -> &'static str {
+        T::NAME
+    }
+
+    fn step(&mut self, _t_s: f64, pose: Pose2) -> Command {
+        if self.finished() {
+            return Command::tick(WheelSpeeds::STOP);
         }
+        Command::tick(self.wheels(pose))
+    }
+
+    fn done(&self) -> bool {
+        self.finished()
+    }
+
+    fn target(&self) -> Option<usize> {
+        Some(self.heading_for())
+    }
+}
+
+/// The controller a run of `mode` uses: the open loop, or the scenario's follower (whatever the
+/// pose source), with the final turn when a goal heading is asked for.
+pub fn for_mode(mode: Mode, waypoints: &[Point], params: &ControlParams) -> Box<dyn Controller> {
+    if mode == Mode::Open {
+        return Box::new(OpenLoop::new(waypoints, params));
+    }
+    let follower: Box<dyn Controller> = match params.follower {
+        FollowerKind::Heading => Box::new(HeadingFollower::new(waypoints.to_vec(), params.clone())),
+        FollowerKind::PurePursuit => Box::new(PurePursuit::new(waypoints, params)),
+        FollowerKind::Stanley => Box::new(Stanley::new(waypoints, params)),
+    };
+    match params.goal_heading_deg {
+        Some(degrees) => Box::new(GoalHeading::new(follower, degrees, params)),
+        None => follower,
     }
 }

@@ -22,6 +22,7 @@ use crate::model::RobotModel;
 use crate::plan::Plan;
 use crate::planar::{Point, distance_to_polyline};
 use crate::run::Record;
+use crate::scenario::Mode;
 use crate::trace::{LinkPose, Trace};
 use camera::{ChaseSettings, ChaseTrack, top_down};
 use geometry::{LinkPart, Vertex, layer, palette, pose_robot, robot_parts, static_world};
@@ -774,8 +775,9 @@ impl<'a> ComparisonRenderer<'a> {
                     PanelKind::Chase(run) => {
                         let record = &self.comparison.runs[run].record;
                         let sample = record.trace.sample_at(t_s);
+                        let name = run_title(record);
                         vec![
-                            (record.spec.label.clone(), brighten(record.colour)),
+                            (name, brighten(record.colour)),
                             (clock.clone(), white),
                             (
                                 format!(
@@ -796,6 +798,18 @@ impl<'a> ComparisonRenderer<'a> {
                 }
             })
             .collect()
+    }
+}
+
+/// A chase panel's title: the run's label, and the follower that drove it unless the label
+/// already says so (open-loop runs have none).
+fn run_title(record: &Record) -> String {
+    let label = &record.spec.label;
+    let follower = record.trace.controller.replace('_', " ");
+    if record.spec.mode == Mode::Open || label.replace('_', " ").contains(&follower) {
+        label.clone()
+    } else {
+        format!("{label} · {follower}")
     }
 }
 
