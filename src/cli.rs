@@ -51,15 +51,6 @@ value_enum!(ModeArg => Mode {
     Odometry,
 });
 
-value_enum!(LayoutArg => Layout {
-    /// Left chase camera, map, right chase camera.
-    Three,
-    /// Left and right chase cameras.
-    Two,
-    /// The map alone.
-    Map,
-});
-
 value_enum!(AntialiasArg => Antialias {
     /// FXAA on the read-back frame (fast on a CPU adapter).
     Fxaa,
@@ -106,14 +97,20 @@ struct ScenarioArgs {
     /// Scenario TOML read on top of the embedded default (keys it leaves out keep their default).
     #[arg(long, global = true, value_name = "FILE")]
     scenario: Option<PathBuf>,
-    /// Override one scenario key, e.g. --set control.k_omega=5.0 (repeatable).
+    /// Override one scenario key, e.g. --set control.k_omega=5.0 (repeatable). It applies to every
+    /// run, except where a run's own `set` in [[runs]] names the same key: the run's wins (a
+    /// warning says so).
     #[arg(long = "set", global = true, value_name = "KEY=VALUE")]
     overrides: Vec<String>,
 }
 
 impl ScenarioArgs {
     fn load(&self) -> pathreel::Result<Scenario> {
-        pathreel::run::load_scenario(self.scenario.as_deref(), &self.overrides)
+        let scenario = pathreel::run::load_scenario(self.scenario.as_deref(), &self.overrides)?;
+        for warning in pathreel::run::shadowed_overrides(&scenario, &self.overrides) {
+            eprintln!("warning: {warning}");
+        }
+        Ok(scenario)
     }
 }
 
@@ -130,7 +127,9 @@ enum Command {
     /// Print the effective scenario (defaults, file and --set overrides applied) as TOML.
     Scenario,
     /// Run the whole article (Husky and ideal robot, open, closed, odometry, both parameter
-    /// experiments) and print one table, the straight-line check and the fidelity verdicts.
+    /// experiments, the followers on the article map and the narrow gap) and print one table, the
+    /// straight-line check and the fidelity verdicts. With a scenario that has [[runs]] of its
+    /// own: the table of those runs.
     Experiments {
         /// Print the report as JSON.
         #[arg(long)]
@@ -149,7 +148,9 @@ enum Command {
         #[command(flatten)]
         view: ViewArgs,
     },
-    /// Write the figures (trajectories, heading at the first corner, deviation), metrics.json and a
+    /// Write the figures (trajectories, heading at the first corner, deviation) of the article's
+    /// runs, or of the scenario's own [[runs]] when it has them, metrics.json (every run by
+    /// label) and a
     /// CSV per trace.
     Figures {
         /// Output folder.
@@ -198,36 +199,54 @@ enum Command {
 /// What the frame looks like.
 #[derive(Args, Clone)]
 struct ViewArgs {
-    /// Frame width (pixels).
-    #[arg(long, default_value_t = 1440)]
-    width: u32,
-    /// Frame height (pixels).
-    #[arg(long, default_value_t = 480)]
-    height: u32,
-    /// Panels: three (chase, map, chase), two (chase, chase) or map.
-    #[arg(long, value_enum, default_value = "three")]
-    layout: LayoutArg,
+    /// Frame width (pixels). Default: 480 per panel of the widest row (1440 for the default
+    /// three panels, 960 for one run, 1440 × 960 for four or five runs, 1920 × 960 for six).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Frame height (pixels). Default: 480 per row of panels.
+    #[arg(long)]
+    height: Option<u32>,
+    /// Panels: auto (by the number of chase panels: 1 → chase,map; 2 → chase,map,chase; 3 →
+    /// chase,map/chase,chase; 4 → chase,map,chase/chase,plot,chase; 5 → chase,map,chase/
+    /// chase,chase,chase; 6 → chase,chase,map,chase/chase,chase,plot,chase), or rows
+    /// separated by '/' of panels separated by ',', each chase (the next chase run), map or
+    /// plot (distance to the path over time). three, two and map are chase,map,chase,
+    /// chase,chase and map.
+    #[arg(long, default_value = "auto", value_parser = Layout::parse)]
+    layout: Layout,
     /// software (lavapipe/llvmpipe, the default), gpu, or auto.
     #[arg(long, value_enum, default_value = "software")]
     adapter: AdapterArg,
     /// Edge smoothing: fxaa (fast), msaa (4× multisampling, best edges, slower), off.
     #[arg(long, value_enum, default_value = "fxaa")]
     antialias: AntialiasArg,
-    /// Label of the run in the left panel (default: the first of [[runs]]). Runs in neither
-    /// panel are drawn on the map.
+    /// Labels of the runs that get chase panels, in panel order (1 to 6), e.g.
+    /// --chase "open loop,closed loop". Default: every run of [[runs]] when there are at most
+    /// 6. Every run (up to 16) is drawn on the map either way.
+    #[arg(long, value_delimiter = ',', conflicts_with_all = ["left", "right"])]
+    chase: Option<Vec<String>>,
+    /// Shorthand for two chase panels: the left one's run (default: the first of [[runs]]).
     #[arg(long)]
     left: Option<String>,
-    /// Label of the run in the right panel (default: the second of [[runs]]).
+    /// Shorthand for two chase panels: the right one's run (default: the second of [[runs]]).
     #[arg(long)]
     right: Option<String>,
 }
 
 impl ViewArgs {
-    fn options(&self) -> RenderOptions {
+    /// The render options for `comparison`: the frame size follows the layout unless given.
+    fn options(&self, comparison: &Comparison) -> RenderOptions {
+        let (default_w, default_h) = comparison.default_size(&self.layout);
+        let (width, height) = match (self.width, self.height) {
+            (Some(w), Some(h)) => (w, h),
+            (Some(w), None) => (w, scaled(w, default_h, default_w)),
+            (None, Some(h)) => (scaled(h, default_w, default_h), h),
+            (None, None) => (default_w, default_h),
+        };
         RenderOptions {
-            width: self.width,
-            height: self.height,
-            layout: self.layout.into(),
+            width,
+            height,
+            layout: self.layout.clone(),
             adapter: self.adapter.into(),
             antialias: self.antialias.into(),
             ..Default::default()
@@ -235,47 +254,78 @@ impl ViewArgs {
     }
 
     fn comparison(&self, scenario: &Scenario) -> pathreel::Result<Comparison> {
-        let specs = chase_runs(scenario, self.left.as_deref(), self.right.as_deref())?;
-        Comparison::new(run_all(scenario, &specs)?)
+        let (specs, chase) = self.runs(scenario)?;
+        Comparison::with_chase(run_all(scenario, &specs)?, chase)
+    }
+
+    /// The runs to simulate, those with chase panels first, and how many have one.
+    fn runs(&self, scenario: &Scenario) -> pathreel::Result<(Vec<RunSpec>, usize)> {
+        let max = pathreel::render::MAX_CHASE_PANELS;
+        let labels: Vec<(&str, &str)> = match (&self.chase, &self.left, &self.right) {
+            (Some(labels), _, _) => labels.iter().map(|l| ("--chase", l.as_str())).collect(),
+            (None, None, None) => {
+                if scenario.runs.len() > max {
+                    return Err(pathreel::Error::Usage(format!(
+                        "the scenario has {} runs: pick at most {max} for chase panels with \
+                         --chase LABEL,LABEL… (labels: {})",
+                        scenario.runs.len(),
+                        labels_of(scenario)
+                    )));
+                }
+                scenario
+                    .runs
+                    .iter()
+                    .map(|r| ("[[runs]]", r.label.as_str()))
+                    .collect()
+            }
+            (None, left, right) => {
+                let nth = |i: usize| scenario.runs.get(i).map_or("", |r| r.label.as_str());
+                let left = left.as_deref().unwrap_or(nth(0));
+                let right = right.as_deref().unwrap_or(nth(1));
+                vec![("--left", left), ("--right", right)]
+            }
+        };
+        if labels.is_empty() || labels.len() > max {
+            return Err(pathreel::Error::Usage(format!(
+                "{} chase panels asked for: pick 1 to {max}",
+                labels.len()
+            )));
+        }
+        let mut chase = Vec::new();
+        for (flag, label) in labels {
+            let spec = scenario
+                .runs
+                .iter()
+                .find(|r| r.label == label)
+                .ok_or_else(|| {
+                    pathreel::Error::Usage(format!(
+                        "{flag} {label:?}: no run has that label in [[runs]] (labels: {})",
+                        labels_of(scenario)
+                    ))
+                })?;
+            chase.push(spec.clone());
+        }
+        let count = chase.len();
+        // Every other run is drawn on the map (and in view of the chase cameras) too.
+        let others: Vec<RunSpec> = scenario
+            .runs
+            .iter()
+            .filter(|r| chase.iter().all(|c| c.label != r.label))
+            .cloned()
+            .collect();
+        chase.extend(others);
+        Ok((chase, count))
     }
 }
 
-/// The runs of the left and right chase panels (picked by `--left` / `--right` label, or the
-/// first two of `[[runs]]`), then the scenario's other runs, which the map shows too.
-fn chase_runs(
-    scenario: &Scenario,
-    left: Option<&str>,
-    right: Option<&str>,
-) -> pathreel::Result<Vec<RunSpec>> {
-    let pick = |label: Option<&str>, flag: &str, default: usize| match label {
-        Some(label) => scenario
-            .runs
-            .iter()
-            .find(|r| r.label == label)
-            .cloned()
-            .ok_or_else(|| {
-                let known: Vec<&str> = scenario.runs.iter().map(|r| r.label.as_str()).collect();
-                pathreel::Error::Usage(format!(
-                    "{flag} {label:?}: no run has that label in [[runs]] (labels: {})",
-                    known.join(", ")
-                ))
-            }),
-        None => scenario.runs.get(default).cloned().ok_or_else(|| {
-            pathreel::Error::Usage(format!(
-                "the scenario's [[runs]] has {} runs; a comparison needs two (or name them \
-                 with --left and --right)",
-                scenario.runs.len()
-            ))
-        }),
-    };
-    let chase = [pick(left, "--left", 0)?, pick(right, "--right", 1)?];
-    // Every other run is drawn on the map (and in view of the chase cameras) too.
-    let others = scenario
-        .runs
-        .iter()
-        .filter(|r| chase.iter().all(|c| c.label != r.label))
-        .cloned();
-    Ok(chase.iter().cloned().chain(others).collect())
+fn labels_of(scenario: &Scenario) -> String {
+    let labels: Vec<&str> = scenario.runs.iter().map(|r| r.label.as_str()).collect();
+    labels.join(", ")
+}
+
+/// `value` × `numerator` / `denominator`, at least 1.
+fn scaled(value: u32, numerator: u32, denominator: u32) -> u32 {
+    (u64::from(value) * u64::from(numerator) / u64::from(denominator.max(1))).max(1) as u32
 }
 
 #[derive(Args)]
@@ -464,7 +514,7 @@ fn print_summary(trace: &Trace) {
 }
 
 fn experiments(scenario: &Scenario, json: bool) -> Result<()> {
-    let report = pathreel::experiments::article_report(scenario)?;
+    let report = pathreel::experiments::report(scenario)?;
     if json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
@@ -528,13 +578,17 @@ fn render(scenario: &Scenario, args: &RenderArgs) -> Result<()> {
         );
         bar
     });
-    let summary =
-        pathreel::video::render_clip(&comparison, args.view.options(), &clip, |done, total| {
+    let summary = pathreel::video::render_clip(
+        &comparison,
+        args.view.options(&comparison),
+        &clip,
+        |done, total| {
             if let Some(bar) = &bar {
                 bar.set_length(total as u64);
                 bar.set_position(done as u64);
             }
-        })?;
+        },
+    )?;
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
@@ -558,7 +612,7 @@ fn frame(scenario: &Scenario, time: f64, out: &std::path::Path, view: &ViewArgs)
         pathreel::output::ensure_writable_dir(dir)?;
     }
     let comparison = view.comparison(scenario)?;
-    let mut renderer = ComparisonRenderer::new(&comparison, view.options())?;
+    let mut renderer = ComparisonRenderer::new(&comparison, view.options(&comparison))?;
     let frame = renderer.render(time)?;
     write_atomic(out, &pathreel::video::encode_png(&frame)?)?;
     println!(
@@ -595,8 +649,11 @@ fn bench_render(
     frames_only: bool,
 ) -> Result<()> {
     use std::time::{Duration, Instant};
-    let comparison = Comparison::new(run_all(scenario, &chase_runs(scenario, None, None)?)?)?;
+    let comparison = Comparison::new(run_all(scenario, &scenario.runs)?)?;
+    let (width, height) = comparison.default_size(&pathreel::render::Layout::Auto);
     let options = RenderOptions {
+        width,
+        height,
         antialias,
         ..Default::default()
     };

@@ -173,7 +173,13 @@ pub struct Report {
 
 /// Runs the article's experiment on `base` and judges the Husky against SPEC's fidelity targets.
 pub fn article_report(base: &Scenario) -> Result<Report> {
-    let records = run_all(base, &article_runs())?;
+    runs_report(base, &article_runs())
+}
+
+/// Runs `specs` on `base` and judges them like the article's runs: verdicts apply to the runs
+/// labelled as the article's are, on the article's map.
+pub fn runs_report(base: &Scenario, specs: &[RunSpec]) -> Result<Report> {
+    let records = run_all(base, specs)?;
     let rows: Vec<Row> = records.iter().map(Row::of).collect();
     let straight = straight_check(base, 17.0)?;
     let fidelity = judge(base, &rows, &straight);
@@ -182,6 +188,21 @@ pub fn article_report(base: &Scenario) -> Result<Report> {
         straight,
         fidelity,
     })
+}
+
+/// Whether `scenario` names runs of its own: `[[runs]]` other than the embedded default's.
+/// Then the table and the figures are of those runs; else they are the article's.
+pub fn has_own_runs(scenario: &Scenario) -> bool {
+    Scenario::article().map_or(true, |article| article.runs != scenario.runs)
+}
+
+/// The report of `base`: of its own runs (see [`has_own_runs`]), else the article's.
+pub fn report(base: &Scenario) -> Result<Report> {
+    if has_own_runs(base) {
+        runs_report(base, &base.runs)
+    } else {
+        article_report(base)
+    }
 }
 
 /// Whether `scenario` has the article's map (its rows and cell size): the verdicts about the
@@ -302,8 +323,8 @@ impl Report {
         out.push_str("fidelity:\n");
         if self.fidelity.len() == 1 {
             out.push_str(
-                "  (the wall, gap and first-corner verdicts are for the article's map; this \
-                 scenario's map differs)\n",
+                "  (the wall, gap and first-corner verdicts are for the article's runs on the \
+                 article's map)\n",
             );
         }
         for v in &self.fidelity {
@@ -367,6 +388,10 @@ mod tests {
             straight,
             fidelity: custom,
         };
-        assert!(report.to_text().contains("this scenario's map differs"));
+        assert!(
+            report
+                .to_text()
+                .contains("article's runs on the article's map")
+        );
     }
 }

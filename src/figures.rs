@@ -11,6 +11,7 @@ use crate::error::{Error, Result};
 use crate::output::{ensure_writable_dir, write_atomic};
 use crate::plan::{Cell, Plan};
 use crate::planar::{heading, wrap};
+use crate::render::text::{PLOT_FONT, register_plot_font};
 use crate::run::run_all;
 use crate::scenario::{Mode, RobotKind, RunSpec, Scenario};
 use crate::trace::Trace;
@@ -22,38 +23,102 @@ const IDEAL_COLOUR: RGBColor = RGBColor(44, 160, 44);
 const WALL_COLOUR: RGBColor = RGBColor(150, 150, 155);
 const MUD_COLOUR: RGBColor = RGBColor(222, 196, 160);
 const GOAL_COLOUR: RGBColor = RGBColor(220, 30, 30);
-const FONT: &str = "sans-serif";
+const FONT: &str = PLOT_FONT;
 
-/// The runs the figures need, from one scenario.
+/// One run as the figures draw it: its trace, colour, and its legend entry in each figure.
+pub struct FigureRun {
+    pub label: String,
+    pub colour: RGBColor,
+    pub trace: Trace,
+    /// Legend entries: on the map, in the heading figure, in the deviation figure.
+    pub legend: [String; 3],
+}
+
+/// The runs the figures need, from one scenario, and which figure shows which.
 pub struct FigureRuns {
     pub plan: Plan,
-    pub open: Trace,
-    pub closed: Trace,
-    pub ideal_closed: Trace,
+    pub runs: Vec<FigureRun>,
     /// Width of the ideal robot's footprint (m), for the gap's clearance.
     pub robot_width_m: f64,
+    /// The trajectory maps, each with the runs it shows (by index) and its title.
+    pub maps: Vec<(Vec<usize>, String)>,
+    /// The runs in the heading figure and in the deviation figure.
+    pub heading: Vec<usize>,
+    pub deviation: Vec<usize>,
 }
 
 impl FigureRuns {
-    /// Runs the Husky open and closed loop and the ideal robot closed loop on `scenario`.
+    /// The scenario's own `[[runs]]` when it has them (see
+    /// [`crate::experiments::has_own_runs`]), else the article's figures: the Husky open and
+    /// closed loop and the ideal robot closed loop.
     pub fn simulate(scenario: &Scenario) -> Result<Self> {
+        if crate::experiments::has_own_runs(scenario) {
+            Self::of_scenario_runs(scenario)
+        } else {
+            Self::article(scenario)
+        }
+    }
+
+    /// The article's three runs, each figure as the article draws it.
+    pub fn article(scenario: &Scenario) -> Result<Self> {
         let specs = [
             RunSpec::new("husky open", RobotKind::Husky, Mode::Open, &[]),
             RunSpec::new("husky closed", RobotKind::Husky, Mode::Closed, &[]),
             RunSpec::new("ideal closed", RobotKind::Ideal, Mode::Closed, &[]),
         ];
-        let mut traces = run_all(scenario, &specs)?.into_iter().map(|r| r.trace);
-        let mut next = || {
-            traces
-                .next()
-                .ok_or_else(|| Error::Simulation("a run is missing".into()))
-        };
+        let legends = [
+            ["open-loop Husky", "open loop (Husky)", "open loop (Husky)"],
+            ["closed-loop Husky", "closed loop (Husky)", "Husky (rapier)"],
+            ["ideal robot", "ideal robot", "ideal differential drive"],
+        ];
+        let colours = [OPEN_COLOUR, CLOSED_COLOUR, IDEAL_COLOUR];
+        let records = run_all(scenario, &specs)?;
+        let runs = records
+            .into_iter()
+            .zip(legends.iter().zip(colours))
+            .map(|(record, (legend, colour))| FigureRun {
+                label: record.spec.label,
+                colour,
+                trace: record.trace,
+                legend: legend.map(String::from),
+            })
+            .collect();
         Ok(FigureRuns {
             plan: Plan::from_scenario(scenario)?,
-            open: next()?,
-            closed: next()?,
-            ideal_closed: next()?,
+            runs,
             robot_width_m: scenario.robot.footprint_m[1],
+            maps: vec![
+                (vec![0], "Open loop: replayed commands".into()),
+                (vec![1], "Closed loop: pose fed back at 20 Hz".into()),
+            ],
+            heading: vec![0, 1],
+            deviation: vec![1, 2],
+        })
+    }
+
+    /// The scenario's `[[runs]]`, every run in every figure in its own colour.
+    pub fn of_scenario_runs(scenario: &Scenario) -> Result<Self> {
+        let records = run_all(scenario, &scenario.runs)?;
+        let all: Vec<usize> = (0..records.len()).collect();
+        let runs = records
+            .into_iter()
+            .map(|record| {
+                let [r, g, b] = record.colour;
+                FigureRun {
+                    legend: [0; 3].map(|_| record.spec.label.clone()),
+                    label: record.spec.label,
+                    colour: RGBColor(r, g, b),
+                    trace: record.trace,
+                }
+            })
+            .collect();
+        Ok(FigureRuns {
+            plan: Plan::from_scenario(scenario)?,
+            runs,
+            robot_width_m: scenario.robot.footprint_m[1],
+            maps: vec![(all.clone(), "Trajectories of the scenario's runs".into())],
+            heading: all.clone(),
+            deviation: all,
         })
     }
 }
@@ -108,15 +173,6 @@ fn legend<'a, 'b: 'a>(
         .map_err(plot_error)
 }
 
-/// Registers the embedded font with plotters (once).
-fn register_font() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        let _ =
-            plotters::style::register_font(FONT, FontStyle::Normal, crate::render::text::FONT_TTF);
-    });
-}
-
 fn plot_error(e: impl std::fmt::Display) -> Error {
     Error::Image(format!("drawing a figure: {e}"))
 }
@@ -126,7 +182,7 @@ fn draw_png(
     size: (u32, u32),
     draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, Shift>) -> Result<()>,
 ) -> Result<Vec<u8>> {
-    register_font();
+    register_plot_font();
     let mut rgb = vec![255u8; (size.0 * size.1 * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
@@ -137,37 +193,35 @@ fn draw_png(
     crate::output::encode_png(size.0, size.1, &rgb, image::ExtendedColorType::Rgb8)
 }
 
-/// Planned path (orange) with the open-loop trace on the left map and the closed-loop trace on
-/// the right; walls grey, mud light brown, goal a star.
+/// The planned path (orange) on the map with the runs' traces: for the article, the open loop
+/// (red) on the left map and the closed loop (blue) on the right; walls grey, mud light brown,
+/// goal a star.
 pub fn trajectories(runs: &FigureRuns) -> Result<Vec<u8>> {
-    draw_png((1200, 620), |root| {
-        let (left, right) = root.split_horizontally(600);
-        map_chart(
-            &left,
-            &runs.plan,
-            &runs.open,
-            "Open loop: replayed commands",
-            OPEN_COLOUR,
-            "open-loop Husky",
-        )?;
-        map_chart(
-            &right,
-            &runs.plan,
-            &runs.closed,
-            "Closed loop: pose fed back at 20 Hz",
-            CLOSED_COLOUR,
-            "closed-loop Husky",
-        )
+    let panels = runs.maps.len().max(1) as u32;
+    draw_png((600 * panels, 620), |root| {
+        for (area, (shown, title)) in root
+            .split_evenly((1, panels as usize))
+            .iter()
+            .zip(&runs.maps)
+        {
+            let traces: Vec<(&Trace, RGBColor, &str)> = shown
+                .iter()
+                .map(|&i| {
+                    let run = &runs.runs[i];
+                    (&run.trace, run.colour, run.legend[0].as_str())
+                })
+                .collect();
+            map_chart(area, &runs.plan, &traces, title)?;
+        }
+        Ok(())
     })
 }
 
 fn map_chart(
     area: &DrawingArea<BitMapBackend<'_>, Shift>,
     plan: &Plan,
-    trace: &Trace,
+    traces: &[(&Trace, RGBColor, &str)],
     title: &str,
-    colour: RGBColor,
-    label: &str,
 ) -> Result<()> {
     let [w, h] = plan.extent_m();
     let mut chart = ChartBuilder::on(area)
@@ -217,12 +271,14 @@ fn map_chart(
                 .map(|p| Circle::new((p[0], p[1]), 3, PATH_COLOUR.filled())),
         )
         .map_err(plot_error)?;
-    line(
-        &mut chart,
-        trace.samples.iter().map(|s| (s.pose.x, s.pose.y)).collect(),
-        colour,
-        label,
-    )?;
+    for &(trace, colour, label) in traces {
+        line(
+            &mut chart,
+            trace.samples.iter().map(|s| (s.pose.x, s.pose.y)).collect(),
+            colour,
+            label,
+        )?;
+    }
     let [gx, gy] = plan.goal();
     chart
         .draw_series(std::iter::once(Polygon::new(
@@ -270,8 +326,8 @@ fn has_corner(plan: &Plan) -> bool {
     plan.waypoints.len() >= 3
 }
 
-/// Yaw through the first corner, from 1 m before it: open loop red with the commanded turn
-/// shaded, closed loop blue, the target heading dashed.
+/// Yaw through the first corner, from 1 m before it, for each run of the heading figure, the
+/// first open-loop run's commanded turn shaded, the target heading dashed.
 pub fn heading_first_corner(runs: &FigureRuns) -> Result<Vec<u8>> {
     if !has_corner(&runs.plan) {
         return Err(Error::Image(
@@ -308,20 +364,23 @@ pub fn heading_first_corner(runs: &FigureRuns) -> Result<Vec<u8>> {
         }
         unwrapped
     };
-    let open = series(&runs.open);
-    let closed = series(&runs.closed);
-    // The commanded turn: the first turn segment, on the open loop's clock.
-    let open_t0 = start_of(&runs.open);
-    let turn = runs
-        .open
-        .segment_ends
+    let shown: Vec<&FigureRun> = runs.heading.iter().map(|&i| &runs.runs[i]).collect();
+    let curves: Vec<Vec<(f64, f64)>> = shown.iter().map(|run| series(&run.trace)).collect();
+    // The commanded turn: the first turn segment of the first open-loop run, on its clock.
+    let turn = shown
         .iter()
-        .position(|e| e.kind == SegmentKind::Turn)
-        .map(|i| {
-            let end = runs.open.segment_ends[i].t_s - open_t0;
-            (end - runs.open.segment_ends[i].commanded_s, end)
+        .find(|run| !run.trace.segment_ends.is_empty())
+        .and_then(|run| {
+            let open = &run.trace;
+            let t0 = start_of(open);
+            let i = open
+                .segment_ends
+                .iter()
+                .position(|e| e.kind == SegmentKind::Turn)?;
+            let end = open.segment_ends[i].t_s - t0;
+            Some((end - open.segment_ends[i].commanded_s, end, run.colour))
         });
-    let all = open.iter().chain(&closed).map(|p| p.1);
+    let all = curves.iter().flatten().map(|p| p.1);
     let (low, high) = all.fold((before.min(after), before.max(after)), |(l, h), y| {
         (l.min(y), h.max(y))
     });
@@ -344,19 +403,16 @@ pub fn heading_first_corner(runs: &FigureRuns) -> Result<Vec<u8>> {
             .label_style((FONT, 14))
             .draw()
             .map_err(plot_error)?;
-        if let Some((from, to)) = turn {
+        if let Some((from, to, colour)) = turn {
             chart
                 .draw_series(std::iter::once(Rectangle::new(
                     [(from, low - pad), (to, high + pad)],
-                    OPEN_COLOUR.mix(0.15).filled(),
+                    colour.mix(0.15).filled(),
                 )))
                 .map_err(plot_error)?
                 .label(format!("commanded turn ({:.3} s)", to - from))
-                .legend(|(x, y)| {
-                    Rectangle::new(
-                        [(x, y - 5), (x + 18, y + 5)],
-                        OPEN_COLOUR.mix(0.15).filled(),
-                    )
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 18, y + 5)], colour.mix(0.15).filled())
                 });
         }
         reference_line(
@@ -364,14 +420,16 @@ pub fn heading_first_corner(runs: &FigureRuns) -> Result<Vec<u8>> {
             vec![(0.0, after), (window_s, after)],
             &format!("target heading {after:.0}°"),
         )?;
-        line(&mut chart, open, OPEN_COLOUR, "open loop (Husky)")?;
-        line(&mut chart, closed, CLOSED_COLOUR, "closed loop (Husky)")?;
+        for (run, curve) in shown.iter().zip(curves) {
+            line(&mut chart, curve, run.colour, &run.legend[1])?;
+        }
         legend(&mut chart, SeriesLabelPosition::LowerRight, 14)
     })
 }
 
-/// Distance to the planned polyline over time: Husky (blue) and ideal robot (green), both closed
-/// loop, with the gap's clearance dashed.
+/// Distance to the planned polyline over time for each run of the deviation figure (for the
+/// article: the Husky blue and the ideal robot green, both closed loop), with the gap's
+/// clearance dashed.
 pub fn deviation(runs: &FigureRuns) -> Result<Vec<u8>> {
     let series = |trace: &Trace| -> Vec<(f64, f64)> {
         trace
@@ -380,23 +438,27 @@ pub fn deviation(runs: &FigureRuns) -> Result<Vec<u8>> {
             .map(|s| (s.t_s, runs.plan.deviation(s.pose.position())))
             .collect()
     };
-    let husky = series(&runs.closed);
-    let ideal = series(&runs.ideal_closed);
+    let shown: Vec<&FigureRun> = runs.deviation.iter().map(|&i| &runs.runs[i]).collect();
+    let curves: Vec<Vec<(f64, f64)>> = shown.iter().map(|run| series(&run.trace)).collect();
     let clearance = (runs.plan.cell_size_m - runs.robot_width_m) / 2.0;
-    let t_max = runs
-        .closed
-        .duration_s()
-        .max(runs.ideal_closed.duration_s())
-        .max(1.0);
-    let y_max = husky
+    let t_max = shown
         .iter()
-        .chain(&ideal)
+        .map(|run| run.trace.duration_s())
+        .fold(1.0, f64::max);
+    let y_max = curves
+        .iter()
+        .flatten()
         .map(|p| p.1)
         .fold(clearance, f64::max)
         * 1.15;
+    let title = if shown.iter().all(|run| run.trace.mode != Mode::Open) {
+        "Deviation from the planned path, closed loop"
+    } else {
+        "Deviation from the planned path"
+    };
     draw_png((900, 480), |root| {
         let mut chart = ChartBuilder::on(root)
-            .caption("Deviation from the planned path, closed loop", (FONT, 20))
+            .caption(title, (FONT, 20))
             .margin(14)
             .x_label_area_size(42)
             .y_label_area_size(56)
@@ -414,8 +476,9 @@ pub fn deviation(runs: &FigureRuns) -> Result<Vec<u8>> {
             vec![(0.0, clearance), (t_max, clearance)],
             &format!("clearance in the gap ({clearance:.3} m each side)"),
         )?;
-        line(&mut chart, husky, CLOSED_COLOUR, "Husky (rapier)")?;
-        line(&mut chart, ideal, IDEAL_COLOUR, "ideal differential drive")?;
+        for (run, curve) in shown.iter().zip(curves) {
+            line(&mut chart, curve, run.colour, &run.legend[2])?;
+        }
         legend(&mut chart, SeriesLabelPosition::UpperLeft, 14)
     })
 }
@@ -438,22 +501,56 @@ pub fn write_all(scenario: &Scenario, dir: &Path) -> Result<Vec<PathBuf>> {
         eprintln!("note: the plan is one straight line: no heading_first_corner.png");
     }
     write("deviation.png", deviation(&runs)?)?;
-    let metrics = serde_json::json!({
-        "husky_open": runs.open.report(),
-        "husky_closed": runs.closed.report(),
-        "ideal_closed": runs.ideal_closed.report(),
-    });
+    // metrics.json: every run's report by label, in order; a CSV per run.
+    let reports: Vec<serde_json::Value> = runs
+        .runs
+        .iter()
+        .map(|run| {
+            let mut value = serde_json::to_value(run.trace.report())
+                .map_err(|e| Error::Image(e.to_string()))?;
+            if let Some(object) = value.as_object_mut() {
+                object.insert("label".into(), run.label.clone().into());
+            }
+            Ok(value)
+        })
+        .collect::<Result<_>>()?;
+    let metrics = serde_json::json!({ "runs": reports });
     let json = serde_json::to_string_pretty(&metrics).map_err(|e| Error::Image(e.to_string()))?;
     write("metrics.json", format!("{json}\n").into_bytes())?;
-    write("husky_open.csv", runs.open.to_csv().into_bytes())?;
-    write("husky_closed.csv", runs.closed.to_csv().into_bytes())?;
-    write("ideal_closed.csv", runs.ideal_closed.to_csv().into_bytes())?;
+    for run in &runs.runs {
+        write(
+            &format!("{}.csv", file_stem(&run.label)),
+            run.trace.to_csv().into_bytes(),
+        )?;
+    }
     Ok(written)
+}
+
+/// A run label as a file name: letters and digits kept, anything else an underscore.
+pub fn file_stem(label: &str) -> String {
+    let stem: String = label
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if stem.is_empty() { "run".into() } else { stem }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn run_labels_become_file_names() {
+        assert_eq!(file_stem("husky open"), "husky_open");
+        assert_eq!(file_stem("Pure Pursuit/2"), "pure_pursuit_2");
+        assert_eq!(file_stem(""), "run");
+    }
 
     #[test]
     fn the_heading_figure_needs_a_corner() {

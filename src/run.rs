@@ -30,6 +30,33 @@ pub fn load_scenario(path: Option<&Path>, overrides: &[String]) -> Result<Scenar
     Ok(scenario)
 }
 
+/// The command-line overrides that a run's own `set` shadows, as warnings. Precedence: a run's
+/// `set` overrides the scenario, a command-line `--set` overrides the scenario for every run but
+/// not a run's own `set`.
+pub fn shadowed_overrides(scenario: &Scenario, overrides: &[String]) -> Vec<String> {
+    let key = |assignment: &str| {
+        assignment
+            .split('=')
+            .next()
+            .unwrap_or("")
+            .trim()
+            .to_string()
+    };
+    let mut warnings = Vec::new();
+    for assignment in overrides {
+        let wanted = key(assignment);
+        for run in &scenario.runs {
+            if let Some(own) = run.set.iter().find(|a| key(a) == wanted) {
+                warnings.push(format!(
+                    "--set {assignment} does not reach run `{}`: its own set {own:?} wins",
+                    run.label
+                ));
+            }
+        }
+    }
+    warnings
+}
+
 fn in_origin(origin: &str, error: Error) -> Error {
     match error {
         Error::Scenario(e) => Error::scenario(format!("{origin}: {}", e.origin), e.message),
@@ -212,7 +239,7 @@ pub fn execute(spec: &RunSpec, base: &Scenario) -> Result<Record> {
     let mut robot = build_robot(spec.robot, &scenario, &plan)?;
     let trace = run(robot.as_mut(), &plan, &scenario.control, spec.mode);
     Ok(Record {
-        colour: spec.rgb()?,
+        colour: base.colour_of(spec)?,
         spec: spec.clone(),
         scenario,
         plan,
@@ -403,6 +430,26 @@ mod tests {
             e.contains("run `broken`") && e.contains("divided by zero"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_runs_own_set_shadows_the_command_line() {
+        let mut scenario = Scenario::article().unwrap();
+        scenario.runs = vec![RunSpec::new(
+            "stiff",
+            crate::scenario::RobotKind::Ideal,
+            Mode::Closed,
+            &["control.k_omega=5"],
+        )];
+        let warnings = shadowed_overrides(
+            &scenario,
+            &["control.k_omega=3".into(), "control.v_cruise=0.5".into()],
+        );
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        assert!(warnings[0].contains("`stiff`") && warnings[0].contains("k_omega=5"));
+        // And the run does see its own value.
+        let s = Scenario::load(None, &["control.k_omega=3".into()]).unwrap();
+        assert_eq!(scenario.runs[0].scenario(&s).unwrap().control.k_omega, 5.0);
     }
 
     #[test]

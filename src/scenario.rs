@@ -263,14 +263,34 @@ pub struct RunSpec {
     /// `KEY=VALUE` overrides for this run only, e.g. `["control.r_switch_m=0.2"]`.
     #[serde(default)]
     pub set: Vec<String>,
-    /// Trace colour, `#rrggbb`.
-    #[serde(default = "default_run_colour")]
-    pub colour: String,
+    /// Trace colour, `#rrggbb`; absent: the next colour of [`RUN_PALETTE`] by the run's place in
+    /// `[[runs]]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub colour: Option<String>,
 }
 
-fn default_run_colour() -> String {
-    "#808080".into()
-}
+/// Colours for runs that name none: distinct for colour-blind viewers (Okabe and Ito's palette
+/// without its orange and yellow, which the planned path and the Husky wear, then Paul Tol's
+/// muted and bright ones), and none of them grey. The `n`-th run without a colour gets the
+/// `n % 16`-th.
+pub const RUN_PALETTE: [[u8; 3]; 16] = [
+    [0x00, 0x72, 0xb2],
+    [0xd5, 0x5e, 0x00],
+    [0x00, 0x9e, 0x73],
+    [0xcc, 0x79, 0xa7],
+    [0x56, 0xb4, 0xe9],
+    [0x33, 0x22, 0x88],
+    [0x11, 0x77, 0x33],
+    [0x88, 0x22, 0x55],
+    [0x44, 0xaa, 0x99],
+    [0x99, 0x99, 0x33],
+    [0xaa, 0x44, 0x99],
+    [0xcc, 0x66, 0x77],
+    [0xdd, 0xcc, 0x77],
+    [0x88, 0xcc, 0xee],
+    [0x44, 0x77, 0xaa],
+    [0xee, 0x66, 0x77],
+];
 
 impl RunSpec {
     pub fn new(label: &str, robot: RobotKind, mode: Mode, set: &[&str]) -> Self {
@@ -279,18 +299,23 @@ impl RunSpec {
             robot,
             mode,
             set: set.iter().map(|s| s.to_string()).collect(),
-            colour: default_run_colour(),
+            colour: None,
         }
     }
 
-    /// The colour as linear-free sRGB bytes.
-    pub fn rgb(&self) -> Result<[u8; 3]> {
-        parse_colour(&self.colour).ok_or_else(|| {
-            ScenarioError::new(
-                format!("run `{}`", self.label),
-                format!("colour {:?} is not #rrggbb", self.colour),
-            )
-        })
+    /// The colour it names, as sRGB bytes (None when it names none).
+    pub fn rgb(&self) -> Result<Option<[u8; 3]>> {
+        self.colour
+            .as_deref()
+            .map(|colour| {
+                parse_colour(colour).ok_or_else(|| {
+                    ScenarioError::new(
+                        format!("run `{}`", self.label),
+                        format!("colour {colour:?} is not #rrggbb"),
+                    )
+                })
+            })
+            .transpose()
     }
 
     /// The scenario this run sees: `base` with the run's overrides. An error names the run and,
@@ -317,6 +342,24 @@ pub fn parse_colour(text: &str) -> Option<[u8; 3]> {
     }
     let byte = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).ok();
     Some([byte(0)?, byte(2)?, byte(4)?])
+}
+
+impl Scenario {
+    /// The colour `spec` is drawn in: its own, or the palette's by its place among this
+    /// scenario's runs without a colour (a run not among them gets the first).
+    pub fn colour_of(&self, spec: &RunSpec) -> Result<[u8; 3]> {
+        if let Some(rgb) = spec.rgb()? {
+            return Ok(rgb);
+        }
+        let uncoloured = self.runs.iter().filter(|r| r.colour.is_none());
+        let n = uncoloured.take_while(|r| r.label != spec.label).count();
+        let n = if self.runs.iter().any(|r| r.label == spec.label) {
+            n
+        } else {
+            0
+        };
+        Ok(RUN_PALETTE[n % RUN_PALETTE.len()])
+    }
 }
 
 /// One experiment: everything a plan, a run and a render need.
@@ -762,6 +805,9 @@ mod tests {
         assert_eq!(s.control.follower, FollowerKind::Stanley);
         let s = Scenario::from_file(&dir.join("followers.toml")).unwrap();
         assert_eq!(s.runs.len(), 3);
+        let s = Scenario::from_file(&dir.join("four_runs.toml")).unwrap();
+        assert_eq!(s.runs.len(), 4);
+        assert!(s.runs.iter().all(|r| r.colour.is_some()));
         assert_eq!(s.control.goal_heading_deg, None);
     }
 
@@ -791,6 +837,20 @@ mod tests {
             .to_string();
         assert!(e.contains("red") && e.contains("#rrggbb"), "{e}");
         assert_eq!(parse_colour("#ff8000"), Some([255, 128, 0]));
+        // Runs without a colour take the palette's in their order; named colours stay.
+        let mut s = Scenario::article().unwrap();
+        s.merge_toml(
+            "r.toml",
+            "[[runs]]\nlabel = \"a\"\nrobot = \"ideal\"\nmode = \"closed\"\n\
+             [[runs]]\nlabel = \"b\"\nrobot = \"ideal\"\nmode = \"open\"\ncolour = \"#102030\"\n\
+             [[runs]]\nlabel = \"c\"\nrobot = \"husky\"\nmode = \"closed\"\n",
+        )
+        .unwrap();
+        let colours: Vec<[u8; 3]> = s.runs.iter().map(|r| s.colour_of(r).unwrap()).collect();
+        assert_eq!(
+            colours,
+            [RUN_PALETTE[0], [0x10, 0x20, 0x30], RUN_PALETTE[1]]
+        );
         assert_eq!(parse_colour("ff8000"), None);
     }
 

@@ -161,11 +161,20 @@ pub fn render_clip(
             }
             Ok(())
         });
+        let run_colours: Vec<[u8; 3]> = comparison.runs.iter().map(|r| r.record.colour).collect();
         let gif_worker = clip.gif.then(|| {
             let path = gif_path.clone();
             let (fps, hold_s) = (clip.fps, clip.hold_s);
             scope.spawn(move || -> Result<()> {
-                write_gif(&path, gif_receiver, playing, gif_size, fps, hold_s)
+                write_gif(
+                    &path,
+                    gif_receiver,
+                    playing,
+                    gif_size,
+                    fps,
+                    hold_s,
+                    &run_colours,
+                )
             })
         });
         let mut send_result = Ok(());
@@ -290,12 +299,13 @@ fn write_gif(
     (width, height): (u16, u16),
     fps: f64,
     hold_s: f64,
+    run_colours: &[[u8; 3]],
 ) -> Result<()> {
     let temporary = temporary_path(path);
     let result = (|| -> Result<()> {
         let gif_error = |e: gif::EncodingError| Error::Image(format!("writing the GIF: {e}"));
         let file = std::fs::File::create(&temporary).map_err(|e| Error::io(&temporary, e))?;
-        let palette = gif_palette::Palette::new();
+        let palette = gif_palette::Palette::for_runs(run_colours);
         let mut encoder = gif::Encoder::new(BufWriter::new(file), width, height, palette.rgb())
             .map_err(gif_error)?;
         encoder
@@ -397,37 +407,55 @@ pub mod gif_palette {
         }
     }
 
+    /// The article's two run colours, whose shades the default palette carries.
+    const ARTICLE_RUNS: [[u8; 3]; 2] = [[230, 25, 75], [31, 95, 214]];
+    /// Shades kept of each shaded colour.
+    const SHADES: u16 = 8;
+    /// Runs whose colour gets shades (the chase panels' robots wear theirs); the rest are exact.
+    const SHADED_RUNS: usize = 4;
+
     impl Palette {
+        /// The palette for the article's two runs.
         pub fn new() -> Self {
-            let mut colours: Vec<[u8; 3]> = EXACT.to_vec();
-            // Husky yellow and trace colours in shades, from shadow to full light.
-            for base in [
-                [242u16, 200, 30],
-                [230, 25, 75],
-                [31, 95, 214],
-                [205, 170, 125],
-            ] {
-                for i in 1..=12u16 {
-                    colours.push(base.map(|c| (c * i / 12) as u8));
+            Self::for_runs(&ARTICLE_RUNS)
+        }
+
+        /// A palette with every run colour exact (up to 16), shades of the first four and of
+        /// the Husky's yellow and the mud, greys, and a colour cube for the rest.
+        pub fn for_runs(run_colours: &[[u8; 3]]) -> Self {
+            let mut exact: Vec<[u8; 3]> = EXACT.to_vec();
+            for colour in run_colours.iter().take(16) {
+                if !exact.contains(colour) {
+                    exact.push(*colour);
+                }
+            }
+            let mut colours = exact.clone();
+            let shaded = [[242u8, 200, 30], palette::MUD]
+                .into_iter()
+                .chain(run_colours.iter().take(SHADED_RUNS).copied());
+            for base in shaded {
+                for i in 1..=SHADES {
+                    colours.push(base.map(|c| (u16::from(c) * i / SHADES) as u8));
                 }
             }
             // Greys for the walls, chassis, tyres and ground grid.
-            for i in 0..40u16 {
-                let v = (i * 255 / 39) as u8;
+            for i in 0..32u16 {
+                let v = (i * 255 / 31) as u8;
                 colours.push([v, v, v]);
             }
-            // A 5 × 6 × 5 colour cube for everything else.
+            // A 5 × 5 × 5 colour cube for everything else.
             for r in 0..5u16 {
-                for g in 0..6u16 {
+                for g in 0..5u16 {
                     for b in 0..5u16 {
                         colours.push([
                             (r * 255 / 4) as u8,
-                            (g * 255 / 5) as u8,
+                            (g * 255 / 4) as u8,
                             (b * 255 / 4) as u8,
                         ]);
                     }
                 }
             }
+            colours.truncate(usize::from(TRANSPARENT));
             colours.resize(usize::from(TRANSPARENT), [0, 0, 0]);
             // The transparent slot: never the nearest colour of anything.
             colours.push([255, 0, 255]);
@@ -439,7 +467,7 @@ pub mod gif_palette {
                 *entry = nearest(opaque, centre) as u8;
             }
             // A bin holding an exact colour maps to that colour.
-            for (index, colour) in EXACT.iter().enumerate() {
+            for (index, colour) in exact.iter().enumerate() {
                 lookup[bin_of(*colour)] = index as u8;
             }
             Palette { colours, lookup }
@@ -493,6 +521,16 @@ pub mod gif_palette {
             for colour in EXACT {
                 let index = palette.index_frame(&[colour[0], colour[1], colour[2], 255])[0];
                 assert_eq!(palette.colour(index), colour);
+            }
+        }
+
+        #[test]
+        fn every_run_colour_is_exact() {
+            let runs = crate::scenario::RUN_PALETTE;
+            let palette = Palette::for_runs(&runs);
+            for colour in runs.iter().chain(&EXACT) {
+                let index = palette.index_frame(&[colour[0], colour[1], colour[2], 255])[0];
+                assert_eq!(palette.colour(index), *colour);
             }
         }
 

@@ -75,10 +75,10 @@ fn odd_widths_read_back_without_padding_bytes() {
 #[test]
 fn every_antialias_mode_and_layout_renders() {
     for antialias in [Antialias::Fxaa, Antialias::Msaa, Antialias::Off] {
-        for layout in [Layout::Three, Layout::Two, Layout::Map] {
+        for layout in ["three", "two", "map", "auto", "chase,plot/map"] {
             let options = RenderOptions {
                 antialias,
-                layout,
+                layout: Layout::parse(layout).unwrap(),
                 ..small(150, 50)
             };
             let mut r = ComparisonRenderer::new(comparison(), options).unwrap();
@@ -90,7 +90,7 @@ fn every_antialias_mode_and_layout_renders() {
 #[test]
 fn map_panel_shows_the_scene_colours() {
     let options = RenderOptions {
-        layout: Layout::Map,
+        layout: Layout::parse("map").unwrap(),
         antialias: Antialias::Off,
         ..small(300, 300)
     };
@@ -250,8 +250,11 @@ fn figures_command_writes_everything() {
     let metrics: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("metrics.json")).unwrap())
             .unwrap();
-    assert_eq!(metrics["husky_closed"]["reached"], true);
-    assert_eq!(metrics["husky_open"]["reached"], false);
+    let runs = metrics["runs"].as_array().unwrap();
+    let labels: Vec<&str> = runs.iter().map(|r| r["label"].as_str().unwrap()).collect();
+    assert_eq!(labels, ["husky open", "husky closed", "ideal closed"]);
+    assert_eq!(runs[1]["reached"], true);
+    assert_eq!(runs[0]["reached"], false);
     for csv in ["husky_open.csv", "husky_closed.csv", "ideal_closed.csv"] {
         let text = std::fs::read_to_string(dir.path().join(csv)).unwrap();
         assert!(
@@ -358,4 +361,213 @@ fn mp4_on_without_ffmpeg_fails_before_rendering() {
     assert!(stderr.contains("ffmpeg is not on the PATH"), "{stderr}");
     let frames = std::fs::read_dir(dir.path().join("clip/frames")).map_or(0, |d| d.count());
     assert_eq!(frames, 0, "nothing rendered");
+}
+
+/// Pixels of `frame` inside `rect` (x, y, w, h) within `tolerance` of `rgb` in every channel.
+fn colour_mask(
+    frame: &pathreel::render::Frame,
+    rect: [u32; 4],
+    rgb: [u8; 3],
+    tolerance: u8,
+) -> Vec<(u32, u32)> {
+    let [x0, y0, w, h] = rect;
+    let mut found = Vec::new();
+    for y in y0..y0 + h {
+        for x in x0..x0 + w {
+            let i = ((y * frame.width + x) * 4) as usize;
+            let close = (0..3).all(|k| frame.rgba[i + k].abs_diff(rgb[k]) <= tolerance);
+            if close {
+                found.push((x, y));
+            }
+        }
+    }
+    found
+}
+
+/// The share of `pixels` in their largest 8-connected component.
+fn largest_component_share(pixels: &[(u32, u32)]) -> f64 {
+    use std::collections::{HashSet, VecDeque};
+    let set: HashSet<(u32, u32)> = pixels.iter().copied().collect();
+    let mut seen = HashSet::new();
+    let mut largest = 0;
+    for &start in pixels {
+        if !seen.insert(start) {
+            continue;
+        }
+        let mut size = 0;
+        let mut queue = VecDeque::from([start]);
+        while let Some((x, y)) = queue.pop_front() {
+            size += 1;
+            for dx in -1i64..=1 {
+                for dy in -1i64..=1 {
+                    let n = ((x as i64 + dx) as u32, (y as i64 + dy) as u32);
+                    if set.contains(&n) && seen.insert(n) {
+                        queue.push_back(n);
+                    }
+                }
+            }
+        }
+        largest = largest.max(size);
+    }
+    largest as f64 / pixels.len().max(1) as f64
+}
+
+fn one_run_comparison(scenario: &Scenario, spec: pathreel::RunSpec) -> Comparison {
+    Comparison::new(run_all(scenario, &[spec]).unwrap()).unwrap()
+}
+
+fn coloured(
+    label: &str,
+    robot: pathreel::RobotKind,
+    mode: pathreel::Mode,
+    colour: &str,
+) -> pathreel::RunSpec {
+    let mut spec = pathreel::RunSpec::new(label, robot, mode, &[]);
+    spec.colour = Some(colour.into());
+    spec
+}
+
+#[test]
+fn every_run_wears_its_colour_in_its_chase_panel() {
+    let scenario = Scenario::from_file(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/four_runs.toml"),
+    )
+    .unwrap();
+    let comparison = Comparison::new(run_all(&scenario, &scenario.runs).unwrap()).unwrap();
+    assert_eq!(comparison.chase, 4);
+    let (w, h) = comparison.default_size(&Layout::Auto);
+    assert_eq!((w, h), (1440, 960));
+    let mut r = ComparisonRenderer::new(&comparison, small(w / 2, h / 2)).unwrap();
+    let frame = r.render(30.0).unwrap();
+    let panels = r.panels().to_vec();
+    assert_eq!(panels.len(), 6, "four chase panels, the map and the plot");
+    for (kind, rect) in panels {
+        if let pathreel::render::PanelKind::Chase(i) = kind {
+            let colour = comparison.runs[i].record.colour;
+            let pixels = colour_mask(&frame, rect, colour, 6);
+            assert!(
+                pixels.len() > 60,
+                "run {i}: {} pixels of {colour:?}",
+                pixels.len()
+            );
+        }
+    }
+}
+
+#[test]
+fn one_run_renders_beside_the_map() {
+    let scenario = Scenario::article().unwrap();
+    let comparison = one_run_comparison(&scenario, scenario.runs[1].clone());
+    let (w, h) = comparison.default_size(&Layout::Auto);
+    assert_eq!((w, h), (960, 480));
+    let mut r = ComparisonRenderer::new(&comparison, small(240, 120)).unwrap();
+    assert_eq!(r.panels().len(), 2);
+    assert_eq!(r.render(20.0).unwrap().rgba.len(), 240 * 120 * 4);
+}
+
+#[test]
+fn traces_stay_connected_lines_in_a_small_map_panel() {
+    let scenario = Scenario::article().unwrap();
+    for spec in [
+        coloured(
+            "open",
+            pathreel::RobotKind::Husky,
+            pathreel::Mode::Open,
+            "#0072b2",
+        ),
+        coloured(
+            "closed",
+            pathreel::RobotKind::Husky,
+            pathreel::Mode::Closed,
+            "#0072b2",
+        ),
+    ] {
+        let label = spec.label.clone();
+        let comparison = one_run_comparison(&scenario, spec);
+        let options = RenderOptions {
+            layout: Layout::parse("map").unwrap(),
+            ..small(214, 214)
+        };
+        let mut r = ComparisonRenderer::new(&comparison, options).unwrap();
+        let frame = r.render(40.0).unwrap();
+        let pixels = colour_mask(&frame, [0, 0, 214, 214], [0x00, 0x72, 0xb2], 24);
+        let share = largest_component_share(&pixels);
+        assert!(pixels.len() > 200, "{label}: {} pixels", pixels.len());
+        assert!(
+            share >= 0.9,
+            "{label}: the largest piece holds {share:.2} of the trace"
+        );
+    }
+}
+
+#[test]
+fn a_large_map_keeps_its_trace_whole_and_its_walls_cheap() {
+    // 120 × 120 cells, 180 m a side, with a wall across most of the map.
+    let n = 120;
+    let mut rows: Vec<String> = (0..n).map(|_| ".".repeat(n)).collect();
+    rows[n - 3].replace_range(2..3, "S");
+    rows[2].replace_range(n - 3..n - 2, "G");
+    rows[60].replace_range(0..100, &"#".repeat(100));
+    let mut scenario = Scenario::article().unwrap();
+    scenario.map.rows = rows;
+    scenario.control.timeout_s = 900.0;
+    let spec = coloured(
+        "ideal",
+        pathreel::RobotKind::Ideal,
+        pathreel::Mode::Closed,
+        "#0072b2",
+    );
+    let comparison = one_run_comparison(&scenario, spec);
+    assert!(comparison.runs[0].record.trace.metrics.reached);
+    assert_eq!(
+        comparison
+            .plan
+            .grid
+            .rects_of(pathreel::plan::Cell::Wall)
+            .len(),
+        1
+    );
+    for size in [214, 480] {
+        let options = RenderOptions {
+            layout: Layout::parse("map").unwrap(),
+            ..small(size, size)
+        };
+        let mut r = ComparisonRenderer::new(&comparison, options).unwrap();
+        let frame = r.render(1e6).unwrap();
+        let pixels = colour_mask(&frame, [0, 0, size, size], [0x00, 0x72, 0xb2], 24);
+        let share = largest_component_share(&pixels);
+        assert!(pixels.len() > 300, "{size}: {} pixels", pixels.len());
+        assert!(
+            share >= 0.9,
+            "{size}: the largest piece holds {share:.2} of the trace"
+        );
+    }
+}
+
+#[test]
+fn chase_picks_and_layouts_are_checked() {
+    let e = input_error(&[
+        "frame",
+        "--chase",
+        "open loop,nobody",
+        "--out",
+        "/tmp/x.png",
+    ]);
+    assert!(e.contains("nobody") && e.contains("closed loop"), "{e}");
+    let e = input_error(&["frame", "--layout", "chase,camera", "--out", "/tmp/x.png"]);
+    assert!(
+        e.contains("camera") && e.contains("chase, map and plot"),
+        "{e}"
+    );
+    let e = input_error(&[
+        "frame",
+        "--layout",
+        "chase,chase,chase",
+        "--out",
+        "/tmp/x.png",
+    ]);
+    assert!(e.contains("3 chase panels"), "{e}");
+    let seven = ["open loop"; 7];
+    let e = input_error(&["frame", "--chase", &seven.join(","), "--out", "/tmp/x.png"]);
+    assert!(e.contains("1 to 6"), "{e}");
 }

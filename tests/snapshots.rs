@@ -166,14 +166,14 @@ fn traces_and_metrics_match_exactly() {
     let runs = figures::FigureRuns::simulate(&scenario).unwrap();
     assert_text_snapshot(
         &snapshots().join("traces/husky_open.csv"),
-        &runs.open.to_csv(),
+        &runs.runs[0].trace.to_csv(),
     );
     assert_text_snapshot(
         &snapshots().join("traces/husky_closed.csv"),
-        &runs.closed.to_csv(),
+        &runs.runs[1].trace.to_csv(),
     );
     assert_text_snapshot(
         &snapshots().join("traces/ideal_closed.csv"),
-        &runs.ideal_closed.to_csv(),
+        &runs.runs[2].trace.to_csv(),
     );
 }

@@ -137,6 +137,49 @@ impl Grid {
             .map(|(i, _)| (i / self.cols, i % self.cols))
     }
 
+    /// The cells of one kind covered by rectangles (first and last row, first and last column,
+    /// inclusive), greedily: each runs as far right, then as far down, as the kind goes. Drawing
+    /// these instead of cells keeps a large map's walls cheap.
+    pub fn rects_of(&self, kind: Cell) -> Vec<[usize; 4]> {
+        let mut covered = vec![false; self.cells.len()];
+        let free = |covered: &[bool], r: usize, c: usize| {
+            self.cells[r * self.cols + c] == kind && !covered[r * self.cols + c]
+        };
+        let mut rects = Vec::new();
+        for r in 0..self.rows {
+            for c in 0..self.cols {
+                if !free(&covered, r, c) {
+                    continue;
+                }
+                let mut c1 = c;
+                while c1 + 1 < self.cols && free(&covered, r, c1 + 1) {
+                    c1 += 1;
+                }
+                let mut r1 = r;
+                while r1 + 1 < self.rows && (c..=c1).all(|cc| free(&covered, r1 + 1, cc)) {
+                    r1 += 1;
+                }
+                for rr in r..=r1 {
+                    for cc in c..=c1 {
+                        covered[rr * self.cols + cc] = true;
+                    }
+                }
+                rects.push([r, r1, c, c1]);
+            }
+        }
+        rects
+    }
+
+    /// The world rectangle (min x, min y, max x, max y) of rows `r0..=r1`, columns `c0..=c1`.
+    pub fn rect_extent(&self, [r0, r1, c0, c1]: [usize; 4], cell_size_m: f64) -> [f64; 4] {
+        [
+            c0 as f64 * cell_size_m,
+            (self.rows - 1 - r1) as f64 * cell_size_m,
+            (c1 + 1) as f64 * cell_size_m,
+            (self.rows - r0) as f64 * cell_size_m,
+        ]
+    }
+
     /// The centre of a cell in world metres: +x right, +y up, row 0 at the top.
     pub fn cell_centre(&self, (row, col): CellIndex, cell_size_m: f64) -> [f64; 2] {
         [
@@ -172,6 +215,33 @@ mod tests {
         let g = Grid::parse(&rows(&["S.", "..", ".G"]), 3.0).unwrap();
         assert_eq!(g.cell_centre((2, 0), 1.5), [0.75, 0.75]);
         assert_eq!(g.cell_centre((0, 1), 1.5), [2.25, 3.75]);
+    }
+
+    #[test]
+    fn wall_cells_merge_into_few_rectangles_covering_exactly_them() {
+        let g = Grid::from_map(&crate::Scenario::article().unwrap().map).unwrap();
+        let walls = g.rects_of(Cell::Wall);
+        assert_eq!(
+            walls,
+            vec![[0, 7, 10, 10], [9, 19, 10, 10]],
+            "the column, split by the gap"
+        );
+        assert_eq!(g.rects_of(Cell::Mud), vec![[3, 8, 12, 15]]);
+        assert_eq!(g.rect_extent(walls[0], 1.5), [15.0, 18.0, 16.5, 30.0]);
+        let g = Grid::parse(&rows(&["S#.#", "##.#", "..#G"]), 3.0).unwrap();
+        let rects = g.rects_of(Cell::Wall);
+        let covered: usize = rects
+            .iter()
+            .map(|[r0, r1, c0, c1]| (r1 - r0 + 1) * (c1 - c0 + 1))
+            .sum();
+        assert_eq!(covered, g.cells_of(Cell::Wall).count(), "{rects:?}");
+        for &[r0, r1, c0, c1] in &rects {
+            for r in r0..=r1 {
+                for c in c0..=c1 {
+                    assert_eq!(g.cell((r, c)), Cell::Wall);
+                }
+            }
+        }
     }
 
     #[test]

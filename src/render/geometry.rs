@@ -45,6 +45,8 @@ pub mod palette {
     pub const PATH: [u8; 3] = [255, 140, 0];
     pub const GOAL: [u8; 3] = [220, 30, 30];
     pub const START: [u8; 3] = [40, 160, 70];
+    /// The map panel's outline.
+    pub const EDGE: [u8; 3] = [70, 70, 76];
 }
 
 /// Collects triangles.
@@ -223,9 +225,10 @@ pub mod layer {
     pub const PATH: f32 = 0.008;
     pub const MARKER: f32 = 0.012;
     pub const TRACE: f32 = 0.016;
+    /// Run markers on the map, above every trace.
+    pub const RUN_MARKER: f32 = 0.1;
 }
 
-/// The world that never moves: ground with grid, walls, mud, planned path, start and goal.
 /// A planned path as the orange ribbon on the ground.
 pub fn path_ribbon(waypoints: &[Point]) -> Vec<Vertex> {
     let mut b = MeshBuilder::default();
@@ -233,6 +236,8 @@ pub fn path_ribbon(waypoints: &[Point]) -> Vec<Vertex> {
     b.vertices
 }
 
+/// The world the chase cameras see: ground, walls (merged into boxes), mud, the planned path,
+/// start and goal markers, and a flag over the goal.
 pub fn static_world(plan: &Plan, wall_height_m: f32) -> Vec<Vertex> {
     let mut b = MeshBuilder::default();
     let [w, h] = plan.extent_m().map(|v| v as f32);
@@ -243,44 +248,9 @@ pub fn static_world(plan: &Plan, wall_height_m: f32) -> Vec<Vertex> {
         0.0,
         tagged(palette::GROUND, GROUND),
     );
-    let size = plan.cell_size_m as f32;
-    for cell in plan.grid.cells_of(Cell::Wall) {
-        let [x, y] = plan
-            .grid
-            .cell_centre(cell, plan.cell_size_m)
-            .map(|v| v as f32);
-        let pose = Pose::from_translation(Vector::new(x, y, wall_height_m / 2.0));
-        b.cuboid(
-            &pose,
-            [size, size, wall_height_m],
-            tagged(palette::WALL, LIT),
-        );
-    }
-    for cell in plan.grid.cells_of(Cell::Mud) {
-        let [x, y] = plan
-            .grid
-            .cell_centre(cell, plan.cell_size_m)
-            .map(|v| v as f32);
-        let s = size / 2.0;
-        b.ground_rect(
-            [x - s, y - s],
-            [x + s, y + s],
-            layer::MUD,
-            tagged(palette::MUD, LIT),
-        );
-    }
+    cells(&mut b, plan, wall_height_m);
     b.vertices.extend(path_ribbon(&plan.waypoints));
-    let square = |b: &mut MeshBuilder, p: Point, side: f32, colour| {
-        let (x, y, s) = (p[0] as f32, p[1] as f32, side / 2.0);
-        b.ground_rect([x - s, y - s], [x + s, y + s], layer::MARKER, colour);
-    };
-    square(
-        &mut b,
-        plan.waypoints[0],
-        0.6,
-        tagged(palette::START, UNLIT),
-    );
-    square(&mut b, plan.goal(), 1.0, tagged(palette::GOAL, UNLIT));
+    markers(&mut b, plan, 0.6, 1.0, 0.0);
     // A pole with a flag over the goal, so the chase cameras see it from afar.
     let [gx, gy] = plan.goal().map(|v| v as f32);
     let pole = Pose::from_translation(Vector::new(gx, gy, 0.75));
@@ -288,6 +258,119 @@ pub fn static_world(plan: &Plan, wall_height_m: f32) -> Vec<Vertex> {
     let flag = Pose::from_translation(Vector::new(gx + 0.25, gy, 1.32));
     b.cuboid(&flag, [0.5, 0.02, 0.32], tagged(palette::GOAL, LIT));
     b.vertices
+}
+
+/// Walls as boxes and mud as patches, adjacent cells merged.
+fn cells(b: &mut MeshBuilder, plan: &Plan, wall_height_m: f32) {
+    let extent = |rect| {
+        plan.grid
+            .rect_extent(rect, plan.cell_size_m)
+            .map(|v| v as f32)
+    };
+    for rect in plan.grid.rects_of(Cell::Wall) {
+        let [x0, y0, x1, y1] = extent(rect);
+        let centre = Vector::new((x0 + x1) / 2.0, (y0 + y1) / 2.0, wall_height_m / 2.0);
+        b.cuboid(
+            &Pose::from_translation(centre),
+            [x1 - x0, y1 - y0, wall_height_m],
+            tagged(palette::WALL, LIT),
+        );
+    }
+    for rect in plan.grid.rects_of(Cell::Mud) {
+        let [x0, y0, x1, y1] = extent(rect);
+        b.ground_rect([x0, y0], [x1, y1], layer::MUD, tagged(palette::MUD, LIT));
+    }
+}
+
+/// The start (a green square `start_m` wide) and the goal (a red square `goal_m` wide), `lift`
+/// above their usual layer.
+fn markers(b: &mut MeshBuilder, plan: &Plan, start_m: f32, goal_m: f32, lift: f32) {
+    let square = |b: &mut MeshBuilder, p: Point, side: f32, colour| {
+        let (x, y, s) = (p[0] as f32, p[1] as f32, side / 2.0);
+        b.ground_rect([x - s, y - s], [x + s, y + s], lift + layer::MARKER, colour);
+    };
+    square(b, plan.waypoints[0], start_m, tagged(palette::START, UNLIT));
+    square(b, plan.goal(), goal_m, tagged(palette::GOAL, UNLIT));
+}
+
+/// Lines on the map panel are at least this many pixels wide.
+pub const MAP_LINE_PX: f32 = 3.0;
+/// The start and goal markers on the map panel are at least this many pixels wide.
+pub const MAP_MARKER_PX: f32 = 9.0;
+
+/// How far above its usual layer the map panel draws what lies on the ground (m): above the
+/// walls, so that a line wider in pixels than the gap beside a wall is never hidden by it.
+pub fn map_lift(wall_height_m: f32) -> f32 {
+    wall_height_m + 0.01
+}
+
+/// The world the map panel shows at `m_per_px` metres a pixel: as [`static_world`] seen from
+/// above, but with the path at least [`MAP_LINE_PX`] wide, the markers at least
+/// [`MAP_MARKER_PX`], both above the walls, the map's boundary outlined, and no flag.
+pub fn map_world(plan: &Plan, wall_height_m: f32, m_per_px: f32) -> Vec<Vertex> {
+    let mut b = MeshBuilder::default();
+    let [w, h] = plan.extent_m().map(|v| v as f32);
+    let margin = w.max(h);
+    b.ground_rect(
+        [-margin, -margin],
+        [w + margin, h + margin],
+        0.0,
+        tagged(palette::GROUND, GROUND),
+    );
+    cells(&mut b, plan, wall_height_m);
+    let lift = map_lift(wall_height_m);
+    let line = MAP_LINE_PX * m_per_px;
+    b.ribbon(
+        &plan.waypoints,
+        line.max(0.12),
+        lift + layer::PATH,
+        tagged(palette::PATH, UNLIT),
+    );
+    let marker = MAP_MARKER_PX * m_per_px;
+    // Above the run marks (arrows, end crosses), under the traces: the goal stays in sight when
+    // a robot ends on it.
+    markers(&mut b, plan, marker.max(0.6), marker.max(1.0), lift + 0.003);
+    // The boundary, drawn just outside the map so it covers none of it.
+    let edge = (2.0 * m_per_px).max(0.05);
+    let d = edge / 2.0;
+    let outline = [[-d, -d], [w + d, -d], [w + d, h + d], [-d, h + d], [-d, -d]];
+    let outline: Vec<Point> = outline
+        .iter()
+        .map(|p| [f64::from(p[0]), f64::from(p[1])])
+        .collect();
+    b.ribbon(&outline, edge, layer::MARKER, tagged(palette::EDGE, UNLIT));
+    b.vertices
+}
+
+/// An arrow on the ground at `pose` (x, y, yaw), `length` long, pointing along the heading.
+pub fn arrow(b: &mut MeshBuilder, pose: [f32; 3], length: f32, z: f32, colour: [f32; 4]) {
+    let [x, y, yaw] = pose;
+    let (sin, cos) = yaw.sin_cos();
+    let at = |f: f32, s: f32| [x + f * cos - s * sin, y + f * sin + s * cos, z];
+    let (l, w) = (length / 2.0, length * 0.35);
+    let up = [0.0, 0.0, 1.0];
+    b.triangle([at(l, 0.0), at(-l, w), at(-l * 0.4, 0.0)], up, colour);
+    b.triangle([at(l, 0.0), at(-l * 0.4, 0.0), at(-l, -w)], up, colour);
+}
+
+/// A flag on a mast behind a robot at `pose` (x, y, yaw): the run's colour, high enough to be
+/// seen over any robot in a chase view.
+pub fn flag(b: &mut MeshBuilder, pose: [f32; 3], colour: [f32; 4]) {
+    let [x, y, yaw] = pose;
+    let (sin, cos) = yaw.sin_cos();
+    let (mx, my) = (x - 0.3 * cos, y - 0.3 * sin);
+    let rotation = rapier3d::math::Rotation::from_rotation_z(yaw);
+    let mast = Pose::from_parts(Vector::new(mx, my, 0.55), rotation);
+    b.cuboid(&mast, [0.03, 0.03, 1.1], tagged(palette::EDGE, LIT));
+    let cloth = Pose::from_parts(Vector::new(mx - 0.2 * cos, my - 0.2 * sin, 0.98), rotation);
+    b.cuboid(&cloth, [0.4, 0.03, 0.24], colour);
+}
+
+/// An X on the ground centred on `p`, `size` across, lines `width` wide.
+pub fn cross(b: &mut MeshBuilder, p: Point, size: f32, width: f32, z: f32, colour: [f32; 4]) {
+    let h = f64::from(size / 2.0);
+    b.ribbon_piece([p[0] - h, p[1] - h], [p[0] + h, p[1] + h], width, z, colour);
+    b.ribbon_piece([p[0] - h, p[1] + h], [p[0] + h, p[1] - h], width, z, colour);
 }
 
 /// One visual of one link, ready to be posed.

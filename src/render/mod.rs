@@ -9,6 +9,8 @@ pub mod camera;
 pub mod fxaa;
 pub mod geometry;
 pub mod gpu;
+pub mod layout;
+pub mod plot;
 pub mod text;
 
 use std::time::{Duration, Instant};
@@ -24,9 +26,13 @@ use crate::planar::{Point, distance_to_polyline};
 use crate::run::Record;
 use crate::scenario::Mode;
 use crate::trace::{LinkPose, Trace};
-use camera::{ChaseSettings, ChaseTrack, top_down};
-use geometry::{LinkPart, Vertex, layer, palette, pose_robot, robot_parts, static_world};
+use camera::{ChaseSettings, ChaseTrack};
+use geometry::{
+    LinkPart, MAP_LINE_PX, MeshBuilder, Vertex, layer, palette, pose_robot, robot_parts,
+    static_world,
+};
 pub use gpu::{AdapterChoice, Gpu};
+pub use layout::{Layout, MAX_CHASE_PANELS, Panel, PanelKind};
 
 /// The frame's colour format: the shader writes linear colour, the texture stores sRGB bytes.
 pub const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
@@ -36,19 +42,15 @@ pub const WALL_HEIGHT_M: f32 = 0.5;
 
 const SHADER: &str = include_str!("../../shaders/scene.wgsl");
 const UNIFORM_STRIDE: u64 = 256;
-const MAX_PANELS: usize = 3;
-
-/// How the frame is split into panels.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Layout {
-    /// Left chase camera, map, right chase camera.
-    #[default]
-    Three,
-    /// Left and right chase cameras.
-    Two,
-    /// The map alone.
-    Map,
-}
+/// The most runs a comparison draws (each with its trace on the map).
+pub const MAX_RUNS: usize = 16;
+/// Trace points closer than this to the simplified polyline are dropped (m).
+const TRACE_TOLERANCE_M: f64 = 0.01;
+/// A trace's width in the chase views (m).
+const TRACE_WIDTH_M: f32 = 0.16;
+/// The run-coloured arrow under each robot (m long); on the map at least `MAP_ROBOT_PX`.
+const RUN_ARROW_M: f32 = 1.4;
+const MAP_ROBOT_PX: f32 = 14.0;
 
 /// How edges are smoothed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -64,21 +66,14 @@ pub enum Antialias {
     Off,
 }
 
-/// What a panel shows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum PanelKind {
-    Chase(usize),
-    Map,
-}
-
 /// Rendering options. Every field's default is in its doc comment.
 #[derive(Debug, Clone)]
 pub struct RenderOptions {
-    /// Frame width in pixels. Default 1440.
+    /// Frame width in pixels. Default 1440 (three 480-pixel panels).
     pub width: u32,
     /// Frame height in pixels. Default 480.
     pub height: u32,
-    /// Panel layout. Default three panels.
+    /// Panel layout. Default [`Layout::Auto`]: by the number of chase panels.
     pub layout: Layout,
     /// Adapter. Default software.
     pub adapter: AdapterChoice,
@@ -93,7 +88,7 @@ impl Default for RenderOptions {
         RenderOptions {
             width: 1440,
             height: 480,
-            layout: Layout::Three,
+            layout: Layout::Auto,
             adapter: AdapterChoice::Software,
             antialias: Antialias::Fxaa,
             chase: ChaseSettings::default(),
@@ -107,17 +102,40 @@ pub struct ComparedRun {
     pub model: RobotModel,
 }
 
-/// The runs a comparison shows, on the map of the first. The first two are the left and right
-/// chase panels.
+/// The runs a comparison shows, on the map of the first; the first `chase` of them have chase
+/// panels.
 pub struct Comparison {
     pub plan: Plan,
     pub runs: Vec<ComparedRun>,
+    /// How many runs, from the first, get a chase panel.
+    pub chase: usize,
 }
 
 impl Comparison {
-    /// The comparison of already simulated runs: each is drawn with the robot of its own
-    /// scenario, whose links must be the ones its trace recorded.
+    /// The comparison of already simulated runs, each with a chase panel (at most
+    /// [`MAX_CHASE_PANELS`]); see [`Comparison::with_chase`].
     pub fn new(records: Vec<Record>) -> Result<Self> {
+        let chase = records.len().min(MAX_CHASE_PANELS);
+        Self::with_chase(records, chase)
+    }
+
+    /// The comparison of already simulated runs (at most [`MAX_RUNS`]), the first `chase` with
+    /// chase panels: each is drawn with the robot of its own scenario, whose links must be the
+    /// ones its trace recorded.
+    pub fn with_chase(records: Vec<Record>, chase: usize) -> Result<Self> {
+        if records.len() > MAX_RUNS {
+            return Err(Error::Usage(format!(
+                "{} runs: a comparison draws at most {MAX_RUNS}",
+                records.len()
+            )));
+        }
+        if chase > MAX_CHASE_PANELS || chase > records.len() {
+            return Err(Error::Usage(format!(
+                "{chase} chase panels for {} runs: at most {MAX_CHASE_PANELS}, and no more than \
+                 there are runs",
+                records.len()
+            )));
+        }
         let plan = records
             .first()
             .map(|r| r.plan.clone())
@@ -144,7 +162,23 @@ impl Comparison {
             }
             runs.push(ComparedRun { record, model });
         }
-        Ok(Comparison { plan, runs })
+        Ok(Comparison { plan, runs, chase })
+    }
+
+    /// The map's width over its height.
+    pub fn map_aspect(&self) -> f64 {
+        let [w, h] = self.plan.extent_m();
+        w / h
+    }
+
+    /// The panel rows `layout` gives this comparison.
+    pub fn rows(&self, layout: &Layout) -> Vec<Vec<Panel>> {
+        layout.rows(self.chase)
+    }
+
+    /// The default frame size for `layout` (see [`Layout::default_size`]).
+    pub fn default_size(&self, layout: &Layout) -> (u32, u32) {
+        Layout::default_size(&self.rows(layout), layout::map_weight(self.map_aspect()))
     }
 
     /// The longer run's duration (s).
@@ -184,6 +218,7 @@ struct TraceRibbon {
     kept: Vec<(f64, Point)>,
     colour: [f32; 4],
     z: f32,
+    width_m: f32,
 }
 
 impl TraceRibbon {
@@ -196,7 +231,7 @@ impl TraceRibbon {
             b.ribbon_piece(
                 from,
                 trace.pose_at(t_s).position(),
-                TRACE_WIDTH_M,
+                self.width_m,
                 self.z,
                 self.colour,
             );
@@ -210,7 +245,69 @@ struct RunDrawing {
     /// The model's links at rest, for placing robots simulated without links.
     rest_poses: Vec<Pose>,
     chase: ChaseTrack,
-    ribbon: TraceRibbon,
+    /// The run's colour, unlit, for its arrow and end mark.
+    colour: [f32; 4],
+}
+
+/// A map panel: its fixed top-down camera and the world drawn at its scale, so that lines keep
+/// a width in pixels at any map and frame size.
+struct MapDrawing {
+    view_proj: Mat4,
+    m_per_px: f32,
+    /// Grid darkness for the shader: 1 (no lines) where cells are too small to see.
+    grid_darkness: f32,
+    world_buffer: wgpu::Buffer,
+    world_vertices: u32,
+    ribbons: Vec<TraceRibbon>,
+}
+
+impl MapDrawing {
+    fn new(device: &wgpu::Device, comparison: &Comparison, [w, h]: [u32; 2]) -> Self {
+        let [map_w, map_h] = comparison.plan.extent_m().map(|v| v as f32);
+        let aspect = w as f32 / h as f32;
+        let margin = 0.4_f32.max(map_w.max(map_h) * 0.015);
+        let (view_proj, half_h) =
+            camera::top_down_scaled([-margin, -margin], [map_w + margin, map_h + margin], aspect);
+        let m_per_px = 2.0 * half_h / h as f32;
+        let cell_px = comparison.plan.cell_size_m as f32 / m_per_px;
+        // Grid lines fade out between 8 and 4 pixels a cell.
+        let visible = ((cell_px - 4.0) / 4.0).clamp(0.0, 1.0);
+        let mut world = geometry::map_world(&comparison.plan, WALL_HEIGHT_M, m_per_px);
+        let lift = geometry::map_lift(WALL_HEIGHT_M);
+        let mut drawn: Vec<&[Point]> = vec![&comparison.plan.waypoints];
+        for run in &comparison.runs {
+            let waypoints = run.record.plan.waypoints.as_slice();
+            if !drawn.contains(&waypoints) {
+                drawn.push(waypoints);
+                let mut b = MeshBuilder::default();
+                b.ribbon(
+                    waypoints,
+                    (MAP_LINE_PX * m_per_px).max(0.12),
+                    lift + layer::PATH,
+                    geometry::tagged(palette::PATH, geometry::UNLIT),
+                );
+                world.extend(b.vertices);
+            }
+        }
+        let width = (MAP_LINE_PX * m_per_px).max(TRACE_WIDTH_M);
+        let ribbons = comparison
+            .runs
+            .iter()
+            .enumerate()
+            .map(|(i, run)| {
+                let z = lift + trace_height(i);
+                trace_ribbon(device, &run.record.trace, run.record.colour, z, width)
+            })
+            .collect();
+        MapDrawing {
+            view_proj,
+            m_per_px,
+            grid_darkness: 1.0 - 0.1 * visible,
+            world_buffer: vertex_buffer(device, "map", &world),
+            world_vertices: world.len() as u32,
+            ribbons,
+        }
+    }
 }
 
 /// What is made once per device: the shader, the pipeline and the per-panel camera uniforms.
@@ -221,7 +318,7 @@ struct ScenePipeline {
 }
 
 impl ScenePipeline {
-    fn new(device: &wgpu::Device, samples: u32) -> Self {
+    fn new(device: &wgpu::Device, samples: u32, panels: usize) -> Self {
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("scene.wgsl"),
             source: wgpu::ShaderSource::Wgsl(SHADER.into()),
@@ -292,7 +389,7 @@ impl ScenePipeline {
 
         let camera_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("cameras"),
-            size: UNIFORM_STRIDE * MAX_PANELS as u64,
+            size: UNIFORM_STRIDE * panels.max(1) as u64,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -395,6 +492,8 @@ struct SceneDrawing {
     world_buffer: wgpu::Buffer,
     world_vertices: u32,
     runs: Vec<RunDrawing>,
+    /// Each run's trace at its width in the chase views.
+    chase_ribbons: Vec<TraceRibbon>,
     robot_buffer: wgpu::Buffer,
     /// Vertices of every robot together, for sizing the per-frame scratch.
     robot_vertices: usize,
@@ -403,7 +502,12 @@ struct SceneDrawing {
 }
 
 impl SceneDrawing {
-    fn new(device: &wgpu::Device, comparison: &Comparison, chase: ChaseSettings) -> Self {
+    fn new(
+        device: &wgpu::Device,
+        comparison: &Comparison,
+        chase: ChaseSettings,
+        map_panels: usize,
+    ) -> Self {
         let mut world = static_world(&comparison.plan, WALL_HEIGHT_M);
         // Runs planned on their own overrides may follow another path: draw each one.
         let mut drawn: Vec<&[Point]> = vec![&comparison.plan.waypoints];
@@ -417,6 +521,7 @@ impl SceneDrawing {
         let world_buffer = vertex_buffer(device, "world", &world);
         let mut warnings = Vec::new();
         let mut runs = Vec::new();
+        let mut chase_ribbons = Vec::new();
         let mut robot_vertices = 0;
         for (index, run) in comparison.runs.iter().enumerate() {
             let (parts, part_warnings) = robot_parts(&run.model);
@@ -426,13 +531,22 @@ impl SceneDrawing {
                 parts,
                 rest_poses: run.model.rest_poses(),
                 chase: ChaseTrack::new(&run.record.trace, chase),
-                ribbon: trace_ribbon(device, &run.record.trace, run.record.colour, index),
+                colour: geometry::tagged(run.record.colour, geometry::UNLIT),
             });
+            chase_ribbons.push(trace_ribbon(
+                device,
+                &run.record.trace,
+                run.record.colour,
+                trace_height(index),
+                TRACE_WIDTH_M,
+            ));
         }
+        // Each robot; per run its arrow (6 vertices), flag (72) and its trace's growing tail
+        // (6); and per map panel again an arrow, a tail and an end mark (12) per run.
+        let per_run = 84 + map_panels * 24;
         let robot_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("robots"),
-            // Each robot, plus the six vertices of its trace's growing tail.
-            size: ((robot_vertices + 6 * comparison.runs.len()).max(3)
+            size: ((robot_vertices + per_run * comparison.runs.len()).max(3)
                 * std::mem::size_of::<Vertex>()) as u64,
             usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
@@ -441,12 +555,16 @@ impl SceneDrawing {
             world_vertices: world.len() as u32,
             world_buffer,
             runs,
+            chase_ribbons,
             robot_buffer,
             robot_vertices,
             warnings,
         }
     }
 }
+
+/// Where the per-frame vertices of one draw went in the robot buffer.
+type Range = std::ops::Range<u32>;
 
 /// Renders frames of one comparison.
 pub struct ComparisonRenderer<'a> {
@@ -457,11 +575,16 @@ pub struct ComparisonRenderer<'a> {
     pipeline: ScenePipeline,
     targets: FrameTargets,
     scene: SceneDrawing,
+    /// One per map panel, in panel order.
+    maps: Vec<MapDrawing>,
+    plot: Option<plot::PlotData>,
     robot_scratch: Vec<Vertex>,
     /// Per run: its vertex range in the robot buffer and its bounding sphere (centre, radius m).
-    robot_ranges: Vec<(std::ops::Range<u32>, Vector, f32)>,
-    /// The trace tails' vertex range in the robot buffer.
-    tail_range: std::ops::Range<u32>,
+    robot_ranges: Vec<(Range, Vector, f32)>,
+    /// The chase views' run arrows and trace tails.
+    chase_range: Range,
+    /// Per map panel: its arrows, tails and end marks.
+    map_ranges: Vec<Range>,
     /// Per panel: its view-projection matrix for the current frame.
     view_projs: Vec<Mat4>,
     panels: Vec<(PanelKind, [u32; 4])>,
@@ -476,6 +599,21 @@ impl<'a> ComparisonRenderer<'a> {
                 options.width, options.height
             )));
         }
+        let rows = comparison.rows(&options.layout);
+        let wanted = Layout::chase_panels(&rows);
+        if wanted > comparison.chase {
+            return Err(Error::Usage(format!(
+                "the layout has {wanted} chase panels but {} of the runs have one (--chase picks \
+                 them; at most {MAX_CHASE_PANELS})",
+                comparison.chase
+            )));
+        }
+        let panels = layout::place(
+            &rows,
+            options.width,
+            options.height,
+            layout::map_weight(comparison.map_aspect()),
+        );
         let gpu = Gpu::new(options.adapter)?;
         let max = gpu.device.limits().max_texture_dimension_2d;
         if options.width > max || options.height > max {
@@ -488,26 +626,43 @@ impl<'a> ComparisonRenderer<'a> {
             Antialias::Msaa => gpu.sample_count(COLOUR_FORMAT, 4),
             Antialias::Fxaa | Antialias::Off => 1,
         };
-        let pipeline = ScenePipeline::new(&gpu.device, samples);
+        let maps: Vec<MapDrawing> = panels
+            .iter()
+            .filter(|(kind, _)| *kind == PanelKind::Map)
+            .map(|&(_, [_, _, w, h])| MapDrawing::new(&gpu.device, comparison, [w, h]))
+            .collect();
+        let plot = panels
+            .iter()
+            .any(|(kind, _)| *kind == PanelKind::Plot)
+            .then(|| plot::PlotData::new(comparison));
+        let pipeline = ScenePipeline::new(&gpu.device, samples, panels.len());
         let targets = FrameTargets::new(&gpu.device, options.width, options.height, samples);
-        let scene = SceneDrawing::new(&gpu.device, comparison, options.chase);
+        let scene = SceneDrawing::new(&gpu.device, comparison, options.chase, maps.len());
         for warning in &scene.warnings {
             eprintln!("warning: {warning}");
         }
         Ok(ComparisonRenderer {
             robot_scratch: Vec::with_capacity(scene.robot_vertices),
-            panels: panels(options.layout, options.width, options.height),
+            panels,
             gpu,
             comparison,
             samples,
             pipeline,
             targets,
             scene,
+            maps,
+            plot,
             robot_ranges: Vec::new(),
-            tail_range: 0..0,
+            chase_range: 0..0,
+            map_ranges: Vec::new(),
             view_projs: Vec::new(),
             options,
         })
+    }
+
+    /// The panels of this renderer's frames: what each shows and where (x, y, w, h).
+    pub fn panels(&self) -> &[(PanelKind, [u32; 4])] {
+        &self.panels
     }
 
     /// Meshes that could not be read (drawn as placeholders).
@@ -585,7 +740,11 @@ impl<'a> ComparisonRenderer<'a> {
                 multiview_mask: None,
             });
             pass.set_pipeline(&self.pipeline.pipeline);
-            for (i, &(_, [x, y, w, h])) in self.panels.iter().enumerate() {
+            let mut map_index = 0;
+            for (i, &(kind, [x, y, w, h])) in self.panels.iter().enumerate() {
+                if kind == PanelKind::Plot {
+                    continue;
+                }
                 pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
                 pass.set_scissor_rect(x, y, w, h);
                 pass.set_bind_group(
@@ -593,12 +752,26 @@ impl<'a> ComparisonRenderer<'a> {
                     &self.pipeline.camera_bind_group,
                     &[(i as u64 * UNIFORM_STRIDE) as u32],
                 );
-                pass.set_vertex_buffer(0, self.scene.world_buffer.slice(..));
-                pass.draw(0..self.scene.world_vertices, 0..1);
-                for run in &self.scene.runs {
-                    let pieces = run.ribbon.piece_end_s.partition_point(|&end| end <= t_s) as u32;
+                let (world, world_vertices, ribbons, moving) = match kind {
+                    PanelKind::Map => {
+                        let map = &self.maps[map_index];
+                        let range = self.map_ranges[map_index].clone();
+                        map_index += 1;
+                        (&map.world_buffer, map.world_vertices, &map.ribbons, range)
+                    }
+                    _ => (
+                        &self.scene.world_buffer,
+                        self.scene.world_vertices,
+                        &self.scene.chase_ribbons,
+                        self.chase_range.clone(),
+                    ),
+                };
+                pass.set_vertex_buffer(0, world.slice(..));
+                pass.draw(0..world_vertices, 0..1);
+                for ribbon in ribbons {
+                    let pieces = ribbon.piece_end_s.partition_point(|&end| end <= t_s) as u32;
                     if pieces > 0 {
-                        pass.set_vertex_buffer(0, run.ribbon.buffer.slice(..));
+                        pass.set_vertex_buffer(0, ribbon.buffer.slice(..));
                         pass.draw(0..pieces * 6, 0..1);
                     }
                 }
@@ -608,8 +781,8 @@ impl<'a> ComparisonRenderer<'a> {
                         pass.draw(range.clone(), 0..1);
                     }
                 }
-                if !self.tail_range.is_empty() {
-                    pass.draw(self.tail_range.clone(), 0..1);
+                if !moving.is_empty() {
+                    pass.draw(moving, 0..1);
                 }
             }
         }
@@ -639,6 +812,7 @@ impl<'a> ComparisonRenderer<'a> {
             },
             fxaa: self.options.antialias == Antialias::Fxaa,
             labels: self.labels(t_s),
+            plots: self.plots(t_s),
         };
         Ok((
             pending,
@@ -679,12 +853,62 @@ impl<'a> ComparisonRenderer<'a> {
                 .fold(0.0, f32::max);
             self.robot_ranges.push((start..end, centre, radius));
         }
-        // The traces' growing tails go last, drawn in every panel.
-        let tails = self.robot_scratch.len() as u32;
-        for (run, drawing) in self.comparison.runs.iter().zip(&self.scene.runs) {
-            drawing
-                .ribbon
-                .tail(&run.record.trace, t_s, &mut self.robot_scratch);
+        // The chase views' run arrows under the robots and the traces' growing tails.
+        let start = self.robot_scratch.len() as u32;
+        let mut b = MeshBuilder::default();
+        for ((run, drawing), ribbon) in self
+            .comparison
+            .runs
+            .iter()
+            .zip(&self.scene.runs)
+            .zip(&self.scene.chase_ribbons)
+        {
+            let pose = run.record.trace.pose_at(t_s);
+            let at = [pose.x as f32, pose.y as f32, pose.yaw as f32];
+            geometry::arrow(&mut b, at, RUN_ARROW_M, layer::RUN_MARKER, drawing.colour);
+            geometry::flag(&mut b, at, drawing.colour);
+            ribbon.tail(&run.record.trace, t_s, &mut b.vertices);
+        }
+        self.robot_scratch.append(&mut b.vertices);
+        self.chase_range = start..self.robot_scratch.len() as u32;
+        // Each map panel: arrows of a least size, tails at its line width, end marks.
+        self.map_ranges.clear();
+        for map in &self.maps {
+            let start = self.robot_scratch.len() as u32;
+            let mut b = MeshBuilder::default();
+            for ((run, drawing), ribbon) in self
+                .comparison
+                .runs
+                .iter()
+                .zip(&self.scene.runs)
+                .zip(&map.ribbons)
+            {
+                let trace = &run.record.trace;
+                let pose = trace.pose_at(t_s);
+                let at = [pose.x as f32, pose.y as f32, pose.yaw as f32];
+                let length = RUN_ARROW_M.max(MAP_ROBOT_PX * map.m_per_px);
+                let lift = geometry::map_lift(WALL_HEIGHT_M);
+                // Marks lie under the traces, so a trace stays one line through them.
+                geometry::arrow(&mut b, at, length, lift + 0.014, drawing.colour);
+                ribbon.tail(trace, t_s, &mut b.vertices);
+                if t_s >= trace.duration_s() {
+                    let size = (1.2 * RUN_ARROW_M).max(1.2 * MAP_ROBOT_PX * map.m_per_px);
+                    let width = (MAP_LINE_PX * map.m_per_px).max(TRACE_WIDTH_M);
+                    let z = lift + 0.0125;
+                    let dark = geometry::tagged(palette::EDGE, geometry::UNLIT);
+                    geometry::cross(&mut b, pose.position(), size, width * 1.8, z, dark);
+                    geometry::cross(
+                        &mut b,
+                        pose.position(),
+                        size,
+                        width,
+                        z + 0.0003,
+                        drawing.colour,
+                    );
+                }
+            }
+            self.robot_scratch.append(&mut b.vertices);
+            self.map_ranges.push(start..self.robot_scratch.len() as u32);
         }
         if !self.robot_scratch.is_empty() {
             self.gpu.queue.write_buffer(
@@ -693,25 +917,30 @@ impl<'a> ComparisonRenderer<'a> {
                 bytemuck::cast_slice(&self.robot_scratch),
             );
         }
-        let [map_w, map_h] = self.comparison.plan.extent_m().map(|v| v as f32);
-        self.tail_range = tails..self.robot_scratch.len() as u32;
-        let mut uniforms = vec![0u8; UNIFORM_STRIDE as usize * MAX_PANELS];
+        let mut uniforms = vec![0u8; UNIFORM_STRIDE as usize * self.panels.len().max(1)];
         self.view_projs.clear();
+        let mut maps = self.maps.iter();
         for (i, &(kind, [_, _, w, h])) in self.panels.iter().enumerate() {
             let aspect = w as f32 / h as f32;
-            let (view_proj, ambient) = match kind {
-                PanelKind::Chase(run) => (self.scene.runs[run].chase.view_proj(t_s, aspect), 0.45),
-                PanelKind::Map => {
-                    let m = 0.4;
-                    (top_down([-m, -m], [map_w + m, map_h + m], aspect), 0.75)
-                }
+            let cell = self.comparison.plan.cell_size_m as f32;
+            let (view_proj, ambient, grid) = match kind {
+                PanelKind::Chase(run) => (
+                    self.scene.runs[run].chase.view_proj(t_s, aspect),
+                    0.45,
+                    [cell, 0.03, 0.9, 0.0],
+                ),
+                PanelKind::Map => match maps.next() {
+                    Some(map) => (map.view_proj, 0.75, [cell, 0.03, map.grid_darkness, 0.0]),
+                    None => (Mat4::IDENTITY, 0.75, [cell, 0.03, 1.0, 0.0]),
+                },
+                PanelKind::Plot => (Mat4::IDENTITY, 1.0, [cell, 0.0, 1.0, 0.0]),
             };
             self.view_projs.push(view_proj);
             let light = Vector::new(0.35, 0.25, 1.0).normalize();
             let uniform = CameraUniform {
                 view_proj: view_proj.to_cols_array_2d(),
                 light: [light.x, light.y, light.z, ambient],
-                grid: [self.comparison.plan.cell_size_m as f32, 0.03, 0.9, 0.0],
+                grid,
             };
             let offset = i * UNIFORM_STRIDE as usize;
             uniforms[offset..offset + std::mem::size_of::<CameraUniform>()]
@@ -762,42 +991,119 @@ impl<'a> ComparisonRenderer<'a> {
         Ok(rgba)
     }
 
-    /// What each panel's label says at `t_s`.
+    /// What each panel's label says at `t_s`, and where it goes.
     fn labels(&self, t_s: f64) -> Vec<PanelLabel> {
         let clock = format!("t = {:5.1} s", t_s.min(self.comparison.duration_s()));
         let white = [240, 240, 240];
+        let font = text::font();
+        let mut maps = self.maps.iter();
+        let mut labels = Vec::new();
+        for &(kind, [x, y, w, h]) in &self.panels {
+            let size = (h.min(w) as f32 * 0.042).clamp(7.0, 28.0);
+            let margin = (size * 0.5).round();
+            let (lines, corner) = match kind {
+                PanelKind::Chase(run) => {
+                    let record = &self.comparison.runs[run].record;
+                    let sample = record.trace.sample_at(t_s);
+                    let mut lines = vec![
+                        (run_title(record), brighten(record.colour)),
+                        (clock.clone(), white),
+                        (
+                            format!(
+                                "wall contact: {:.1} s ({} steps)",
+                                sample.contact_s, sample.contact_steps
+                            ),
+                            white,
+                        ),
+                    ];
+                    if t_s >= record.trace.duration_s() {
+                        lines.push((run_outcome(record), white));
+                    }
+                    (lines, [x as f32 + margin, y as f32 + margin])
+                }
+                PanelKind::Map => {
+                    let lines = vec![("map".to_string(), white), (clock.clone(), white)];
+                    let (lw, lh) = text::Canvas::label_size(&font, &lines, size);
+                    let corner = match maps.next() {
+                        Some(map) => {
+                            let avoid = [
+                                self.comparison.plan.waypoints[0],
+                                self.comparison.plan.goal(),
+                            ];
+                            label_corner(&map.view_proj, [x, y, w, h], (lw, lh), margin, &avoid)
+                        }
+                        None => [x as f32 + margin, y as f32 + margin],
+                    };
+                    (lines, corner)
+                }
+                PanelKind::Plot => continue,
+            };
+            labels.push(PanelLabel {
+                lines,
+                x: corner[0],
+                y: corner[1],
+                size_px: size,
+            });
+        }
+        labels
+    }
+
+    /// The plot panels' pictures at `t_s`: (x, y, w, h) and RGB pixels.
+    fn plots(&self, t_s: f64) -> Vec<([u32; 4], Vec<u8>)> {
+        let Some(data) = &self.plot else {
+            return Vec::new();
+        };
         self.panels
             .iter()
-            .map(|&(kind, [x, y, _, h])| {
-                let size = (h as f32 * 0.042).clamp(7.0, 28.0);
-                let margin = (size * 0.5).round();
-                let lines = match kind {
-                    PanelKind::Chase(run) => {
-                        let record = &self.comparison.runs[run].record;
-                        let sample = record.trace.sample_at(t_s);
-                        let name = run_title(record);
-                        vec![
-                            (name, brighten(record.colour)),
-                            (clock.clone(), white),
-                            (
-                                format!(
-                                    "wall contact: {:.1} s ({} steps)",
-                                    sample.contact_s, sample.contact_steps
-                                ),
-                                white,
-                            ),
-                        ]
-                    }
-                    PanelKind::Map => vec![("map".to_string(), white), (clock.clone(), white)],
-                };
-                PanelLabel {
-                    lines,
-                    x: x as f32 + margin,
-                    y: y as f32 + margin,
-                    size_px: size,
-                }
-            })
+            .filter(|(kind, _)| *kind == PanelKind::Plot)
+            .map(|&(_, rect)| (rect, data.draw(rect[2], rect[3], t_s)))
             .collect()
+    }
+}
+
+/// The top-left corner for a `size` label in the map panel `rect`: the first of the panel's
+/// corners (top left, top right, bottom left, bottom right) whose label box covers none of the
+/// `avoid` points (start and goal), else the top left.
+fn label_corner(
+    view_proj: &Mat4,
+    [x, y, w, h]: [u32; 4],
+    (lw, lh): (f32, f32),
+    margin: f32,
+    avoid: &[Point],
+) -> [f32; 2] {
+    let (x, y, w, h) = (x as f32, y as f32, w as f32, h as f32);
+    let corners = [
+        [x + margin, y + margin],
+        [x + w - margin - lw, y + margin],
+        [x + margin, y + h - margin - lh],
+        [x + w - margin - lw, y + h - margin - lh],
+    ];
+    // Each point to avoid, in pixels, with room for its marker.
+    let pad = geometry::MAP_MARKER_PX;
+    let points: Vec<[f32; 2]> = avoid
+        .iter()
+        .map(|p| {
+            let clip = view_proj.project_point3(Vector::new(p[0] as f32, p[1] as f32, 0.0));
+            [x + (clip.x + 1.0) / 2.0 * w, y + (1.0 - clip.y) / 2.0 * h]
+        })
+        .collect();
+    corners
+        .into_iter()
+        .find(|&[cx, cy]| {
+            points.iter().all(|&[px, py]| {
+                px < cx - pad || px > cx + lw + pad || py < cy - pad || py > cy + lh + pad
+            })
+        })
+        .unwrap_or(corners[0])
+}
+
+/// How a finished run ended, for its panel.
+fn run_outcome(record: &Record) -> String {
+    let m = &record.trace.metrics;
+    if m.reached {
+        format!("reached in {:.1} s", m.time_s)
+    } else {
+        format!("stopped {:.1} m from the goal", m.goal_error_m)
     }
 }
 
@@ -828,6 +1134,8 @@ pub struct PendingFrame {
     frame: Frame,
     fxaa: bool,
     labels: Vec<PanelLabel>,
+    /// Plot panels drawn on the CPU: (x, y, w, h) and their RGB pixels.
+    plots: Vec<([u32; 4], Vec<u8>)>,
 }
 
 impl PendingFrame {
@@ -836,6 +1144,17 @@ impl PendingFrame {
         let Frame { width, height, .. } = self.frame;
         if self.fxaa {
             fxaa::fxaa(&mut self.frame.rgba, width, height);
+        }
+        for ([x, y, w, h], rgb) in &self.plots {
+            for row in 0..*h {
+                let from = (row * w * 3) as usize;
+                let to = (((y + row) * width + x) * 4) as usize;
+                let pixels = self.frame.rgba[to..to + (*w * 4) as usize].chunks_exact_mut(4);
+                for (pixel, src) in pixels.zip(rgb[from..from + (*w * 3) as usize].chunks_exact(3))
+                {
+                    pixel[..3].copy_from_slice(src);
+                }
+            }
         }
         let font = text::font();
         let mut canvas = text::Canvas {
@@ -894,19 +1213,15 @@ fn vertex_buffer(device: &wgpu::Device, label: &str, vertices: &[Vertex]) -> wgp
     })
 }
 
-/// Trace points closer than this to the simplified polyline are dropped (m).
-const TRACE_TOLERANCE_M: f64 = 0.01;
-const TRACE_WIDTH_M: f32 = 0.16;
-
 /// The `index`-th run's trace on the ground, simplified to the points that matter; each run at
 /// its own height so overlapping traces do not fight.
 fn trace_ribbon(
     device: &wgpu::Device,
     trace: &Trace,
     colour: [u8; 3],
-    index: usize,
+    z: f32,
+    width_m: f32,
 ) -> TraceRibbon {
-    let z = trace_height(index);
     let points: Vec<Point> = trace.samples.iter().map(|s| s.pose.position()).collect();
     let kept = simplify(&points, TRACE_TOLERANCE_M);
     let mut builder = geometry::MeshBuilder::default();
@@ -915,7 +1230,7 @@ fn trace_ribbon(
     let colour = geometry::tagged(colour, geometry::UNLIT);
     for pair in kept.windows(2) {
         let before = builder.vertices.len();
-        builder.ribbon_piece(points[pair[0]], points[pair[1]], TRACE_WIDTH_M, z, colour);
+        builder.ribbon_piece(points[pair[0]], points[pair[1]], width_m, z, colour);
         if builder.vertices.len() > before {
             piece_end_s.push(trace.samples[pair[1]].t_s);
             piece_start.push(pair[0]);
@@ -930,6 +1245,7 @@ fn trace_ribbon(
             .collect(),
         colour,
         z,
+        width_m,
     }
 }
 
@@ -1004,28 +1320,9 @@ fn link_poses_at(run: &ComparedRun, rest_poses: &[Pose], t_s: f64) -> Vec<Pose> 
     }
 }
 
-/// Panel rectangles (x, y, w, h) in pixels: the width split as evenly as whole pixels allow.
-fn panels(layout: Layout, width: u32, height: u32) -> Vec<(PanelKind, [u32; 4])> {
-    let kinds: &[PanelKind] = match layout {
-        Layout::Three => &[PanelKind::Chase(0), PanelKind::Map, PanelKind::Chase(1)],
-        Layout::Two => &[PanelKind::Chase(0), PanelKind::Chase(1)],
-        Layout::Map => &[PanelKind::Map],
-    };
-    let n = kinds.len() as u32;
-    let n = n.min(width.max(1));
-    kinds
-        .iter()
-        .take(n as usize)
-        .enumerate()
-        .map(|(i, &kind)| {
-            let (x0, x1) = (width * i as u32 / n, width * (i as u32 + 1) / n);
-            (kind, [x0, 0, x1 - x0, height])
-        })
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
+    use super::camera::top_down;
     use super::*;
 
     #[test]
@@ -1050,6 +1347,47 @@ mod tests {
     }
 
     #[test]
+    fn run_and_chase_limits_are_refused() {
+        let scenario = crate::Scenario::article().unwrap();
+        let spec = crate::RunSpec::new(
+            "ideal",
+            crate::RobotKind::Ideal,
+            crate::Mode::Closed,
+            &["control.timeout_s=0.5"],
+        );
+        let record = crate::run::execute(&spec, &scenario).unwrap();
+        let many = vec![record.clone(); MAX_RUNS + 1];
+        let e = Comparison::new(many).err().unwrap().to_string();
+        assert!(e.contains("at most 16"), "{e}");
+        let seven = vec![record.clone(); 7];
+        assert_eq!(
+            Comparison::new(seven.clone()).unwrap().chase,
+            MAX_CHASE_PANELS
+        );
+        let e = Comparison::with_chase(seven, 7).err().unwrap().to_string();
+        assert!(e.contains("at most 6"), "{e}");
+        assert!(Comparison::with_chase(vec![record], 2).is_err());
+    }
+
+    #[test]
+    fn the_map_label_moves_off_the_start_and_goal() {
+        let view = top_down([0.0, 0.0], [30.0, 30.0], 1.0);
+        // Start at the top left (near (0, 30)), goal at the bottom right: the label goes top
+        // right.
+        let corner = label_corner(
+            &view,
+            [0, 0, 300, 300],
+            (60.0, 30.0),
+            5.0,
+            &[[1.0, 29.0], [29.0, 1.0]],
+        );
+        assert_eq!(corner, [235.0, 5.0]);
+        // Nothing in the way: top left.
+        let corner = label_corner(&view, [0, 0, 300, 300], (60.0, 30.0), 5.0, &[[15.0, 15.0]]);
+        assert_eq!(corner, [5.0, 5.0]);
+    }
+
+    #[test]
     fn a_trace_recorded_with_other_links_is_refused() {
         let scenario = crate::Scenario::article().unwrap();
         let spec = crate::RunSpec::new(
@@ -1068,20 +1406,5 @@ mod tests {
         let e = Comparison::new(vec![wrong]).err().unwrap().to_string();
         assert!(e.contains("`ideal`") && e.contains("arm"), "{e}");
         assert!(Comparison::new(Vec::new()).is_err());
-    }
-
-    #[test]
-    fn panels_split_odd_widths_exactly() {
-        let p = panels(Layout::Three, 320, 107);
-        assert_eq!(p.len(), 3);
-        let widths: Vec<u32> = p.iter().map(|(_, r)| r[2]).collect();
-        assert_eq!(widths.iter().sum::<u32>(), 320);
-        assert_eq!(p[1].0, PanelKind::Map);
-        assert_eq!(panels(Layout::Map, 100, 100).len(), 1);
-        assert_eq!(
-            panels(Layout::Two, 1, 10).len(),
-            1,
-            "a 1-pixel frame still has a panel"
-        );
     }
 }

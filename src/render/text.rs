@@ -5,6 +5,19 @@ use ab_glyph::{Font, FontRef, PxScale, ScaleFont, point};
 /// DejaVu Sans (see assets/fonts/LICENSE-DejaVu.txt).
 pub const FONT_TTF: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
+/// The font name plots (figures and the plot panel) draw with: the embedded font, registered
+/// with plotters by [`register_plot_font`].
+pub const PLOT_FONT: &str = "sans-serif";
+
+/// Registers the embedded font with plotters under [`PLOT_FONT`] (once).
+pub fn register_plot_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let _ =
+            plotters::style::register_font(PLOT_FONT, plotters::style::FontStyle::Normal, FONT_TTF);
+    });
+}
+
 /// The embedded font.
 pub fn font() -> FontRef<'static> {
     FontRef::try_from_slice(FONT_TTF).expect("the embedded font is a valid TrueType file")
@@ -91,6 +104,20 @@ impl Canvas<'_> {
     }
 
     /// Lines of text on a translucent dark box at the top-left of a panel.
+    /// The size (width, height) in pixels of the box [`Canvas::label`] draws for `lines`.
+    pub fn label_size(font: &FontRef<'_>, lines: &[(String, [u8; 3])], size_px: f32) -> (f32, f32) {
+        let pad = (size_px * 0.35).round();
+        let line_h = (size_px * 1.2).round();
+        let width = lines
+            .iter()
+            .map(|(t, _)| Self::text_width(font, t, size_px))
+            .fold(0.0, f32::max);
+        (
+            (width + 2.0 * pad).ceil(),
+            (lines.len() as f32 * line_h + 2.0 * pad - (line_h - size_px)).ceil(),
+        )
+    }
+
     pub fn label(
         &mut self,
         font: &FontRef<'_>,
@@ -101,18 +128,8 @@ impl Canvas<'_> {
     ) {
         let pad = (size_px * 0.35).round();
         let line_h = (size_px * 1.2).round();
-        let width = lines
-            .iter()
-            .map(|(t, _)| Self::text_width(font, t, size_px))
-            .fold(0.0, f32::max);
-        self.fill_rect(
-            x as i64,
-            y as i64,
-            (width + 2.0 * pad).ceil() as i64,
-            (lines.len() as f32 * line_h + 2.0 * pad - (line_h - size_px)).ceil() as i64,
-            [20, 20, 24],
-            0.6,
-        );
+        let (w, h) = Self::label_size(font, lines, size_px);
+        self.fill_rect(x as i64, y as i64, w as i64, h as i64, [20, 20, 24], 0.6);
         for (i, (text, rgb)) in lines.iter().enumerate() {
             self.text(
                 font,
