@@ -15,6 +15,33 @@ use pathreel::sim::build_robot;
 use pathreel::video::{ClipOptions, Mp4};
 use pathreel::{Mode, Plan, RobotKind, RunSpec, Scenario, Trace};
 
+/// `println!` that ends the program quietly (exit 0) when stdout is closed, as a pipe into
+/// `head` does, instead of panicking.
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        write_out(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+
+/// `print!` with the same care as [`outln!`].
+macro_rules! out {
+    ($($arg:tt)*) => {
+        write_out(format_args!($($arg)*))
+    };
+}
+
+fn write_out(text: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let mut stdout = std::io::stdout().lock();
+    if let Err(e) = stdout.write_fmt(text).and_then(|()| stdout.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: writing to standard output: {e}");
+        std::process::exit(1);
+    }
+}
+
 /// A command-line spelling of a library enum: clap's derive stays here, the library's types stay
 /// free of the command line.
 macro_rules! value_enum {
@@ -139,10 +166,10 @@ enum Command {
     Render(RenderArgs),
     /// Render the comparison frame at one sim time to a PNG.
     Frame {
-        /// Sim time (s).
-        #[arg(long, default_value_t = 25.0)]
+        /// Sim time (s, 0 or more; past the end shows the end).
+        #[arg(long, default_value_t = 25.0, allow_negative_numbers = true)]
         time: f64,
-        /// Output PNG.
+        /// Output PNG (a .png path).
         #[arg(long, default_value = "out/frame.png")]
         out: PathBuf,
         #[command(flatten)]
@@ -165,13 +192,13 @@ enum Command {
         /// The image to check.
         actual: PathBuf,
         /// Largest mean FLIP error (0–1).
-        #[arg(long, default_value_t = 0.005)]
+        #[arg(long, default_value_t = 0.005, allow_negative_numbers = true)]
         mean: f32,
         /// Which percentile of per-pixel errors is bounded (0–1).
-        #[arg(long, default_value_t = 0.99)]
+        #[arg(long, default_value_t = 0.99, allow_negative_numbers = true)]
         percentile: f32,
         /// Largest error at that percentile (0–1).
-        #[arg(long, default_value_t = 0.15)]
+        #[arg(long, default_value_t = 0.15, allow_negative_numbers = true)]
         percentile_max: f32,
     },
     /// List the graphics adapters and say which one rendering would use.
@@ -332,15 +359,22 @@ fn scaled(value: u32, numerator: u32, denominator: u32) -> u32 {
 struct RenderArgs {
     #[command(flatten)]
     view: ViewArgs,
-    /// Clip frames per second.
-    #[arg(long, default_value_t = 30.0)]
+    /// Clip frames per second, in (0, 240].
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
     fps: f64,
-    /// Sim seconds per clip second.
-    #[arg(long, default_value_t = 5.0)]
+    /// Sim seconds per clip second, in (0, 1000].
+    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true)]
     speed: f64,
-    /// Seconds the last frame is held.
-    #[arg(long, default_value_t = 2.0)]
+    /// Seconds the last frame is held, 0 to 3600.
+    #[arg(long, default_value_t = 2.0, allow_negative_numbers = true)]
     hold: f64,
+    /// Refuse a clip of more frames than this (checked, with the bytes it would write against
+    /// the disk's free space, before the first frame).
+    #[arg(long, default_value_t = pathreel::video::DEFAULT_MAX_FRAMES)]
+    max_frames: usize,
+    /// Render even when the clip's estimated size is beyond the output disk's free space.
+    #[arg(long)]
+    ignore_free_space: bool,
     /// Output folder (frames/, comparison.gif, comparison.mp4).
     #[arg(long, default_value = "out")]
     out: PathBuf,
@@ -389,7 +423,7 @@ pub fn main() -> Result<ExitCode> {
     match cli.command {
         Command::Plan { json } => plan(&scenario, json)?,
         Command::Run(args) => run(&scenario, &args)?,
-        Command::Scenario => print!("{}", scenario.to_toml()),
+        Command::Scenario => out!("{}", scenario.to_toml()),
         Command::Experiments { json } => experiments(&scenario, json)?,
         Command::Render(args) => render(&scenario, &args)?,
         Command::Frame { time, out, view } => frame(&scenario, time, &out, &view)?,
@@ -410,7 +444,7 @@ pub fn main() -> Result<ExitCode> {
         }
         Command::Figures { out } => {
             for path in pathreel::figures::write_all(&scenario, &out)? {
-                println!("{}", path.display());
+                outln!("{}", path.display());
             }
         }
         Command::Bench {
@@ -441,44 +475,76 @@ fn plan(scenario: &Scenario, json: bool) -> Result<()> {
             "rows": plan.grid.rows(),
             "walls": plan.grid.cells_of(pathreel::plan::Cell::Wall).map(|(r, c)| [r, c]).collect::<Vec<_>>(),
         });
-        println!("{}", serde_json::to_string_pretty(&value)?);
+        outln!("{}", serde_json::to_string_pretty(&value)?);
         return Ok(());
     }
     let (start, goal) = (plan.grid.start, plan.grid.goal);
-    println!(
+    outln!(
         "A* from (row {}, col {}) to (row {}, col {}), cut_corners = {}",
-        start.0, start.1, goal.0, goal.1, scenario.planner.cut_corners
+        start.0,
+        start.1,
+        goal.0,
+        goal.1,
+        scenario.planner.cut_corners
     );
-    println!("cells:    {}", plan.path.cells.len());
-    println!("cost:     {:.2}", plan.path.cost);
-    println!("expanded: {}", plan.path.expanded);
-    println!("waypoints ({}):", plan.waypoints.len());
+    outln!("cells:    {}", plan.path.cells.len());
+    outln!("cost:     {:.2}", plan.path.cost);
+    outln!("expanded: {}", plan.path.expanded);
+    outln!("waypoints ({}):", plan.waypoints.len());
     for [x, y] in &plan.waypoints {
-        println!("  ({x:.2}, {y:.2})");
+        outln!("  ({x:.2}, {y:.2})");
     }
     Ok(())
 }
 
 fn run(scenario: &Scenario, args: &RunArgs) -> Result<()> {
     let spec = RunSpec::new("run", args.robot.into(), args.mode.into(), &[]);
+    if spec.robot == RobotKind::Husky && !args.json {
+        describe_robot(scenario)?;
+    }
     let trace = pathreel::run::execute(&spec, scenario)?.trace;
     if let Some(path) = &args.trace {
         write_atomic(path, trace.to_csv().as_bytes())
             .with_context(|| format!("writing the trace to {}", path.display()))?;
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&trace.report())?);
+        outln!("{}", serde_json::to_string_pretty(&trace.report())?);
     } else {
         print_summary(&trace);
     }
     Ok(())
 }
 
+/// Which robot a run loads: its URDF's name and path, and the joints that drive it.
+fn describe_robot(scenario: &Scenario) -> Result<()> {
+    let model = pathreel::model::RobotModel::for_scenario(scenario)?;
+    for warning in model.missing_visual_meshes() {
+        eprintln!("warning: {warning}");
+    }
+    let named = &scenario.robot;
+    let names = (!named.left_wheels.is_empty())
+        .then_some((named.left_wheels.as_slice(), named.right_wheels.as_slice()));
+    let wheels = model.drive_wheels(names)?;
+    let joints = |js: &[usize]| -> String {
+        let names: Vec<&str> = js.iter().map(|&j| model.joints[j].name.as_str()).collect();
+        names.join(", ")
+    };
+    outln!(
+        "robot `{}` from {}: drive wheels left [{}], right [{}], radius {} m",
+        model.name,
+        model.source.display(),
+        joints(&wheels.left),
+        joints(&wheels.right),
+        wheels.radius_m
+    );
+    Ok(())
+}
+
 fn print_summary(trace: &Trace) {
     let m = &trace.metrics;
-    println!("{} robot, {} mode", trace.robot, trace.mode.as_str());
+    outln!("{} robot, {} mode", trace.robot, trace.mode.as_str());
     for end in &trace.segment_ends {
-        println!(
+        outln!(
             "  segment {:2} {:8} {:6.2} s → t {:6.2} s  ({:6.2}, {:6.2}) yaw {:7.2}°  contacts {}",
             end.index,
             format!("{:?}", end.kind).to_lowercase(),
@@ -490,35 +556,36 @@ fn print_summary(trace: &Trace) {
             end.contact_steps
         );
     }
-    println!("reached:            {}", m.reached);
-    println!(
+    outln!("reached:            {}", m.reached);
+    outln!(
         "time:               {:.2} s ({} control steps)",
-        m.time_s, m.control_steps
+        m.time_s,
+        m.control_steps
     );
-    println!("goal error:         {:.3} m", m.goal_error_m);
-    println!("max deviation:      {:.3} m", m.max_deviation_m);
-    println!("wall-contact steps: {}", m.wall_contact_steps);
-    println!("wall contact:       {:.3} s", m.wall_contact_s);
-    println!(
+    outln!("goal error:         {:.3} m", m.goal_error_m);
+    outln!("max deviation:      {:.3} m", m.max_deviation_m);
+    outln!("wall-contact steps: {}", m.wall_contact_steps);
+    outln!("wall contact:       {:.3} s", m.wall_contact_s);
+    outln!(
         "final pose:         ({:.3}, {:.3}) yaw {:.2}°",
         m.final_pose.x,
         m.final_pose.y,
         m.final_pose.yaw.to_degrees()
     );
     if let Some(turn) = m.first_turn_deg {
-        println!("first turn:         {turn:.1}°");
+        outln!("first turn:         {turn:.1}°");
     }
     if let (Some(reached), Some(error)) = (m.believed_reached, m.believed_goal_error_m) {
-        println!("believed reached:   {reached} ({error:.3} m from the goal in its own estimate)");
+        outln!("believed reached:   {reached} ({error:.3} m from the goal in its own estimate)");
     }
 }
 
 fn experiments(scenario: &Scenario, json: bool) -> Result<()> {
     let report = pathreel::experiments::report(scenario)?;
     if json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        print!("{}", report.to_text());
+        out!("{}", report.to_text());
     }
     Ok(())
 }
@@ -542,16 +609,16 @@ fn bench_physics(scenario: &Scenario, repeat: usize) -> Result<()> {
     timings.sort_by(f64::total_cmp);
     let median = timings[timings.len() / 2];
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    println!("husky closed-loop run, contact check every step ({cores} cores visible, 1 used)");
-    println!("physics steps:  {steps} (settling included)");
-    println!(
+    outln!("husky closed-loop run, contact check every step ({cores} cores visible, 1 used)");
+    outln!("physics steps:  {steps} (settling included)");
+    outln!(
         "wall time:      {:.1} ms median of {repeat} (min {:.1}, max {:.1})",
         median * 1e3,
         timings[0] * 1e3,
         timings[timings.len() - 1] * 1e3
     );
-    println!("steps/second:   {:.0}", steps as f64 / median);
-    println!("µs/step:        {:.1}", median / steps as f64 * 1e6);
+    outln!("steps/second:   {:.0}", steps as f64 / median);
+    outln!("µs/step:        {:.1}", median / steps as f64 * 1e6);
     Ok(())
 }
 
@@ -563,9 +630,11 @@ fn render(scenario: &Scenario, args: &RenderArgs) -> Result<()> {
         out_dir: args.out.clone(),
         mp4: args.mp4.into(),
         gif: true,
+        max_frames: args.max_frames,
+        check_free_space: !args.ignore_free_space,
     };
     clip.validate()?;
-    pathreel::output::ensure_writable_dir(&args.out.join("frames"))?;
+    pathreel::output::check_writable_target(&args.out.join("frames"))?;
     let comparison = args.view.comparison(scenario)?;
     let bar = (!args.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
         let bar = indicatif::ProgressBar::new(0);
@@ -595,7 +664,7 @@ fn render(scenario: &Scenario, args: &RenderArgs) -> Result<()> {
     let mut outputs = vec![format!("{}/", summary.frames_dir.display())];
     outputs.extend(summary.gif.iter().map(|p| p.display().to_string()));
     outputs.extend(summary.mp4.iter().map(|p| p.display().to_string()));
-    println!(
+    outln!(
         "rendered {} frames in {:.1} s ({:.1} fps) on {} ({} samples per pixel): {}",
         summary.frames,
         summary.seconds,
@@ -608,14 +677,33 @@ fn render(scenario: &Scenario, args: &RenderArgs) -> Result<()> {
 }
 
 fn frame(scenario: &Scenario, time: f64, out: &std::path::Path, view: &ViewArgs) -> Result<()> {
-    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        pathreel::output::ensure_writable_dir(dir)?;
+    if !(time.is_finite() && time >= 0.0) {
+        return Err(pathreel::Error::Usage(format!(
+            "--time {time}: must be a number of seconds, 0 or more"
+        ))
+        .into());
     }
+    let is_png = out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if !is_png {
+        return Err(pathreel::Error::Usage(format!(
+            "--out {}: a frame is written as PNG; give a path ending in .png",
+            out.display()
+        ))
+        .into());
+    }
+    let dir = out
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    pathreel::output::check_writable_target(dir)?;
     let comparison = view.comparison(scenario)?;
     let mut renderer = ComparisonRenderer::new(&comparison, view.options(&comparison))?;
     let frame = renderer.render(time)?;
+    pathreel::output::ensure_writable_dir(dir)?;
     write_atomic(out, &pathreel::video::encode_png(&frame)?)?;
-    println!(
+    outln!(
         "{} ({}x{}, t = {time} s)",
         out.display(),
         frame.width,
@@ -626,13 +714,13 @@ fn frame(scenario: &Scenario, time: f64, out: &std::path::Path, view: &ViewArgs)
 
 fn doctor(choice: AdapterChoice) -> Result<()> {
     let adapters = pathreel::render::gpu::list_adapters();
-    println!("adapters found: {}", adapters.len());
+    outln!("adapters found: {}", adapters.len());
     for adapter in &adapters {
-        println!("  {adapter}");
+        outln!("  {adapter}");
     }
     match pathreel::render::Gpu::new(choice) {
         Ok(gpu) => {
-            println!(
+            outln!(
                 "--adapter {choice:?} would use: {}",
                 pathreel::render::gpu::describe(&gpu.info)
             );
@@ -687,19 +775,19 @@ fn bench_render(
         v[v.len() / 2].as_secs_f64() * 1e3
     };
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    println!(
+    outln!(
         "adapter: {}, antialias {antialias:?} ({} samples), {}x{} frame, {cores} cores",
         pathreel::render::gpu::describe(renderer.adapter_info()),
         renderer.sample_count(),
         options.width,
         options.height
     );
-    println!("median of {frames} frames (ms):");
-    println!("  render    {:7.2}", median(&mut render));
-    println!("  readback  {:7.2}", median(&mut readback));
-    println!("  fxaa+text {:7.2}", median(&mut finish));
-    println!("  png       {:7.2}", median(&mut encode));
-    println!(
+    outln!("median of {frames} frames (ms):");
+    outln!("  render    {:7.2}", median(&mut render));
+    outln!("  readback  {:7.2}", median(&mut readback));
+    outln!("  fxaa+text {:7.2}", median(&mut finish));
+    outln!("  png       {:7.2}", median(&mut encode));
+    outln!(
         "  frame     {:7.2}  (sequential sum; the clip overlaps encoding with rendering)",
         median(&mut total)
     );
@@ -717,7 +805,7 @@ fn bench_render(
     let _ = std::fs::remove_dir_all(&dir);
     let (playing, holding) = clip.frame_counts(duration);
     let plays_s = (playing + holding) as f64 / clip.fps;
-    println!(
+    outln!(
         "whole clip: {} frames (PNG + GIF) in {:.2} s = {:.1} ms/frame; the clip plays {:.2} s ({:.2}x real time)",
         summary.frames,
         summary.seconds,
@@ -738,11 +826,15 @@ fn compare(
     let (expected_image, actual_image) = (Image::read(expected)?, Image::read(actual)?);
     let difference = compare(&expected_image, &actual_image, tolerance)?;
     if difference.pass {
-        println!("match: {difference}");
+        // A match clears the images an earlier mismatch left.
+        let (stale_actual, stale_diff) = pathreel::snapshot::failure_paths(expected);
+        let _ = std::fs::remove_file(stale_actual);
+        let _ = std::fs::remove_file(stale_diff);
+        outln!("match: {difference}");
         return Ok(ExitCode::SUCCESS);
     }
     let (actual_path, diff_path) = write_failure(expected, &actual_image, &difference)?;
-    println!(
+    outln!(
         "MISMATCH: {difference} (tolerance: mean ≤ {}, {}th percentile ≤ {}); wrote {} and {}",
         tolerance.mean,
         tolerance.percentile * 100.0,

@@ -23,7 +23,7 @@ pub enum Error {
 
     /// A file that could not be read or written while working. (The I/O error is part of the
     /// message, not a separate cause, so it is printed once.)
-    #[error("{}: {cause}", path.display())]
+    #[error("{}: {cause}{}", path.display(), full_disk_hint(cause))]
     Io {
         path: PathBuf,
         cause: std::io::Error,
@@ -52,6 +52,14 @@ pub enum Error {
     /// A worker thread panicked: a bug, reported with what it was doing.
     #[error("{task} stopped with a panic: {message}")]
     Panic { task: String, message: String },
+}
+
+fn full_disk_hint(cause: &std::io::Error) -> &'static str {
+    if cause.kind() == std::io::ErrorKind::StorageFull {
+        " — the disk holding it is full: free space there or write elsewhere with --out"
+    } else {
+        ""
+    }
 }
 
 /// Result with the library's [`Error`].

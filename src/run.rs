@@ -114,7 +114,9 @@ pub fn drive(
                 kind,
                 duration_s,
             } => {
-                let end = t + robot.hold_duration(duration_s);
+                // A segment never outlasts the run's timeout.
+                let max_t = max_ticks as f64 * period;
+                let end = (t + robot.hold_duration(duration_s)).min(max_t.max(t));
                 loop {
                     let next_tick = tick as f64 * period;
                     if next_tick >= end - 1e-9 {

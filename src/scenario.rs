@@ -75,6 +75,13 @@ impl Mode {
     }
 }
 
+/// The longest run (s): a day of simulated time.
+pub const MAX_SIM_S: f64 = 86_400.0;
+/// The most physics steps one run may take: a day at 240 Hz.
+pub const MAX_PHYSICS_STEPS: f64 = 86_400.0 * 240.0;
+/// The most rows, and the most columns, a map may have.
+pub const MAX_MAP_SIDE: usize = 1000;
+
 /// The embedded default scenario, as TOML text.
 pub const ARTICLE_TOML: &str = include_str!("../assets/scenarios/article.toml");
 
@@ -534,74 +541,156 @@ impl Scenario {
     /// Checks every value's range; `origin` names where the values came from.
     pub fn validate(&self, origin: &str) -> Result<()> {
         let err = |key: &str, value: f64, why: &str| {
+            // Tiny and huge numbers in scientific notation, not hundreds of digits.
+            let shown = if value != 0.0 && !(1e-4..1e9).contains(&value.abs()) {
+                format!("{value:e}")
+            } else {
+                format!("{value}")
+            };
             Err(ScenarioError::new(
                 origin,
-                format!("`{key}` = {value}: {why}"),
+                format!("`{key}` = {shown}: {why}"),
             ))
         };
-        let positive = [
-            ("map.cell_size_m", self.map.cell_size_m),
-            ("control.tread_m", self.control.tread_m),
-            ("control.v_max", self.control.v_max),
-            ("control.v_cruise", self.control.v_cruise),
-            ("control.omega_turn", self.control.omega_turn),
-            ("control.k_omega", self.control.k_omega),
-            ("control.r_switch_m", self.control.r_switch_m),
-            ("control.goal_tolerance_m", self.control.goal_tolerance_m),
-            ("control.rate_hz", self.control.rate_hz),
-            ("control.timeout_s", self.control.timeout_s),
-            ("control.lookahead_m", self.control.lookahead_m),
+        // Every number's range: (key, value, low, high, whether low itself is allowed). NaN and
+        // infinities fail every range.
+        let c = &self.control;
+        let ranges: [(&str, f64, f64, f64, bool); 29] = [
+            ("map.cell_size_m", self.map.cell_size_m, 0.05, 1000.0, true),
+            ("map.mud_weight", self.map.mud_weight, 1.0, 1000.0, true),
+            ("control.tread_m", c.tread_m, 0.01, 10.0, true),
+            ("control.v_max", c.v_max, 0.01, 10.0, true),
+            ("control.v_cruise", c.v_cruise, 0.01, 10.0, true),
+            ("control.omega_turn", c.omega_turn, 0.01, 100.0, true),
+            ("control.k_omega", c.k_omega, 0.0, 1000.0, false),
+            (
+                "control.angle_gate_deg",
+                c.angle_gate_deg,
+                0.0,
+                180.0,
+                false,
+            ),
+            ("control.r_switch_m", c.r_switch_m, 0.0, 1000.0, false),
+            (
+                "control.goal_tolerance_m",
+                c.goal_tolerance_m,
+                0.0,
+                100.0,
+                false,
+            ),
+            ("control.rate_hz", c.rate_hz, 0.1, 1000.0, true),
+            ("control.timeout_s", c.timeout_s, 0.0, MAX_SIM_S, false),
+            ("control.lookahead_m", c.lookahead_m, 0.0, 1000.0, false),
+            (
+                "control.rotate_to_heading_deg",
+                c.rotate_to_heading_deg,
+                0.0,
+                180.0,
+                false,
+            ),
             (
                 "control.regulated_min_radius_m",
-                self.control.regulated_min_radius_m,
+                c.regulated_min_radius_m,
+                0.0,
+                1000.0,
+                false,
             ),
             (
                 "control.approach_distance_m",
-                self.control.approach_distance_m,
+                c.approach_distance_m,
+                0.0,
+                1000.0,
+                false,
             ),
-            ("control.min_speed", self.control.min_speed),
-            ("control.corner_slowdown_m", self.control.corner_slowdown_m),
-            ("control.corner_switch_m", self.control.corner_switch_m),
-            ("physics.rate_hz", self.physics.rate_hz),
-            ("robot.footprint_m[0]", self.robot.footprint_m[0]),
-            ("robot.footprint_m[1]", self.robot.footprint_m[1]),
-        ];
-        for (key, value) in positive {
-            if !(value.is_finite() && value > 0.0) {
-                return err(key, value, "must be a finite number greater than 0");
-            }
-        }
-        for (key, value) in [
-            ("control.angle_gate_deg", self.control.angle_gate_deg),
+            ("control.min_speed", c.min_speed, 0.001, 10.0, true),
+            ("control.k_cross", c.k_cross, 0.0, 1000.0, true),
             (
-                "control.rotate_to_heading_deg",
-                self.control.rotate_to_heading_deg,
+                "control.corner_slowdown_m",
+                c.corner_slowdown_m,
+                0.0,
+                1000.0,
+                false,
+            ),
+            (
+                "control.corner_switch_m",
+                c.corner_switch_m,
+                0.0,
+                1000.0,
+                false,
             ),
             (
                 "control.heading_tolerance_deg",
-                self.control.heading_tolerance_deg,
+                c.heading_tolerance_deg,
+                0.0,
+                180.0,
+                false,
             ),
-        ] {
-            if !(value > 0.0 && value <= 180.0) {
-                return err(key, value, "must be in (0, 180] degrees");
+            (
+                "control.goal_heading_deg",
+                c.goal_heading_deg.unwrap_or(0.0),
+                -360.0,
+                360.0,
+                true,
+            ),
+            ("physics.rate_hz", self.physics.rate_hz, 1.0, 10_000.0, true),
+            ("physics.settle_s", self.physics.settle_s, 0.0, 60.0, true),
+            (
+                "physics.solver_iterations",
+                self.physics.solver_iterations as f64,
+                1.0,
+                100.0,
+                true,
+            ),
+            (
+                "robot.footprint_m[0]",
+                self.robot.footprint_m[0],
+                0.0,
+                100.0,
+                false,
+            ),
+            (
+                "robot.footprint_m[1]",
+                self.robot.footprint_m[1],
+                0.0,
+                100.0,
+                false,
+            ),
+            (
+                "map rows",
+                self.map.rows.len() as f64,
+                1.0,
+                MAX_MAP_SIDE as f64,
+                true,
+            ),
+            (
+                "map columns",
+                self.map.rows.first().map_or(0, |r| r.chars().count()) as f64,
+                1.0,
+                MAX_MAP_SIDE as f64,
+                true,
+            ),
+        ];
+        for (key, value, low, high, low_allowed) in ranges {
+            let above = if low_allowed {
+                value >= low
+            } else {
+                value > low
+            };
+            if !(above && value <= high) {
+                let open = if low_allowed { '[' } else { '(' };
+                return err(key, value, &format!("must be in {open}{low}, {high}]"));
             }
         }
-        let k_cross = self.control.k_cross;
-        if !(k_cross.is_finite() && k_cross >= 0.0) {
-            return err(
-                "control.k_cross",
-                k_cross,
-                "must be a finite number of at least 0",
-            );
-        }
-        if let Some(heading) = self.control.goal_heading_deg
-            && !(heading.is_finite() && heading.abs() <= 360.0)
-        {
-            return err(
-                "control.goal_heading_deg",
-                heading,
-                "must be a number of degrees in [-360, 360]",
-            );
+        let physics_steps = (self.control.timeout_s + self.physics.settle_s) * self.physics.rate_hz;
+        if physics_steps > MAX_PHYSICS_STEPS {
+            return Err(ScenarioError::new(
+                origin,
+                format!(
+                    "`control.timeout_s` × `physics.rate_hz` = {physics_steps:.0} physics steps a \
+                     run: at most {MAX_PHYSICS_STEPS:.0} (a day of simulated time at 240 Hz); \
+                     lower one of them"
+                ),
+            ));
         }
         let cols = self.map.rows.first().map_or(0, |r| r.chars().count());
         let extent_m = self.map.rows.len().max(cols) as f64 * self.map.cell_size_m;
@@ -610,28 +699,6 @@ impl Scenario {
                 "control.lookahead_m",
                 self.control.lookahead_m,
                 &format!("is larger than the map ({extent_m} m across)"),
-            );
-        }
-        let mud = self.map.mud_weight;
-        if !(mud.is_finite() && mud >= 1.0) {
-            return err(
-                "map.mud_weight",
-                mud,
-                "must be a finite number of at least 1.0",
-            );
-        }
-        if self.physics.solver_iterations == 0 {
-            return Err(ScenarioError::new(
-                origin,
-                "`physics.solver_iterations` = 0: must be at least 1",
-            ));
-        }
-        let settle = self.physics.settle_s;
-        if !(settle.is_finite() && settle >= 0.0) {
-            return err(
-                "physics.settle_s",
-                settle,
-                "must be a finite number of at least 0",
             );
         }
         // The Husky is stepped a whole number of physics steps per control tick: any other ratio

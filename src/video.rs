@@ -35,6 +35,10 @@ pub struct ClipOptions {
     pub mp4: Mp4,
     /// Write the GIF. Default true.
     pub gif: bool,
+    /// The most frames the clip may have. Default [`DEFAULT_MAX_FRAMES`].
+    pub max_frames: usize,
+    /// Refuse a clip whose estimated size is beyond the output disk's free space. Default true.
+    pub check_free_space: bool,
 }
 
 impl Default for ClipOptions {
@@ -46,24 +50,62 @@ impl Default for ClipOptions {
             out_dir: PathBuf::from("out"),
             mp4: Mp4::Auto,
             gif: true,
+            max_frames: DEFAULT_MAX_FRAMES,
+            check_free_space: true,
         }
     }
 }
 
+/// The most frames a clip may have unless `--max-frames` says otherwise.
+pub const DEFAULT_MAX_FRAMES: usize = 100_000;
+
 impl ClipOptions {
     /// Checks the numbers before any work starts.
     pub fn validate(&self) -> Result<()> {
-        for (name, value) in [("--fps", self.fps), ("--speed", self.speed)] {
-            if !(value.is_finite() && value > 0.0) {
+        for (name, value, high) in [("--fps", self.fps, 240.0), ("--speed", self.speed, 1000.0)] {
+            if !(value.is_finite() && value > 0.0 && value <= high) {
                 return Err(Error::Usage(format!(
-                    "{name} {value}: must be a number greater than 0"
+                    "{name} {value}: must be a number in (0, {high}]"
                 )));
             }
         }
-        if !(self.hold_s.is_finite() && self.hold_s >= 0.0) {
+        if !(self.hold_s.is_finite() && (0.0..=3600.0).contains(&self.hold_s)) {
             return Err(Error::Usage(format!(
-                "--hold {}: must be 0 or more seconds",
+                "--hold {}: must be 0 to 3600 seconds",
                 self.hold_s
+            )));
+        }
+        if self.max_frames == 0 {
+            return Err(Error::Usage("--max-frames 0: must be at least 1".into()));
+        }
+        Ok(())
+    }
+
+    /// Refuses a clip of `duration_s` sim seconds at `width` × `height` that would have more
+    /// frames than `max_frames`, or that would not fit in the free space of the output disk,
+    /// before the first frame is drawn.
+    pub fn check_size(&self, duration_s: f64, width: u32, height: u32) -> Result<()> {
+        let (playing, holding) = self.frame_counts(duration_s);
+        let frames = playing + holding;
+        if frames > self.max_frames {
+            return Err(Error::Usage(format!(
+                "the clip would have {frames} frames ({playing} playing, {holding} holding the \
+                 last): more than --max-frames {}; lower --fps or --hold, raise --speed, or \
+                 raise --max-frames",
+                self.max_frames
+            )));
+        }
+        let estimate = estimated_bytes(frames, width, height, self.gif);
+        if let Some(free) = crate::output::free_space(&self.out_dir)
+            && self.check_free_space
+            && estimate > free
+        {
+            return Err(Error::Usage(format!(
+                "the clip would write about {} MB to {} but its disk has {} MB free (free \
+                 space, lower --width/--height/--fps, or --ignore-free-space to try anyway)",
+                estimate / 1_000_000,
+                self.out_dir.display(),
+                free / 1_000_000
             )));
         }
         Ok(())
@@ -71,10 +113,21 @@ impl ClipOptions {
 
     /// Frames that play the runs (frame k shows sim time k × speed / fps) and frames that hold.
     pub fn frame_counts(&self, duration_s: f64) -> (usize, usize) {
-        let playing = (duration_s * self.fps / self.speed + 1e-9).floor() as usize + 1;
-        let holding = (self.hold_s * self.fps).round() as usize;
+        let playing = (duration_s * self.fps / self.speed + 1e-9)
+            .floor()
+            .min(1e12) as usize
+            + 1;
+        let holding = (self.hold_s * self.fps).round().min(1e12) as usize;
         (playing, holding)
     }
+}
+
+/// About how many bytes a clip of `frames` frames writes: PNG frames (at most 0.6 bytes a pixel
+/// for these scenes; measured 0.2–0.3) and the GIF (at most 0.25 bytes a pixel a frame).
+pub fn estimated_bytes(frames: usize, width: u32, height: u32, gif: bool) -> u64 {
+    let pixels = u64::from(width) * u64::from(height);
+    let per_frame = pixels * 6 / 10 + if gif { pixels / 4 } else { 0 };
+    per_frame.saturating_mul(frames as u64)
 }
 
 /// What a clip render produced.
@@ -114,7 +167,6 @@ pub fn render_clip(
     clip.validate()?;
     let started = Instant::now();
     let frames_dir = clip.out_dir.join("frames");
-    ensure_writable_dir(&frames_dir)?;
     let ffmpeg = match clip.mp4 {
         Mp4::Off => None,
         Mp4::Auto => find_ffmpeg(),
@@ -124,16 +176,20 @@ pub fn render_clip(
             )
         })?),
     };
-    clear_old_frames(&frames_dir)?;
+    let duration = comparison.duration_s();
+    clip.check_size(duration, render.width, render.height)?;
+    crate::output::check_writable_target(&frames_dir)?;
     // GIF sides are 16-bit; the adapter's texture limit is far below that.
     let gif_size = (
         render.width.min(u32::from(u16::MAX)) as u16,
         render.height.min(u32::from(u16::MAX)) as u16,
     );
     let mut renderer = ComparisonRenderer::new(comparison, render)?;
-    let duration = comparison.duration_s();
     let (playing, holding) = clip.frame_counts(duration);
     let total = playing + holding;
+    // Every check passed: only now is the output folder made.
+    ensure_writable_dir(&frames_dir)?;
+    clear_old_frames(&frames_dir)?;
 
     let gif_path = clip.out_dir.join("comparison.gif");
     let (png_sender, png_receiver) = mpsc::sync_channel::<(usize, Frame)>(2);

@@ -187,8 +187,12 @@ impl RobotModel {
             message,
         };
         let expanded = expand_xacro_leftovers(text).map_err(robot_error)?;
-        let parsed = urdf_rs::read_from_string(&expanded)
-            .map_err(|e| robot_error(format!("not a valid URDF: {e}")))?;
+        let parsed = urdf_rs::read_from_string(&expanded).map_err(|e| {
+            let at = xml_error_position(&expanded).map_or(String::new(), |(line, column, what)| {
+                format!(" at line {line}, column {column} ({what})")
+            });
+            robot_error(format!("not a valid URDF{at}: {e}"))
+        })?;
         let resolver = urdf::MeshResolver::new(path, options);
         Self::from_urdf(&parsed, &resolver).map(|mut model| {
             model.source = path.into();
@@ -199,6 +203,27 @@ impl RobotModel {
     /// The pure conversion from a parsed URDF.
     fn from_urdf(robot: &urdf_rs::Robot, resolver: &urdf::MeshResolver) -> Result<Self> {
         urdf::convert(robot, resolver)
+    }
+
+    /// A warning for each visual mesh that is not there (drawn as a placeholder).
+    pub fn missing_visual_meshes(&self) -> Vec<String> {
+        let mut warnings = Vec::new();
+        for link in &self.links {
+            for visual in &link.visuals {
+                if let Geometry::Mesh { path, .. } = &visual.geometry
+                    && !mesh::exists(path)
+                {
+                    warnings.push(format!(
+                        "{}: link `{}`: visual mesh {} is missing; it is drawn as a placeholder \
+                         of the link's collision size",
+                        self.source.display(),
+                        link.name,
+                        path.display()
+                    ));
+                }
+            }
+        }
+        warnings
     }
 
     pub fn link_index(&self, name: &str) -> Option<usize> {
@@ -266,11 +291,23 @@ impl RobotModel {
             }
         };
         if left.is_empty() || right.is_empty() {
+            let movable: Vec<&str> = self
+                .joints
+                .iter()
+                .filter(|j| j.kind != JointKind::Fixed)
+                .map(|j| j.name.as_str())
+                .collect();
             return Err(error(format!(
-                "no drive wheels found: a differential drive needs continuous joints on both \
-                 sides (found {} left, {} right)",
+                "no drive wheels found: a differential drive needs wheels on both sides (found \
+                 {} left, {} right among the continuous joints); name them with \
+                 robot.left_wheels and robot.right_wheels (movable joints here: {})",
                 left.len(),
-                right.len()
+                right.len(),
+                if movable.is_empty() {
+                    "none".to_string()
+                } else {
+                    movable.join(", ")
+                }
             )));
         }
         let radius_of = |j: usize| {
@@ -307,6 +344,20 @@ impl RobotModel {
             _ => None,
         })
     }
+}
+
+/// Where XML text stops being well-formed: (line, column, what), both from 1. None for
+/// well-formed XML (whose URDF is wrong in another way).
+fn xml_error_position(text: &str) -> Option<(u64, u64, String)> {
+    use xml::common::Position;
+    let reader = xml::reader::EventReader::new(text.as_bytes());
+    for event in reader {
+        if let Err(e) = event {
+            let position = e.position();
+            return Some((position.row + 1, position.column + 1, e.msg().to_string()));
+        }
+    }
+    None
 }
 
 /// URDF `rpy` (fixed-axis roll about x, then pitch about y, then yaw about z) and `xyz`.
@@ -387,6 +438,15 @@ mod tests {
         let wrong = vec!["nope".to_string()];
         let e = husky.drive_wheels(Some((&wrong, &right))).unwrap_err();
         assert!(e.to_string().contains("nope"), "{e}");
+    }
+
+    #[test]
+    fn malformed_xml_names_its_line() {
+        let text = "<robot name=\"r\">\n<link name=\"a\">\n<visual>\n</link>\n</robot>\n";
+        let e = RobotModel::from_str(text, Path::new("bad.urdf"), &LoadOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("bad.urdf") && e.contains("line 4"), "{e}");
     }
 
     #[test]

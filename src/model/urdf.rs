@@ -52,6 +52,8 @@ fn preview(text: &str) -> String {
 
 /// Finds mesh files named in a URDF: relative, absolute, `file://` and `package://` paths.
 pub(super) struct MeshResolver {
+    /// The URDF itself, which errors name.
+    urdf: PathBuf,
     /// The URDF's folder (`builtin:husky` for the shipped robot).
     base: PathBuf,
     search: Vec<PathBuf>,
@@ -71,7 +73,11 @@ impl MeshResolver {
         if let Ok(ros) = std::env::var("ROS_PACKAGE_PATH") {
             search.extend(std::env::split_paths(&ros));
         }
-        MeshResolver { base, search }
+        MeshResolver {
+            urdf: urdf_path.to_path_buf(),
+            base,
+            search,
+        }
     }
 
     /// The file a URDF `filename` refers to. A `package://` path that is found nowhere resolves to
@@ -106,32 +112,65 @@ impl MeshResolver {
     }
 }
 
-fn geometry(g: &urdf_rs::Geometry, resolver: &MeshResolver) -> Geometry {
-    match g {
-        urdf_rs::Geometry::Box { size } => Geometry::Box {
-            size: size.0.map(|v| v as f32),
+/// A shape's parsed geometry, its sizes checked: finite, greater than 0, and within f32.
+fn geometry(g: &urdf_rs::Geometry, resolver: &MeshResolver) -> Result<Geometry, String> {
+    let size = |what: &str, v: f64| {
+        let v32 = v as f32;
+        if v32.is_finite() && v32 > 0.0 {
+            Ok(v32)
+        } else {
+            Err(format!("{what} {v} must be a finite number greater than 0"))
+        }
+    };
+    Ok(match g {
+        urdf_rs::Geometry::Box { size: s } => Geometry::Box {
+            size: [
+                size("box size", s.0[0])?,
+                size("box size", s.0[1])?,
+                size("box size", s.0[2])?,
+            ],
         },
         urdf_rs::Geometry::Cylinder { radius, length } => Geometry::Cylinder {
-            radius: *radius as f32,
-            length: *length as f32,
+            radius: size("cylinder radius", *radius)?,
+            length: size("cylinder length", *length)?,
         },
         urdf_rs::Geometry::Capsule { radius, length } => Geometry::Capsule {
-            radius: *radius as f32,
-            length: *length as f32,
+            radius: size("capsule radius", *radius)?,
+            length: size("capsule length", *length)?,
         },
         urdf_rs::Geometry::Sphere { radius } => Geometry::Sphere {
-            radius: *radius as f32,
+            radius: size("sphere radius", *radius)?,
         },
-        urdf_rs::Geometry::Mesh { filename, scale } => Geometry::Mesh {
-            path: resolver.resolve(filename),
-            scale: scale.as_ref().map_or([1.0; 3], |s| s.0.map(|v| v as f32)),
-        },
+        urdf_rs::Geometry::Mesh { filename, scale } => {
+            let scale = scale.as_ref().map_or([1.0; 3], |s| s.0.map(|v| v as f32));
+            if scale.iter().any(|v| !v.is_finite() || *v == 0.0) {
+                return Err(format!(
+                    "mesh {filename} has scale {scale:?}: every factor must be finite and not 0"
+                ));
+            }
+            Geometry::Mesh {
+                path: resolver.resolve(filename),
+                scale,
+            }
+        }
+    })
+}
+
+/// An `<origin>` as a pose, its numbers checked to be finite.
+fn origin(o: &urdf_rs::Pose, what: &str) -> Result<rapier3d::math::Pose, String> {
+    let numbers = o.xyz.0.iter().chain(o.rpy.0.iter());
+    if numbers.clone().any(|v| !(*v as f32).is_finite()) {
+        return Err(format!(
+            "{what} has origin xyz {:?} rpy {:?}: every number must be finite",
+            o.xyz.0, o.rpy.0
+        ));
     }
+    Ok(urdf_pose(o.xyz.0, o.rpy.0))
 }
 
 /// Converts a parsed URDF into a [`RobotModel`], resolving materials, meshes and the link tree.
 pub(super) fn convert(robot: &urdf_rs::Robot, resolver: &MeshResolver) -> Result<RobotModel> {
-    let source = resolver.base.clone();
+    let source = resolver.urdf.clone();
     let error = |message: String| Error::Robot {
         path: source.clone(),
         message,
@@ -150,40 +189,51 @@ pub(super) fn convert(robot: &urdf_rs::Robot, resolver: &MeshResolver) -> Result
             None
         } else {
             let i = &link.inertial;
-            if i.mass.value <= 0.0 || i.mass.value.is_nan() {
+            if !(i.mass.value > 0.0 && (i.mass.value as f32).is_finite()) {
                 return Err(error(format!(
-                    "link `{}` has mass {}: a mass must be greater than 0",
+                    "link `{}` has mass {}: a mass must be a finite number greater than 0",
                     link.name, i.mass.value
                 )));
             }
             let t = &i.inertia;
+            let inertia = [t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz];
+            if inertia.iter().any(|v| !(*v as f32).is_finite()) {
+                return Err(error(format!(
+                    "link `{}` has inertia {inertia:?}: every entry must be finite",
+                    link.name
+                )));
+            }
             Some(Inertial {
-                origin: urdf_pose(i.origin.xyz.0, i.origin.rpy.0),
+                origin: origin(&i.origin, &format!("link `{}`'s inertial", link.name))
+                    .map_err(&error)?,
                 mass_kg: i.mass.value as f32,
                 inertia: [t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz].map(|v| v as f32),
             })
         };
+        let in_link = |e: String| error(format!("link `{}`: {e}", link.name));
         let visuals = link
             .visual
             .iter()
-            .map(|v| Visual {
-                origin: urdf_pose(v.origin.xyz.0, v.origin.rpy.0),
-                geometry: geometry(&v.geometry, resolver),
-                colour: v
-                    .material
-                    .as_ref()
-                    .and_then(|m| {
-                        m.color
-                            .as_ref()
-                            .map(|c| c.rgba.0.map(|v| v as f32))
-                            .or_else(|| named_colour(&m.name))
-                    })
-                    .unwrap_or([0.7, 0.7, 0.7, 1.0]),
+            .map(|v| {
+                Ok(Visual {
+                    origin: origin(&v.origin, "a visual").map_err(in_link)?,
+                    geometry: geometry(&v.geometry, resolver).map_err(in_link)?,
+                    colour: v
+                        .material
+                        .as_ref()
+                        .and_then(|m| {
+                            m.color
+                                .as_ref()
+                                .map(|c| c.rgba.0.map(|v| v as f32))
+                                .or_else(|| named_colour(&m.name))
+                        })
+                        .unwrap_or([0.7, 0.7, 0.7, 1.0]),
+                })
             })
-            .collect();
+            .collect::<Result<Vec<_>>>()?;
         let mut collisions = Vec::new();
         for c in &link.collision {
-            let geometry = geometry(&c.geometry, resolver);
+            let geometry = geometry(&c.geometry, resolver).map_err(in_link)?;
             if let Geometry::Mesh { path, .. } = &geometry
                 && !super::mesh::exists(path)
             {
@@ -194,7 +244,7 @@ pub(super) fn convert(robot: &urdf_rs::Robot, resolver: &MeshResolver) -> Result
                 )));
             }
             collisions.push(Collision {
-                origin: urdf_pose(c.origin.xyz.0, c.origin.rpy.0),
+                origin: origin(&c.origin, "a collision").map_err(in_link)?,
                 geometry,
             });
         }
@@ -231,12 +281,18 @@ pub(super) fn convert(robot: &urdf_rs::Robot, resolver: &MeshResolver) -> Result
             }
         };
         let axis = Vector::from_array(j.axis.xyz.0.map(|v| v as f32));
+        if !axis.is_finite() {
+            return Err(error(format!(
+                "joint `{}` has axis {:?}: every number must be finite",
+                j.name, j.axis.xyz.0
+            )));
+        }
         joints.push(Joint {
             name: j.name.clone(),
             kind,
             parent: index(&j.parent.link, &j.name)?,
             child: index(&j.child.link, &j.name)?,
-            origin: urdf_pose(j.origin.xyz.0, j.origin.rpy.0),
+            origin: origin(&j.origin, &format!("joint `{}`", j.name)).map_err(&error)?,
             axis: axis.try_normalize().unwrap_or(Vector::X),
         });
     }

@@ -404,8 +404,11 @@ pub fn robot_parts(model: &RobotModel) -> (Vec<LinkPart>, Vec<String>) {
                 Geometry::Mesh { path, scale } => match mesh::load_mesh(path) {
                     Ok(m) => b.mesh(pose, &m.scaled(*scale), colour),
                     Err(e) => {
-                        warnings.push(format!("{e}; drawn as a placeholder box"));
-                        b.cuboid(pose, [0.2; 3], [1.0, 0.0, 1.0, LIT]);
+                        warnings.push(format!(
+                            "link `{}`: {e}; drawn as a magenta placeholder of its collision size",
+                            link.name
+                        ));
+                        placeholder(&mut b, link, pose);
                     }
                 },
             }
@@ -418,6 +421,27 @@ pub fn robot_parts(model: &RobotModel) -> (Vec<LinkPart>, Vec<String>) {
         }
     }
     (parts, warnings)
+}
+
+/// A magenta stand-in for a visual that could not be read: the link's collision shapes (a box,
+/// cylinder or sphere as they are; a collision mesh as a 0.2 m box), or a 0.2 m box where the
+/// link has none.
+fn placeholder(b: &mut MeshBuilder, link: &crate::model::Link, visual_pose: &Pose) {
+    const MAGENTA: [f32; 4] = [1.0, 0.0, 1.0, LIT];
+    if link.collisions.is_empty() {
+        b.cuboid(visual_pose, [0.2; 3], MAGENTA);
+    }
+    for collision in &link.collisions {
+        let pose = &collision.origin;
+        match collision.geometry {
+            Geometry::Box { size } => b.cuboid(pose, size, MAGENTA),
+            Geometry::Cylinder { radius, length } | Geometry::Capsule { radius, length } => {
+                b.cylinder(pose, radius, length, MAGENTA)
+            }
+            Geometry::Sphere { radius } => b.sphere(pose, radius, 0.0, MAGENTA),
+            Geometry::Mesh { .. } => b.cuboid(pose, [0.2; 3], MAGENTA),
+        }
+    }
 }
 
 /// Appends the robot's parts, each link placed by `link_poses`, to `out`.

@@ -1,0 +1,589 @@
+//! A structure-aware fuzz harness on stable Rust: mutated scenario TOML, `--set` strings, URDF
+//! XML and mesh files (OBJ, binary and ASCII STL) fed to pathreel's entry points, each case with
+//! a time limit. Shared by `cargo run --release --example fuzz` and the test suite.
+
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use pathreel::model::{LoadOptions, RobotModel};
+use pathreel::sim::build_robot;
+use pathreel::{Mode, Plan, RobotKind, RunSpec, Scenario};
+use rand::seq::IndexedRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// What a run of the harness found.
+#[derive(Debug, Default)]
+pub struct Findings {
+    pub cases: usize,
+    pub panics: usize,
+    pub hangs: usize,
+    /// Inputs the entry points accepted (and so went on to plan, run or build).
+    pub accepted: usize,
+    /// Where each offending input was saved.
+    pub saved: Vec<PathBuf>,
+}
+
+/// The kinds of input, taken in turn.
+#[derive(Debug, Clone, Copy)]
+enum Kind {
+    Scenario,
+    Set,
+    Urdf,
+    Obj,
+    StlBinary,
+    StlAscii,
+}
+
+const KINDS: [Kind; 6] = [
+    Kind::Scenario,
+    Kind::Set,
+    Kind::Urdf,
+    Kind::Obj,
+    Kind::StlBinary,
+    Kind::StlAscii,
+];
+
+/// One input: its kind and bytes.
+struct Case {
+    kind: Kind,
+    bytes: Vec<u8>,
+}
+
+/// Runs `cases` cases from `seed`, each limited to `limit`; offending inputs go to `out`.
+pub fn run(cases: usize, seed: u64, limit: Duration, out: &Path) -> Findings {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let seeds = Seeds::load();
+    let mut findings = Findings::default();
+    let scratch = tempfile::tempdir().expect("a temporary folder for mesh cases");
+    // The panics are counted here, not printed by the default hook.
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    for index in 0..cases {
+        let kind = KINDS[index % KINDS.len()];
+        let case = Case {
+            kind,
+            bytes: seeds.mutate(kind, &mut rng),
+        };
+        findings.cases += 1;
+        let dir = scratch.path().to_path_buf();
+        let bytes = case.bytes.clone();
+        let (sender, receiver) = mpsc::channel();
+        std::thread::spawn(move || {
+            let outcome = std::panic::catch_unwind(|| feed(kind, &bytes, &dir, index));
+            let _ = sender.send(outcome.map_err(|payload| panic_message(payload.as_ref())));
+        });
+        let verdict = match receiver.recv_timeout(limit) {
+            Ok(Ok(accepted)) => {
+                findings.accepted += usize::from(accepted);
+                None
+            }
+            Ok(Err(message)) => {
+                findings.panics += 1;
+                Some(format!("panic: {message}"))
+            }
+            Err(_) => {
+                findings.hangs += 1;
+                Some(format!("no answer in {limit:?}"))
+            }
+        };
+        if let Some(why) = verdict {
+            if let Some(path) = save(out, index, &case, &why) {
+                findings.saved.push(path);
+            }
+            if findings.hangs >= 5 {
+                break;
+            }
+        }
+    }
+    std::panic::set_hook(hook);
+    findings
+}
+
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "(no message)".into())
+}
+
+fn save(out: &Path, index: usize, case: &Case, why: &str) -> Option<PathBuf> {
+    std::fs::create_dir_all(out).ok()?;
+    let extension = match case.kind {
+        Kind::Scenario => "toml",
+        Kind::Set => "set.txt",
+        Kind::Urdf => "urdf",
+        Kind::Obj => "obj",
+        Kind::StlBinary | Kind::StlAscii => "stl",
+    };
+    let path = out.join(format!("case_{index:06}.{extension}"));
+    std::fs::write(&path, &case.bytes).ok()?;
+    std::fs::write(path.with_extension("why.txt"), why).ok()?;
+    Some(path)
+}
+
+/// Feeds one input to the entry points a user's input reaches; true when they accepted it.
+/// Errors are fine; panics and hangs are not.
+fn feed(kind: Kind, bytes: &[u8], dir: &Path, index: usize) -> bool {
+    match kind {
+        Kind::Scenario => {
+            let text = String::from_utf8_lossy(bytes);
+            let mut scenario = Scenario::article().expect("the default scenario loads");
+            let accepted = scenario.merge_toml("fuzz.toml", &text).is_ok();
+            if accepted {
+                exercise(&scenario);
+            }
+            accepted
+        }
+        Kind::Set => {
+            let text = String::from_utf8_lossy(bytes).into_owned();
+            match Scenario::load(None, &[text]) {
+                Ok(scenario) => {
+                    exercise(&scenario);
+                    true
+                }
+                Err(_) => false,
+            }
+        }
+        Kind::Urdf => {
+            let text = String::from_utf8_lossy(bytes);
+            let path = dir.join("robot.urdf");
+            let Ok(model) = RobotModel::from_str(&text, &path, &LoadOptions::default()) else {
+                return false;
+            };
+            {
+                let _ = model.drive_wheels(None);
+                let _ = model.missing_visual_meshes();
+                let mut scenario = Scenario::article().expect("the default scenario loads");
+                scenario.physics.settle_s = 0.05;
+                if let Ok(plan) = Plan::from_scenario(&scenario) {
+                    let start = plan.start_pose();
+                    if let Ok(mut robot) =
+                        pathreel::sim::HuskyRobot::new(&model, &plan, &scenario, start)
+                    {
+                        use pathreel::sim::Robot;
+                        robot.set_wheels(pathreel::planar::WheelSpeeds {
+                            left: 0.5,
+                            right: -0.5,
+                        });
+                        let _ = robot.advance(0.05);
+                        let _ = robot.pose();
+                    }
+                }
+            }
+            true
+        }
+        Kind::Obj | Kind::StlBinary | Kind::StlAscii => {
+            let extension = if matches!(kind, Kind::Obj) {
+                "obj"
+            } else {
+                "stl"
+            };
+            let path = dir.join(format!("mesh_{index}.{extension}"));
+            let accepted = std::fs::write(&path, bytes).is_ok()
+                && pathreel::model::mesh::load_mesh(&path).is_ok();
+            let _ = std::fs::remove_file(&path);
+            accepted
+        }
+    }
+}
+
+/// What a loaded scenario leads to: its plan, each run's scenario, and a short drive of the
+/// ideal robot (open and closed loop, bounded to a few thousand control ticks).
+fn exercise(scenario: &Scenario) {
+    let Ok(plan) = Plan::from_scenario(scenario) else {
+        return;
+    };
+    for spec in &scenario.runs {
+        let _ = spec.scenario(scenario).map(|s| Plan::from_scenario(&s));
+        let _ = scenario.colour_of(spec);
+    }
+    let mut bounded = scenario.clone();
+    bounded.control.timeout_s = bounded
+        .control
+        .timeout_s
+        .min(4000.0 / bounded.control.rate_hz);
+    for mode in [Mode::Open, Mode::Closed, Mode::Odometry] {
+        if let Ok(mut robot) = build_robot(RobotKind::Ideal, &bounded, &plan) {
+            let _ = pathreel::run(robot.as_mut(), &plan, &bounded.control, mode);
+        }
+    }
+    let _ = RunSpec::new("fuzz", RobotKind::Ideal, Mode::Closed, &[]);
+}
+
+/// The inputs mutations start from.
+struct Seeds {
+    scenarios: Vec<String>,
+    urdfs: Vec<String>,
+    objs: Vec<String>,
+    keys: Vec<String>,
+}
+
+impl Seeds {
+    fn load() -> Self {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let read_all = |dir: &str, ext: &str| -> Vec<String> {
+            let mut texts: Vec<(PathBuf, String)> = std::fs::read_dir(root.join(dir))
+                .map(|entries| {
+                    entries
+                        .flatten()
+                        .map(|e| e.path())
+                        .filter(|p| p.extension().is_some_and(|e| e == ext))
+                        .filter_map(|p| std::fs::read_to_string(&p).ok().map(|t| (p, t)))
+                        .collect()
+                })
+                .unwrap_or_default();
+            texts.sort();
+            texts.into_iter().map(|(_, t)| t).collect()
+        };
+        let scenarios = read_all("assets/scenarios", "toml");
+        let mut urdfs = read_all("tests/fixtures/robots", "urdf");
+        urdfs.push(pathreel::model::BUILTIN_HUSKY_URDF.to_string());
+        let objs = read_all("assets/husky/meshes", "obj");
+        let keys = Scenario::article()
+            .map(|s| {
+                s.to_toml()
+                    .lines()
+                    .scan(String::new(), |section, line| {
+                        if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']'))
+                        {
+                            *section = name.to_string();
+                            return Some(None);
+                        }
+                        Some(
+                            line.split_once(" = ")
+                                .map(|(k, _)| format!("{section}.{k}")),
+                        )
+                    })
+                    .flatten()
+                    .collect()
+            })
+            .unwrap_or_default();
+        Seeds {
+            scenarios,
+            urdfs,
+            objs,
+            keys,
+        }
+    }
+
+    fn mutate(&self, kind: Kind, rng: &mut ChaCha8Rng) -> Vec<u8> {
+        match kind {
+            Kind::Scenario => {
+                mutate_text(pick::<String>(&self.scenarios, rng), rng, TOML_TOKENS).into_bytes()
+            }
+            Kind::Set => self.set_string(rng).into_bytes(),
+            Kind::Urdf => {
+                mutate_text(pick::<String>(&self.urdfs, rng), rng, XML_TOKENS).into_bytes()
+            }
+            Kind::Obj => mutate_text(pick::<String>(&self.objs, rng), rng, OBJ_TOKENS).into_bytes(),
+            Kind::StlBinary => binary_stl(rng),
+            Kind::StlAscii => ascii_stl(rng).into_bytes(),
+        }
+    }
+
+    fn set_string(&self, rng: &mut ChaCha8Rng) -> String {
+        let key = match rng.random_range(0..10) {
+            0 => "control.nosuch".to_string(),
+            1 => "nodot".to_string(),
+            2 => String::new(),
+            _ => pick(self.keys.as_slice(), rng).clone(),
+        };
+        let value = random_value(rng);
+        match rng.random_range(0..12) {
+            0 => key,
+            1 => format!("{key}=={value}"),
+            _ => format!("{key}={value}"),
+        }
+    }
+}
+
+fn pick<'a, T>(items: &'a [T], rng: &mut ChaCha8Rng) -> &'a T {
+    items.choose(rng).expect("seed inputs exist")
+}
+
+const NUMBERS: &[&str] = &[
+    "0",
+    "-0",
+    "1",
+    "-1",
+    "2",
+    "0.5",
+    "-0.5",
+    "1e-320",
+    "1e308",
+    "-1e308",
+    "inf",
+    "-inf",
+    "nan",
+    "1e9",
+    "86400",
+    "86401",
+    "9999999999999999999",
+    "-9999999999999999999",
+    "240",
+    "20",
+    "7",
+    "0.05",
+    "1000",
+    "1e-9",
+    "3.0",
+    "180",
+    "181",
+    "360",
+    "4294967296",
+];
+const TOML_TOKENS: &[&str] = &[
+    "[[runs]]",
+    "[control]",
+    "[map]",
+    "[physics]",
+    "[robot]",
+    "=",
+    "\"",
+    "[",
+    "]",
+    ",",
+    "#",
+    "label = \"x\"",
+    "robot = \"husky\"",
+    "robot = \"ideal\"",
+    "mode = \"open\"",
+    "mode = \"odometry\"",
+    "set = [\"control.k_omega=5\"]",
+    "colour = \"#123456\"",
+    "follower = \"stanley\"",
+    "follower = \"pure_pursuit\"",
+    "goal_heading_deg = 90",
+    "rows = [\"SG\"]",
+    "rows = [\"S#G\"]",
+    "rows = []",
+    "cell_size_m = 0.05",
+    "\"S..G\"",
+    "~",
+    "\n",
+    "true",
+    "false",
+];
+const XML_TOKENS: &[&str] = &[
+    "<",
+    ">",
+    "/>",
+    "</link>",
+    "</joint>",
+    "<link name=\"x\"/>",
+    "type=\"continuous\"",
+    "type=\"revolute\"",
+    "type=\"fixed\"",
+    "type=\"prismatic\"",
+    "<axis xyz=\"0 0 0\"/>",
+    "<origin xyz=\"nan 0 0\"/>",
+    "<mass value=\"0\"/>",
+    "<mass value=\"-1\"/>",
+    "<cylinder radius=\"0\" length=\"0\"/>",
+    "<box size=\"0 0 0\"/>",
+    "<sphere radius=\"-1\"/>",
+    "<mesh filename=\"package://x/y.stl\"/>",
+    "<mesh filename=\"missing.obj\"/>",
+    "$(optenv X 1 2 3)",
+    "$(env NOPE)",
+    "rgba=\"1 1 1\"",
+    "\"",
+    "=",
+    "&amp;",
+    "&bogus;",
+];
+const OBJ_TOKENS: &[&str] = &[
+    "v 0 0 0",
+    "v nan 1 2",
+    "v 1e308 1e308 1e308",
+    "f 1 2 3",
+    "f 1 2",
+    "f -1 -2 -3",
+    "f 99999 1 2",
+    "f 0 0 0",
+    "vn 0 0 1",
+    "vt 0 0",
+    "f 1/1/1 2/2/2 3/3/3",
+    "o x",
+    "g",
+    "#",
+    "mtllib x.mtl",
+    "usemtl x",
+    "\n",
+];
+
+fn random_value(rng: &mut ChaCha8Rng) -> String {
+    match rng.random_range(0..8) {
+        0 => format!(
+            "{}",
+            rng.random::<f64>() * 10f64.powi(rng.random_range(-6..12))
+        ),
+        1 => format!("-{}", rng.random::<u32>()),
+        2 => format!("\"{}\"", pick(TOML_TOKENS, rng)),
+        3 => format!("[{}, {}]", pick(NUMBERS, rng), pick(NUMBERS, rng)),
+        4 => pick(TOML_TOKENS, rng).to_string(),
+        5 => "[\"S.\", \".G\"]".to_string(),
+        _ => pick(NUMBERS, rng).to_string(),
+    }
+}
+
+/// 1 to 4 mutations of `text`: numbers replaced by edge cases, lines dropped, doubled or
+/// swapped, tokens of the format inserted, a character replaced, or the text cut short.
+fn mutate_text(text: &str, rng: &mut ChaCha8Rng, tokens: &[&str]) -> String {
+    let mut text = text.to_string();
+    for _ in 0..rng.random_range(1..=4) {
+        text = match rng.random_range(0..8) {
+            0 | 1 => replace_number(&text, rng),
+            2 => {
+                let mut lines: Vec<&str> = text.lines().collect();
+                if !lines.is_empty() {
+                    let i = rng.random_range(0..lines.len());
+                    lines.remove(i);
+                }
+                lines.join("\n")
+            }
+            3 => {
+                let mut lines: Vec<&str> = text.lines().collect();
+                if !lines.is_empty() {
+                    let i = rng.random_range(0..lines.len());
+                    let line = lines[i];
+                    lines.insert(i, line);
+                }
+                lines.join("\n")
+            }
+            4 => {
+                let mut lines: Vec<&str> = text.lines().collect();
+                if lines.len() > 1 {
+                    let (a, b) = (
+                        rng.random_range(0..lines.len()),
+                        rng.random_range(0..lines.len()),
+                    );
+                    lines.swap(a, b);
+                }
+                lines.join("\n")
+            }
+            5 => {
+                let at = char_boundary(&text, rng.random_range(0..=text.len()));
+                let mut t = text.clone();
+                t.insert_str(at, pick::<&str>(tokens, rng));
+                t
+            }
+            6 => {
+                let at = char_boundary(&text, rng.random_range(0..=text.len()));
+                text[..at].to_string()
+            }
+            _ => {
+                let at = char_boundary(&text, rng.random_range(0..=text.len()));
+                let mut t = text.clone();
+                if at < t.len() {
+                    let end = char_boundary(&t, at + 1);
+                    t.replace_range(
+                        at..end.max(at),
+                        &char::from(rng.random_range(32u8..127)).to_string(),
+                    );
+                }
+                t
+            }
+        };
+    }
+    text
+}
+
+fn char_boundary(text: &str, mut at: usize) -> usize {
+    at = at.min(text.len());
+    while !text.is_char_boundary(at) {
+        at -= 1;
+    }
+    at
+}
+
+/// Replaces one number in `text` (a run of digits, signs, dots and exponents) with an edge case.
+fn replace_number(text: &str, rng: &mut ChaCha8Rng) -> String {
+    let starts: Vec<usize> = text
+        .char_indices()
+        .filter(|&(i, c)| {
+            c.is_ascii_digit() && (i == 0 || !text.as_bytes()[i - 1].is_ascii_alphanumeric())
+        })
+        .map(|(i, _)| i)
+        .collect();
+    let Some(&start) = starts.choose(rng) else {
+        return text.to_string();
+    };
+    let end = text[start..]
+        .find(|c: char| !(c.is_ascii_digit() || c == '.' || c == 'e' || c == '-' || c == '+'))
+        .map_or(text.len(), |n| start + n);
+    format!("{}{}{}", &text[..start], pick(NUMBERS, rng), &text[end..])
+}
+
+fn random_f32(rng: &mut ChaCha8Rng) -> f32 {
+    match rng.random_range(0..10) {
+        0 => f32::NAN,
+        1 => f32::INFINITY,
+        2 => 0.0,
+        3 => 1e30,
+        _ => rng.random_range(-2.0..2.0),
+    }
+}
+
+/// A binary STL: a header, a triangle count that may lie, and random triangles, maybe cut short.
+fn binary_stl(rng: &mut ChaCha8Rng) -> Vec<u8> {
+    let triangles = rng.random_range(0..20u32);
+    let claimed = if rng.random_bool(0.2) {
+        rng.random::<u32>()
+    } else {
+        triangles
+    };
+    let mut bytes = vec![0u8; 80];
+    bytes.extend_from_slice(&claimed.to_le_bytes());
+    for _ in 0..triangles {
+        for _ in 0..12 {
+            bytes.extend_from_slice(&random_f32(rng).to_le_bytes());
+        }
+        bytes.extend_from_slice(&[0, 0]);
+    }
+    if rng.random_bool(0.2) {
+        let cut = rng.random_range(0..=bytes.len());
+        bytes.truncate(cut);
+    }
+    bytes
+}
+
+/// An ASCII STL with random facets, sometimes missing keywords or numbers.
+fn ascii_stl(rng: &mut ChaCha8Rng) -> String {
+    let mut text = String::from("solid fuzz\n");
+    for _ in 0..rng.random_range(0..10) {
+        text.push_str(&format!(
+            "facet normal {} {} {}\n outer loop\n",
+            random_f32(rng),
+            random_f32(rng),
+            random_f32(rng)
+        ));
+        for _ in 0..rng.random_range(0..5) {
+            text.push_str(&format!(
+                "  vertex {} {} {}\n",
+                random_f32(rng),
+                random_f32(rng),
+                random_f32(rng)
+            ));
+        }
+        text.push_str(" endloop\nendfacet\n");
+    }
+    if rng.random_bool(0.8) {
+        text.push_str("endsolid fuzz\n");
+    }
+    if rng.random_bool(0.3) {
+        text = mutate_text(&text, rng, &["facet", "vertex", "endloop", "nan", "\n"]);
+    }
+    text
+}
+
+#[allow(dead_code)]
+/// Wall time of a run (for the example's summary).
+pub fn timed<T>(f: impl FnOnce() -> T) -> (T, Duration) {
+    let started = Instant::now();
+    let value = f();
+    (value, started.elapsed())
+}
