@@ -288,17 +288,27 @@ impl Report {
     pub fn to_text(&self) -> String {
         let mut out = String::new();
         out.push_str(&format!(
-            "{:<27} {:>7} {:>7} {:>9} {:>9} {:>8} {:>9} {:>10}\n",
-            "run", "reached", "time s", "goal m", "max dev", "contacts", "contact s", "1st turn"
+            "{:<27} {:>7} {:>7} {:>9} {:>9} {:>8} {:>9} {:>8} {:>10}\n",
+            "run",
+            "reached",
+            "time s",
+            "goal m",
+            "max dev",
+            "contacts",
+            "contact s",
+            "est rms",
+            "1st turn"
         ));
         for r in &self.rows {
             let m = &r.metrics;
             let reached = match m.believed_reached {
-                Some(believed) => format!("{}/{}", yes_no(m.reached), yes_no(believed)),
-                None => yes_no(m.reached).to_string(),
+                Some(believed) if believed != m.reached => {
+                    format!("{}/{}", yes_no(m.reached), yes_no(believed))
+                }
+                _ => yes_no(m.reached).to_string(),
             };
             out.push_str(&format!(
-                "{:<27} {:>7} {:>7.2} {:>9.3} {:>9.3} {:>8} {:>9.2} {:>10}\n",
+                "{:<27} {:>7} {:>7.2} {:>9.3} {:>9.3} {:>8} {:>9.2} {:>8.3} {:>10}\n",
                 r.label,
                 reached,
                 m.time_s,
@@ -306,12 +316,14 @@ impl Report {
                 m.max_deviation_m,
                 m.wall_contact_steps,
                 m.wall_contact_s,
+                m.estimate_error_rms_m,
                 m.first_turn_deg.map_or("-".into(), |t| format!("{t:.1}°"))
             ));
         }
         out.push_str(
-            "(odometry: reached truly / in its own belief; contacts: physics steps for the Husky, \
-             control ticks for the ideal robot; contact s: seconds touching a wall, for both)\n\n",
+            "(reached truly / in its own belief, where they differ; contacts: physics steps for \
+             the Husky, control ticks for the ideal robot; contact s: seconds touching a wall, \
+             for both; est rms: the pose the follower was given against the truth)\n\n",
         );
         out.push_str(&format!(
             "straight {:.0} m at {:.1} m/s: landing error {:.4} m, heading drift {:.3}°\n\n",

@@ -483,6 +483,58 @@ pub fn deviation(runs: &FigureRuns) -> Result<Vec<u8>> {
     })
 }
 
+/// The distance from where each run's follower believed the robot was to where it was, over
+/// time, for the runs fed an estimate (dead reckoning, fixes, a filter); None when none was.
+pub fn estimate_error(runs: &FigureRuns) -> Result<Option<Vec<u8>>> {
+    let shown: Vec<&FigureRun> = runs
+        .runs
+        .iter()
+        .filter(|run| run.trace.samples.iter().any(|s| s.estimate.is_some()))
+        .collect();
+    if shown.is_empty() {
+        return Ok(None);
+    }
+    let curves: Vec<Vec<(f64, f64)>> = shown
+        .iter()
+        .map(|run| {
+            run.trace
+                .samples
+                .iter()
+                .map(|s| {
+                    let estimate = s.estimate.unwrap_or(s.pose);
+                    (s.t_s, estimate.distance_to(s.pose.position()))
+                })
+                .collect()
+        })
+        .collect();
+    let t_max = shown
+        .iter()
+        .map(|r| r.trace.duration_s())
+        .fold(1.0, f64::max);
+    let y_max = curves.iter().flatten().map(|p| p.1).fold(0.05, f64::max) * 1.1;
+    draw_png((900, 480), |root| {
+        let mut chart = ChartBuilder::on(root)
+            .caption("Estimate error: believed against true position", (FONT, 20))
+            .margin(14)
+            .x_label_area_size(42)
+            .y_label_area_size(56)
+            .build_cartesian_2d(0.0..t_max, 0.0..y_max)
+            .map_err(plot_error)?;
+        chart
+            .configure_mesh()
+            .x_desc("time (s)")
+            .y_desc("estimate error (m)")
+            .label_style((FONT, 14))
+            .draw()
+            .map_err(plot_error)?;
+        for (run, curve) in shown.iter().zip(curves) {
+            line(&mut chart, curve, run.colour, &run.label)?;
+        }
+        legend(&mut chart, SeriesLabelPosition::UpperLeft, 14)
+    })
+    .map(Some)
+}
+
 /// Writes the three figures, `metrics.json` and a CSV per trace into `dir`; returns the paths.
 pub fn write_all(scenario: &Scenario, dir: &Path) -> Result<Vec<PathBuf>> {
     ensure_writable_dir(dir)?;
@@ -501,6 +553,9 @@ pub fn write_all(scenario: &Scenario, dir: &Path) -> Result<Vec<PathBuf>> {
         eprintln!("note: the plan is one straight line: no heading_first_corner.png");
     }
     write("deviation.png", deviation(&runs)?)?;
+    if let Some(png) = estimate_error(&runs)? {
+        write("estimate_error.png", png)?;
+    }
     // metrics.json: every run's report by label, in order; a CSV per run.
     let reports: Vec<serde_json::Value> = runs
         .runs

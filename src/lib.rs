@@ -6,7 +6,8 @@
 //! ```text
 //! scenario, planar      input types (a leaf) and planar geometry (a leaf)
 //!   → plan              grid, A*, waypoints, the start pose
-//!   → control, sensing  controllers (timed open loop, heading follower); pose sources
+//!   → control, sensing  controllers (open loop, heading, pure pursuit, Stanley); pose sources
+//!                       (truth, odometry, encoders, noisy fixes, an EKF fusing them)
 //!   → model → sim       URDF robots; the ideal robot and the rapier Husky
 //!   → trace             what a run produced, and the metrics computed from it
 //!   → run               the one run loop, run records, the scenario loader

@@ -64,8 +64,24 @@ fn in_origin(origin: &str, error: Error) -> Error {
     }
 }
 
-/// Drives `robot` along `plan` in `mode` (the mode's controller and pose source) and records what
-/// happened.
+/// Drives `robot` along `plan` in `mode` with the pose source the scenario's `[sensing]` names
+/// for a closed-loop run, and records what happened.
+pub fn run_scenario(robot: &mut dyn Robot, plan: &Plan, scenario: &Scenario, mode: Mode) -> Trace {
+    let control = &scenario.control;
+    let mut controller = control::for_mode(mode, &plan.waypoints, control);
+    let mut localizer = sensing::for_run(mode, &scenario.sensing, control);
+    drive(
+        robot,
+        controller.as_mut(),
+        localizer.as_mut(),
+        plan,
+        control,
+        mode,
+    )
+}
+
+/// Drives `robot` along `plan` in `mode` (the mode's controller; the truth, or dead reckoning
+/// for `odometry`) and records what happened.
 pub fn run(robot: &mut dyn Robot, plan: &Plan, control: &ControlParams, mode: Mode) -> Trace {
     let mut controller = control::for_mode(mode, &plan.waypoints, control);
     let mut localizer = sensing::for_mode(mode, control.tread_m);
@@ -99,6 +115,7 @@ pub fn drive(
     let mut tick = 1usize;
     while !controller.done() && tick - 1 < max_ticks {
         let measured = localizer.estimate(t, robot.pose());
+        recorder.fix = localizer.take_new_fix().or(recorder.fix);
         let command = controller.step(t, measured);
         let estimate = (!localizer.is_truth()).then_some(measured);
         recorder.sample(robot, t, command.wheels, estimate);
@@ -162,6 +179,8 @@ struct Recorder {
     trace: Trace,
     contact_steps: usize,
     contact_s: f64,
+    /// A fix that arrived since the last sample.
+    fix: Option<Pose2>,
 }
 
 impl Recorder {
@@ -180,6 +199,7 @@ impl Recorder {
             },
             contact_steps: 0,
             contact_s: 0.0,
+            fix: None,
         }
     }
 
@@ -197,6 +217,7 @@ impl Recorder {
             contact_steps: self.contact_steps,
             contact_s: self.contact_s,
             estimate,
+            fix: self.fix.take(),
             links: robot.link_poses(),
         });
     }
@@ -211,7 +232,7 @@ impl Recorder {
         let contact = robot.advance(dt_s);
         self.contact_steps += contact.steps;
         self.contact_s += contact.seconds;
-        localizer.advanced(wheels, dt_s);
+        localizer.advanced(wheels, robot.measured_wheels(), dt_s);
     }
 }
 
@@ -239,7 +260,7 @@ pub fn execute(spec: &RunSpec, base: &Scenario) -> Result<Record> {
     let scenario = spec.scenario(base)?;
     let plan = Plan::from_scenario(&scenario)?;
     let mut robot = build_robot(spec.robot, &scenario, &plan)?;
-    let trace = run(robot.as_mut(), &plan, &scenario.control, spec.mode);
+    let trace = run_scenario(robot.as_mut(), &plan, &scenario, spec.mode);
     Ok(Record {
         colour: base.colour_of(spec)?,
         spec: spec.clone(),

@@ -244,6 +244,64 @@ section! {
 }
 
 section! {
+    /// `[sensing]`: where a closed-loop run's pose comes from (`--mode odometry` is the shorthand
+    /// for `source = "odometry"`).
+    SensingParams, SensingPatch, "sensing" {
+        /// `truth` (the default: the simulator's pose), `odometry` (commands integrated),
+        /// `encoders` (measured wheel speeds integrated), `fixes` (noisy absolute fixes, held
+        /// between them) or `fused` (an EKF: odometry or encoders corrected by the fixes).
+        source: SensingSource,
+        /// Fixes a second (Hz). Default 10.
+        fix_rate_hz: f64,
+        /// Standard deviation of a fix's position, per axis (m). Default 0.05.
+        position_sigma_m: f64,
+        /// Standard deviation of a fix's heading (degrees). Default 2.
+        yaw_sigma_deg: f64,
+        /// How old a fix is when it arrives (s). Default 0.
+        latency_s: f64,
+        /// Seed of the fixes' noise (ChaCha8: the same numbers on every machine). Default 1.
+        seed: u64,
+        /// What the filter predicts with: `odometry` or `encoders`. Default odometry.
+        predict: PredictSource,
+        /// The filter's process noise on position (m per √s). Default 0.05.
+        process_position_sigma_m: f64,
+        /// The filter's process noise on heading (degrees per √s). Default 20.
+        process_yaw_sigma_deg: f64,
+    }
+}
+
+/// Where a closed-loop run's pose comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SensingSource {
+    Truth,
+    Odometry,
+    Encoders,
+    Fixes,
+    Fused,
+}
+
+impl SensingSource {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            SensingSource::Truth => "truth",
+            SensingSource::Odometry => "odometry",
+            SensingSource::Encoders => "encoders",
+            SensingSource::Fixes => "fixes",
+            SensingSource::Fused => "fused",
+        }
+    }
+}
+
+/// What the filter of `fused` predicts with between fixes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PredictSource {
+    Odometry,
+    Encoders,
+}
+
+section! {
     /// `[robot]`: the robot description.
     RobotParams, RobotPatch, "robot" {
         /// `builtin:husky` or a URDF path, relative to the scenario file's folder.
@@ -376,6 +434,7 @@ pub struct Scenario {
     pub planner: PlannerParams,
     pub control: ControlParams,
     pub physics: PhysicsParams,
+    pub sensing: SensingParams,
     pub robot: RobotParams,
     /// The runs a comparison shows: the first two are the left and right panels by default.
     pub runs: Vec<RunSpec>,
@@ -400,6 +459,8 @@ struct ScenarioPatch {
     #[serde(default)]
     physics: Option<PhysicsPatch>,
     #[serde(default)]
+    sensing: Option<SensingPatch>,
+    #[serde(default)]
     robot: Option<RobotPatch>,
     #[serde(default)]
     runs: Option<Vec<RunSpec>>,
@@ -422,6 +483,9 @@ impl ScenarioPatch {
         }
         if let Some(p) = self.physics {
             p.apply(&mut to.physics);
+        }
+        if let Some(p) = self.sensing {
+            p.apply(&mut to.sensing);
         }
         if let Some(p) = self.robot {
             p.apply(&mut to.robot);
@@ -451,6 +515,10 @@ impl Scenario {
             physics: patch
                 .physics
                 .ok_or_else(|| missing("physics"))?
+                .complete()?,
+            sensing: patch
+                .sensing
+                .ok_or_else(|| missing("sensing"))?
                 .complete()?,
             robot: patch.robot.ok_or_else(|| missing("robot"))?.complete()?,
             runs: patch.runs.ok_or_else(|| missing("runs"))?,
@@ -555,7 +623,44 @@ impl Scenario {
         // Every number's range: (key, value, low, high, whether low itself is allowed). NaN and
         // infinities fail every range.
         let c = &self.control;
-        let ranges: [(&str, f64, f64, f64, bool); 29] = [
+        let sensing = &self.sensing;
+        let ranges: [(&str, f64, f64, f64, bool); 35] = [
+            (
+                "sensing.fix_rate_hz",
+                sensing.fix_rate_hz,
+                0.0,
+                1000.0,
+                false,
+            ),
+            (
+                "sensing.position_sigma_m",
+                sensing.position_sigma_m,
+                0.0,
+                100.0,
+                true,
+            ),
+            (
+                "sensing.yaw_sigma_deg",
+                sensing.yaw_sigma_deg,
+                0.0,
+                180.0,
+                true,
+            ),
+            ("sensing.latency_s", sensing.latency_s, 0.0, 10.0, true),
+            (
+                "sensing.process_position_sigma_m",
+                sensing.process_position_sigma_m,
+                0.0,
+                100.0,
+                false,
+            ),
+            (
+                "sensing.process_yaw_sigma_deg",
+                sensing.process_yaw_sigma_deg,
+                0.0,
+                180.0,
+                false,
+            ),
             ("map.cell_size_m", self.map.cell_size_m, 0.05, 1000.0, true),
             ("map.mud_weight", self.map.mud_weight, 1.0, 1000.0, true),
             ("control.tread_m", c.tread_m, 0.01, 10.0, true),

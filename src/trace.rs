@@ -26,6 +26,9 @@ pub struct Sample {
     /// The pose the controller was given, where it was not the truth.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub estimate: Option<Pose2>,
+    /// A pose fix that arrived at this sample (fixes and fused sensing).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fix: Option<Pose2>,
     /// World pose of every link, for drawing (empty for robots without a model).
     #[serde(skip)]
     pub links: Vec<LinkPose>,
@@ -60,12 +63,17 @@ pub struct Metrics {
     /// How far the final heading is from `control.goal_heading_deg` (degrees); null when no
     /// goal heading was asked for.
     pub goal_heading_error_deg: Option<f64>,
-    /// Runs on an estimated pose: whether the follower believed it reached the goal.
+    /// Closed-loop runs: whether the follower believed it reached the goal.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub believed_reached: Option<bool>,
-    /// Runs on an estimated pose: distance from the believed final position to the goal (m).
+    /// Closed-loop runs: distance from the believed final position to the goal (m).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub believed_goal_error_m: Option<f64>,
+    /// The pose the controller was given against the truth, over every sample: root mean
+    /// square and largest position error (m), largest heading error (degrees). 0 on the truth.
+    pub estimate_error_rms_m: f64,
+    pub estimate_error_max_m: f64,
+    pub estimate_yaw_error_max_deg: f64,
     /// Yaw change over the first in-place turn (degrees), where the run had one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub first_turn_deg: Option<f64>,
@@ -111,15 +119,28 @@ impl Metrics {
         let goal = plan.goal();
         let goal_error_m = last.pose.distance_to(goal);
         let truly_there = goal_error_m < goal_tolerance_m;
+        let believed = last.estimate.unwrap_or(last.pose);
         let (reached, believed_reached, believed_goal_error_m) = match (trace.mode, last.estimate) {
             (Mode::Open, _) => (truly_there, None, None),
-            (_, Some(belief)) => (
+            (_, Some(_)) => (
                 truly_there,
                 Some(trace.finished),
-                Some(belief.distance_to(goal)),
+                Some(believed.distance_to(goal)),
             ),
-            (_, None) => (trace.finished, None, None),
+            (_, None) => (
+                trace.finished,
+                Some(trace.finished),
+                Some(believed.distance_to(goal)),
+            ),
         };
+        let (mut square_sum, mut largest, mut largest_yaw) = (0.0, 0.0_f64, 0.0_f64);
+        for sample in &trace.samples {
+            let estimate = sample.estimate.unwrap_or(sample.pose);
+            let error = estimate.distance_to(sample.pose.position());
+            square_sum += error * error;
+            largest = largest.max(error);
+            largest_yaw = largest_yaw.max(wrap(estimate.yaw - sample.pose.yaw).abs());
+        }
         Metrics {
             reached,
             time_s: last.t_s,
@@ -139,6 +160,9 @@ impl Metrics {
                 .map(|goal| wrap(goal.to_radians() - last.pose.yaw).to_degrees()),
             believed_reached,
             believed_goal_error_m,
+            estimate_error_rms_m: (square_sum / trace.samples.len() as f64).sqrt(),
+            estimate_error_max_m: largest,
+            estimate_yaw_error_max_deg: largest_yaw.to_degrees(),
             first_turn_deg: trace.first_turn_deg(),
         }
     }
@@ -180,20 +204,27 @@ impl Trace {
         crate::planar::pose_at_time(&self.samples, t_s, |s| (s.t_s, s.pose))
     }
 
-    /// The samples as CSV: one row per sample, full precision.
+    /// The samples as CSV: one row per sample, full precision; the estimate columns repeat the
+    /// truth where the controller was given the truth.
     pub fn to_csv(&self) -> String {
-        let mut csv = String::from("t_s,x_m,y_m,yaw_rad,v_left,v_right,contact_steps\n");
+        let mut csv = String::from(
+            "t_s,x_m,y_m,yaw_rad,v_left,v_right,contact_steps,est_x_m,est_y_m,est_yaw_rad\n",
+        );
         for s in &self.samples {
+            let estimate = s.estimate.unwrap_or(s.pose);
             let _ = writeln!(
                 csv,
-                "{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{}",
                 s.t_s,
                 s.pose.x,
                 s.pose.y,
                 s.pose.yaw,
                 s.wheels.left,
                 s.wheels.right,
-                s.contact_steps
+                s.contact_steps,
+                estimate.x,
+                estimate.y,
+                estimate.yaw
             );
         }
         csv

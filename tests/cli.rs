@@ -87,7 +87,9 @@ fn run_json_fields_for_every_mode() {
         assert!(v["final_pose"]["x"].is_f64() && v["final_pose"]["yaw_rad"].is_f64());
         assert_eq!(v["mode"], mode);
         assert_eq!(v["reached"], true, "{v}");
-        assert_eq!(v["believed_reached"].is_null(), mode != "odometry", "{v}");
+        // Every closed-loop run says what its follower believed; the open loop has none.
+        assert_eq!(v["believed_reached"].is_null(), mode == "open", "{v}");
+        assert!(v["estimate_error_rms_m"].is_f64(), "{v}");
     }
 }
 
@@ -376,4 +378,22 @@ fn followers_run_from_the_cli_and_report_the_final_heading() {
     assert!(v["final_yaw_deg"].as_f64().is_some());
     let v = json(&["run", "--robot", "ideal", "--json"]);
     assert!(v["goal_heading_error_deg"].is_null(), "{v}");
+}
+
+#[test]
+fn bad_sensing_keys_are_named() {
+    let e = input_error(&["plan", "--set", "sensing.source=gps"]);
+    assert!(e.contains("gps") && e.contains("fused"), "{e}");
+    for (set, key) in [
+        ("sensing.fix_rate_hz=0", "sensing.fix_rate_hz"),
+        ("sensing.position_sigma_m=-1", "sensing.position_sigma_m"),
+        ("sensing.latency_s=nan", "sensing.latency_s"),
+        (
+            "sensing.process_yaw_sigma_deg=0",
+            "sensing.process_yaw_sigma_deg",
+        ),
+    ] {
+        let e = input_error(&["plan", "--set", set]);
+        assert!(e.contains(key), "{set}: {e}");
+    }
 }

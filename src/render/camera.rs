@@ -123,6 +123,7 @@ mod tests {
                     contact_steps: 0,
                     contact_s: 0.0,
                     estimate: None,
+                    fix: None,
                     links: Vec::new(),
                 })
                 .collect(),

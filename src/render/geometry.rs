@@ -366,6 +366,31 @@ pub fn flag(b: &mut MeshBuilder, pose: [f32; 3], colour: [f32; 4]) {
     b.cuboid(&cloth, [0.4, 0.03, 0.24], colour);
 }
 
+/// The outline of a `footprint` (length, width) box at `pose` (x, y, yaw), lines `width` wide:
+/// where a run believes its robot is.
+pub fn outline(
+    b: &mut MeshBuilder,
+    pose: [f32; 3],
+    footprint: [f32; 2],
+    width: f32,
+    z: f32,
+    colour: [f32; 4],
+) {
+    let [x, y, yaw] = pose;
+    let (sin, cos) = yaw.sin_cos();
+    let (l, w) = (footprint[0] / 2.0, footprint[1] / 2.0);
+    let at = |f: f32, s: f32| {
+        [
+            f64::from(x + f * cos - s * sin),
+            f64::from(y + f * sin + s * cos),
+        ]
+    };
+    let corners = [at(l, w), at(-l, w), at(-l, -w), at(l, -w), at(l, w)];
+    for pair in corners.windows(2) {
+        b.ribbon_piece(pair[0], pair[1], width, z, colour);
+    }
+}
+
 /// An X on the ground centred on `p`, `size` across, lines `width` wide.
 pub fn cross(b: &mut MeshBuilder, p: Point, size: f32, width: f32, z: f32, colour: [f32; 4]) {
     let h = f64::from(size / 2.0);

@@ -247,6 +247,8 @@ struct RunDrawing {
     chase: ChaseTrack,
     /// The run's colour, unlit, for its arrow and end mark.
     colour: [f32; 4],
+    /// Its robot's footprint (length, width) for the outline of where it believes it is.
+    footprint: [f32; 2],
 }
 
 /// A map panel: its fixed top-down camera and the world drawn at its scale, so that lines keep
@@ -259,6 +261,8 @@ struct MapDrawing {
     world_buffer: wgpu::Buffer,
     world_vertices: u32,
     ribbons: Vec<TraceRibbon>,
+    /// Every run's pose fixes as faded dots, in time order: the buffer and each dot's time.
+    fixes: (wgpu::Buffer, Vec<f64>),
 }
 
 impl MapDrawing {
@@ -299,7 +303,37 @@ impl MapDrawing {
                 trace_ribbon(device, &run.record.trace, run.record.colour, z, width)
             })
             .collect();
+        // The fixes: small squares in a paler shade of the run's colour, under the traces.
+        let mut dots = Vec::new();
+        for run in &comparison.runs {
+            let pale = run
+                .record
+                .colour
+                .map(|c| ((u16::from(c) + 2 * 236) / 3) as u8);
+            for sample in &run.record.trace.samples {
+                if let Some(fix) = sample.fix {
+                    dots.push((sample.t_s, fix.position(), pale));
+                }
+            }
+        }
+        dots.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut b = MeshBuilder::default();
+        let side = (3.0 * m_per_px).max(0.08);
+        for &(_, [x, y], pale) in &dots {
+            let (x, y, h) = (x as f32, y as f32, side / 2.0);
+            b.ground_rect(
+                [x - h, y - h],
+                [x + h, y + h],
+                lift + layer::MARKER + 0.001,
+                geometry::tagged(pale, geometry::UNLIT),
+            );
+        }
+        let fixes = (
+            vertex_buffer(device, "fixes", &b.vertices),
+            dots.iter().map(|d| d.0).collect(),
+        );
         MapDrawing {
+            fixes,
             view_proj,
             m_per_px,
             grid_darkness: 1.0 - 0.1 * visible,
@@ -532,6 +566,7 @@ impl SceneDrawing {
                 rest_poses: run.model.rest_poses(),
                 chase: ChaseTrack::new(&run.record.trace, chase),
                 colour: geometry::tagged(run.record.colour, geometry::UNLIT),
+                footprint: run.record.scenario.robot.footprint_m.map(|v| v as f32),
             });
             chase_ribbons.push(trace_ribbon(
                 device,
@@ -541,9 +576,10 @@ impl SceneDrawing {
                 TRACE_WIDTH_M,
             ));
         }
-        // Each robot; per run its arrow (6 vertices), flag (72) and its trace's growing tail
-        // (6); and per map panel again an arrow, a tail and an end mark (12) per run.
-        let per_run = 84 + map_panels * 24;
+        // Each robot; per run its arrow (6 vertices), flag (72), its trace's growing tail (6)
+        // and its belief's outline (24); and per map panel again an arrow, a tail, an end mark
+        // (24) and an outline (24) per run.
+        let per_run = 108 + map_panels * 48;
         let robot_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("robots"),
             size: ((robot_vertices + per_run * comparison.runs.len()).max(3)
@@ -768,6 +804,14 @@ impl<'a> ComparisonRenderer<'a> {
                 };
                 pass.set_vertex_buffer(0, world.slice(..));
                 pass.draw(0..world_vertices, 0..1);
+                if kind == PanelKind::Map {
+                    let (buffer, times) = &self.maps[map_index - 1].fixes;
+                    let shown = times.partition_point(|&t| t <= t_s) as u32;
+                    if shown > 0 {
+                        pass.set_vertex_buffer(0, buffer.slice(..));
+                        pass.draw(0..shown * 6, 0..1);
+                    }
+                }
                 for ribbon in ribbons {
                     let pieces = ribbon.piece_end_s.partition_point(|&end| end <= t_s) as u32;
                     if pieces > 0 {
@@ -868,6 +912,10 @@ impl<'a> ComparisonRenderer<'a> {
             geometry::arrow(&mut b, at, RUN_ARROW_M, layer::RUN_MARKER, drawing.colour);
             geometry::flag(&mut b, at, drawing.colour);
             ribbon.tail(&run.record.trace, t_s, &mut b.vertices);
+            if let Some(belief) = believed_pose(&run.record.trace, t_s) {
+                let z = layer::RUN_MARKER + 0.01;
+                geometry::outline(&mut b, belief, drawing.footprint, 0.06, z, drawing.colour);
+            }
         }
         self.robot_scratch.append(&mut b.vertices);
         self.chase_range = start..self.robot_scratch.len() as u32;
@@ -891,6 +939,14 @@ impl<'a> ComparisonRenderer<'a> {
                 // Marks lie under the traces, so a trace stays one line through them.
                 geometry::arrow(&mut b, at, length, lift + 0.014, drawing.colour);
                 ribbon.tail(trace, t_s, &mut b.vertices);
+                if let Some(belief) = believed_pose(trace, t_s) {
+                    let width = (2.0 * map.m_per_px).max(0.06);
+                    let size = drawing
+                        .footprint
+                        .map(|v| v.max(MAP_ROBOT_PX * map.m_per_px * 0.7));
+                    let z = lift + 0.02 + 0.004 * MAX_RUNS as f32;
+                    geometry::outline(&mut b, belief, size, width, z, drawing.colour);
+                }
                 if t_s >= trace.duration_s() {
                     let size = (1.2 * RUN_ARROW_M).max(1.2 * MAP_ROBOT_PX * map.m_per_px);
                     let width = (MAP_LINE_PX * map.m_per_px).max(TRACE_WIDTH_M);
@@ -1095,6 +1151,13 @@ fn label_corner(
             })
         })
         .unwrap_or(corners[0])
+}
+
+/// Where a run's controller believed the robot was at `t_s` (x, y, yaw), where it was given an
+/// estimate rather than the truth.
+fn believed_pose(trace: &Trace, t_s: f64) -> Option<[f32; 3]> {
+    let estimate = trace.sample_at(t_s).estimate?;
+    Some([estimate.x as f32, estimate.y as f32, estimate.yaw as f32])
 }
 
 /// How a finished run ended, for its panel.

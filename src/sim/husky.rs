@@ -39,6 +39,9 @@ pub struct HuskyRobot {
     walls: RigidBodyHandle,
     left: Vec<ImpulseJointHandle>,
     right: Vec<ImpulseJointHandle>,
+    /// Per side, each wheel's parent and wheel bodies and its axis in the wheel's frame: what
+    /// its encoder reads.
+    encoders: [Vec<(RigidBodyHandle, RigidBodyHandle, Vector)>; 2],
     wheel_radius_m: f32,
     physics_dt_s: f64,
     wheels: WheelSpeeds,
@@ -112,6 +115,17 @@ impl HuskyRobot {
             .map(|&j| joint_of(j))
             .collect::<Result<Vec<_>>>()?;
 
+        let encoder = |joints: &[usize]| -> Vec<(RigidBodyHandle, RigidBodyHandle, Vector)> {
+            joints
+                .iter()
+                .map(|&j| {
+                    let joint = &model.joints[j];
+                    let body = |link: usize| built.bodies[built.link_in_body[link].0];
+                    (body(joint.parent), body(joint.child), joint.axis)
+                })
+                .collect()
+        };
+        let encoders = [encoder(&wheels.left), encoder(&wheels.right)];
         let mut robot = HuskyRobot {
             world,
             bodies: built.bodies,
@@ -123,6 +137,7 @@ impl HuskyRobot {
             walls,
             left,
             right,
+            encoders,
             wheel_radius_m: wheels.radius_m,
             physics_dt_s: 1.0 / physics.rate_hz,
             wheels: WheelSpeeds::STOP,
@@ -393,6 +408,22 @@ impl Robot for HuskyRobot {
             steps: touching,
             seconds: touching as f64 * self.physics_dt_s,
         }
+    }
+
+    /// The wheels' spin relative to their parent bodies, as surface speed, averaged per side.
+    fn measured_wheels(&self) -> Option<WheelSpeeds> {
+        let side = |wheels: &[(RigidBodyHandle, RigidBodyHandle, Vector)]| {
+            let speeds = wheels.iter().map(|&(parent, wheel, axis)| {
+                let (parent, wheel) = (&self.world.bodies[parent], &self.world.bodies[wheel]);
+                let spin = wheel.angvel() - parent.angvel();
+                f64::from(spin.dot(wheel.rotation() * axis) * self.wheel_radius_m)
+            });
+            speeds.sum::<f64>() / wheels.len().max(1) as f64
+        };
+        Some(WheelSpeeds {
+            left: side(&self.encoders[0]),
+            right: side(&self.encoders[1]),
+        })
     }
 
     fn hold_duration(&self, duration_s: f64) -> f64 {

@@ -86,6 +86,11 @@ impl Robot for IdealRobot {
         self.wheels = wheels;
     }
 
+    /// Its wheels turn exactly as commanded.
+    fn measured_wheels(&self) -> Option<WheelSpeeds> {
+        Some(self.wheels)
+    }
+
     fn advance(&mut self, dt_s: f64) -> Contact {
         let start = self.pose;
         let (v, omega) = forward(self.wheels, self.tread_m);

@@ -47,6 +47,11 @@ pub trait Robot {
         duration_s
     }
 
+    /// The wheel surface speeds the robot measures now (its encoders), where it has any.
+    fn measured_wheels(&self) -> Option<WheelSpeeds> {
+        None
+    }
+
     /// The world pose of each link, in the order of [`Robot::link_names`], for drawing.
     fn link_poses(&self) -> Vec<LinkPose> {
         Vec::new()

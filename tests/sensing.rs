@@ -1,0 +1,119 @@
+//! Where the follower's pose comes from: seeded fixes are repeatable, dead reckoning is the
+//! article's odometry run to the digit, the filter beats the fixes it fuses, and the
+//! localization experiment tells its story.
+
+use pathreel::run::{Record, run_all};
+use pathreel::{Mode, RobotKind, RunSpec, Scenario};
+
+fn closed(label: &str, robot: RobotKind, set: &[&str]) -> RunSpec {
+    RunSpec::new(label, robot, Mode::Closed, set)
+}
+
+fn simulate(scenario: &Scenario, specs: &[RunSpec]) -> Vec<Record> {
+    run_all(scenario, specs).unwrap()
+}
+
+#[test]
+fn a_seed_gives_the_same_trace_and_another_seed_another() {
+    let scenario = Scenario::article().unwrap();
+    let spec = |seed: &str| {
+        closed(
+            seed,
+            RobotKind::Ideal,
+            &["sensing.source=fixes", &format!("sensing.seed={seed}")],
+        )
+    };
+    let runs = simulate(&scenario, &[spec("1"), spec("2")]);
+    let again = simulate(&scenario, &[spec("1")]);
+    assert_eq!(runs[0].trace.to_csv(), again[0].trace.to_csv());
+    assert_ne!(runs[0].trace.to_csv(), runs[1].trace.to_csv());
+}
+
+#[test]
+fn odometry_sensing_is_the_odometry_mode_to_the_digit() {
+    let scenario = Scenario::article().unwrap();
+    let runs = simulate(
+        &scenario,
+        &[
+            RunSpec::new("mode", RobotKind::Husky, Mode::Odometry, &[]),
+            closed("source", RobotKind::Husky, &["sensing.source=odometry"]),
+        ],
+    );
+    assert_eq!(runs[0].trace.to_csv(), runs[1].trace.to_csv());
+    assert_eq!(runs[0].trace.metrics, runs[1].trace.metrics);
+}
+
+#[test]
+fn the_filter_beats_the_fixes_it_fuses_on_both_robots() {
+    let scenario = Scenario::article().unwrap();
+    let mut specs = Vec::new();
+    for robot in [RobotKind::Ideal, RobotKind::Husky] {
+        for source in ["fixes", "fused"] {
+            let set = format!("sensing.source={source}");
+            specs.push(closed(&format!("{robot:?} {source}"), robot, &[&set]));
+        }
+    }
+    let runs = simulate(&scenario, &specs);
+    for pair in runs.chunks(2) {
+        let (fixes, fused) = (&pair[0].trace.metrics, &pair[1].trace.metrics);
+        assert!(
+            fused.estimate_error_rms_m < fixes.estimate_error_rms_m,
+            "{}: fused {} vs fixes {}",
+            pair[0].label(),
+            fused.estimate_error_rms_m,
+            fixes.estimate_error_rms_m
+        );
+        assert!(fused.reached && fused.wall_contact_steps == 0, "{fused:?}");
+    }
+}
+
+/// The Husky on a good localizer (10 Hz, 0.05 m, 2°), over ten seeds: never a wall, and the
+/// goal reached in most (a fix is up to 0.1 s old, 8 cm at cruise speed, and the follower stops
+/// on what the fix says).
+#[test]
+fn a_good_localizer_keeps_the_husky_off_the_walls() {
+    let scenario = Scenario::article().unwrap();
+    let specs: Vec<RunSpec> = (1..=10)
+        .map(|seed| {
+            closed(
+                &format!("seed {seed}"),
+                RobotKind::Husky,
+                &["sensing.source=fixes", &format!("sensing.seed={seed}")],
+            )
+        })
+        .collect();
+    let runs = simulate(&scenario, &specs);
+    assert!(runs.iter().all(|r| r.trace.metrics.wall_contact_steps == 0));
+    let reached = runs.iter().filter(|r| r.trace.metrics.reached).count();
+    assert!(reached >= 7, "reached in {reached} of 10 seeds");
+    assert!(
+        runs.iter()
+            .all(|r| r.trace.metrics.believed_reached == Some(true))
+    );
+}
+
+#[test]
+fn the_localization_experiment_tells_its_story() {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/localization.toml");
+    let scenario = pathreel::run::load_scenario(Some(&path), &[]).unwrap();
+    let runs = simulate(&scenario, &scenario.runs);
+    let m = |label: &str| {
+        &runs
+            .iter()
+            .find(|r| r.label() == label)
+            .unwrap()
+            .trace
+            .metrics
+    };
+    assert!(m("truth").reached);
+    for fooled in ["odometry", "encoders", "poor fixes"] {
+        let metrics = m(fooled);
+        assert_eq!(metrics.believed_reached, Some(true), "{fooled}");
+        assert!(!metrics.reached, "{fooled}: {metrics:?}");
+    }
+    assert!(m("odometry").goal_error_m > 10.0 && m("encoders").goal_error_m > 5.0);
+    let fused = m("poor fixes + odometry");
+    assert!(fused.reached && fused.wall_contact_steps == 0, "{fused:?}");
+    assert!(fused.estimate_error_rms_m < m("poor fixes").estimate_error_rms_m);
+}
