@@ -201,6 +201,19 @@ enum Command {
         #[arg(long, default_value_t = 0.15, allow_negative_numbers = true)]
         percentile_max: f32,
     },
+    /// Run a parameter sweep: the product of the --vary lists, robots and modes, one row each,
+    /// on every core (results in row order, as a sequential run gives them). --shard K/N runs
+    /// only the rows whose index is K − 1 modulo N; `merge` joins the shards.
+    Sweep(SweepArgs),
+    /// Join sweep shards (their --json documents) into exactly the unsharded result; refuses
+    /// shards of different sweeps and missing or repeated rows, naming them.
+    Merge {
+        /// The shards' JSON files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        #[command(flatten)]
+        output: SweepOutput,
+    },
     /// List the graphics adapters and say which one rendering would use.
     Doctor {
         #[arg(long, value_enum, default_value = "software")]
@@ -258,6 +271,13 @@ struct ViewArgs {
     /// Shorthand for two chase panels: the right one's run (default: the second of [[runs]]).
     #[arg(long)]
     right: Option<String>,
+    /// Draw rows of a sweep from the traces it wrote (`sweep --traces DIR`) instead of the
+    /// scenario's [[runs]], without simulating; give the sweep's --scenario and --set.
+    #[arg(long, value_name = "DIR", requires = "rows")]
+    from_traces: Option<PathBuf>,
+    /// The sweep rows to draw with --from-traces, e.g. 3,7.
+    #[arg(long, value_delimiter = ',', requires = "from_traces")]
+    rows: Option<Vec<usize>>,
 }
 
 impl ViewArgs {
@@ -281,6 +301,9 @@ impl ViewArgs {
     }
 
     fn comparison(&self, scenario: &Scenario) -> pathreel::Result<Comparison> {
+        if let (Some(dir), Some(rows)) = (&self.from_traces, &self.rows) {
+            return Comparison::new(pathreel::sweep::load_traced_rows(dir, scenario, rows)?);
+        }
         let (specs, chase) = self.runs(scenario)?;
         Comparison::with_chase(run_all(scenario, &specs)?, chase)
     }
@@ -356,6 +379,54 @@ fn scaled(value: u32, numerator: u32, denominator: u32) -> u32 {
 }
 
 #[derive(Args)]
+struct SweepArgs {
+    /// Robots, comma-separated: ideal, husky.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "husky")]
+    robot: Vec<RobotArg>,
+    /// Modes, comma-separated: open, closed, odometry.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "closed")]
+    mode: Vec<ModeArg>,
+    /// KEY=VALUES: a scenario key and a comma list (control.k_omega=1,2,5,
+    /// control.follower=heading,stanley) or an inclusive range START:STOP:STEP
+    /// (control.k_omega=1:5:1). Repeatable: the rows are the product.
+    #[arg(long = "vary", value_name = "KEY=VALUES")]
+    vary: Vec<String>,
+    /// Run only shard K of N (1-based): the rows whose index is K − 1 modulo N.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
+    /// Refuse a sweep of more rows than this.
+    #[arg(long, default_value_t = pathreel::sweep::DEFAULT_MAX_ROWS)]
+    max_rows: usize,
+    /// Threads (0: one per core).
+    #[arg(long, default_value_t = 0)]
+    jobs: usize,
+    /// Also write each row's trace (row_NNNNN.csv, link poses included) and the sweep's
+    /// document here, so a row can be rendered later without simulating again
+    /// (`render --from-traces DIR --rows 3,7`).
+    #[arg(long, value_name = "DIR")]
+    traces: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+    #[command(flatten)]
+    output: SweepOutput,
+}
+
+/// Where a sweep's result goes (a table on the terminal when none is given).
+#[derive(Args)]
+struct SweepOutput {
+    /// Print the JSON document: {"sweep": {…what was varied, digest…}, "rows": […]}.
+    #[arg(long, conflicts_with = "csv")]
+    json: bool,
+    /// Print one CSV row per sweep row.
+    #[arg(long)]
+    csv: bool,
+    /// Write sweep.json, sweep.csv and sweep.png into this folder.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+}
+
+#[derive(Args)]
 struct RenderArgs {
     #[command(flatten)]
     view: ViewArgs,
@@ -428,6 +499,8 @@ pub fn main() -> Result<ExitCode> {
         Command::Render(args) => render(&scenario, &args)?,
         Command::Frame { time, out, view } => frame(&scenario, time, &out, &view)?,
         Command::Doctor { adapter } => doctor(adapter.into())?,
+        Command::Sweep(args) => sweep(&scenario, &args)?,
+        Command::Merge { files, output } => merge(&files, &output)?,
         Command::Compare {
             expected,
             actual,
@@ -710,6 +783,122 @@ fn frame(scenario: &Scenario, time: f64, out: &std::path::Path, view: &ViewArgs)
         frame.height
     );
     Ok(())
+}
+
+fn sweep(scenario: &Scenario, args: &SweepArgs) -> Result<()> {
+    use pathreel::sweep::{Shard, SweepSpec, Varied};
+    let spec = SweepSpec {
+        varied: args
+            .vary
+            .iter()
+            .map(|v| Varied::parse(v))
+            .collect::<pathreel::Result<_>>()?,
+        robots: args.robot.iter().map(|&r| r.into()).collect(),
+        modes: args.mode.iter().map(|&m| m.into()).collect(),
+    };
+    let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
+    spec.check(scenario, args.max_rows)?;
+    if let Some(dir) = &args.output.out {
+        pathreel::output::check_writable_target(dir)?;
+    }
+    let bar = progress_bar(
+        args.quiet,
+        "sweeping [{bar:40}] {pos}/{len} rows, eta {eta}",
+    );
+    let traces = args.traces.as_deref();
+    let doc = pathreel::sweep::run(scenario, &spec, shard, args.jobs, traces, |done, total| {
+        if let Some(bar) = &bar {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        }
+    })?;
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    emit_sweep(&doc, &args.output)
+}
+
+fn merge(files: &[PathBuf], output: &SweepOutput) -> Result<()> {
+    let mut docs = Vec::new();
+    for path in files {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            pathreel::Error::Usage(format!("{}: cannot read the shard: {e}", path.display()))
+        })?;
+        let doc: pathreel::sweep::SweepDoc = serde_json::from_str(&text).map_err(|e| {
+            pathreel::Error::Usage(format!("{}: not a sweep document: {e}", path.display()))
+        })?;
+        docs.push((path.display().to_string(), doc));
+    }
+    let merged = pathreel::sweep::merge(&docs)?;
+    emit_sweep(&merged, output)
+}
+
+/// Prints or writes a sweep document as `output` asks.
+fn emit_sweep(doc: &pathreel::sweep::SweepDoc, output: &SweepOutput) -> Result<()> {
+    let json = serde_json::to_string_pretty(doc)? + "\n";
+    if let Some(dir) = &output.out {
+        pathreel::output::ensure_writable_dir(dir)?;
+        write_atomic(&dir.join("sweep.json"), json.as_bytes())?;
+        write_atomic(&dir.join("sweep.csv"), doc.to_csv().as_bytes())?;
+        write_atomic(&dir.join("sweep.png"), &pathreel::figures::sweep_plot(doc)?)?;
+        for name in ["sweep.json", "sweep.csv", "sweep.png"] {
+            outln!("{}", dir.join(name).display());
+        }
+    }
+    if output.json {
+        out!("{json}");
+    } else if output.csv {
+        out!("{}", doc.to_csv());
+    } else if output.out.is_none() {
+        let keys: Vec<&str> = doc
+            .sweep
+            .spec
+            .varied
+            .iter()
+            .map(|v| v.key.as_str())
+            .collect();
+        outln!(
+            "{:>5}  {:<28} {:<6} {:<8} {:>7} {:>8} {:>8} {:>8} {:>9}",
+            "row",
+            keys.join(" "),
+            "robot",
+            "mode",
+            "reached",
+            "time s",
+            "goal m",
+            "max dev",
+            "contact s"
+        );
+        for r in &doc.rows {
+            let m = &r.metrics;
+            outln!(
+                "{:>5}  {:<28} {:<6} {:<8} {:>7} {:>8.2} {:>8.3} {:>8.3} {:>9.2}",
+                r.row.index,
+                r.row.values.join(" "),
+                r.row.robot.as_str(),
+                r.row.mode.as_str(),
+                if m.reached { "yes" } else { "no" },
+                m.time_s,
+                m.goal_error_m,
+                m.max_deviation_m,
+                m.wall_contact_s
+            );
+        }
+    }
+    Ok(())
+}
+
+/// A progress bar on a terminal (none when quiet or redirected).
+fn progress_bar(quiet: bool, template: &str) -> Option<indicatif::ProgressBar> {
+    (!quiet && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
+        let bar = indicatif::ProgressBar::new(0);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(template)
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+                .progress_chars("=> "),
+        );
+        bar
+    })
 }
 
 fn doctor(choice: AdapterChoice) -> Result<()> {

@@ -11,7 +11,7 @@
 //!   → model → sim       URDF robots; the ideal robot and the rapier Husky
 //!   → trace             what a run produced, and the metrics computed from it
 //!   → run               the one run loop, run records, the scenario loader
-//!   → experiments | figures | render → video     tables, plots, frames and clips
+//!   → experiments | sweep | figures | render → video     tables, sweeps, plots, clips
 //! ```
 //!
 //! The controllers see poses, never robots; the renderer draws [`run::Record`]s, never runs a
@@ -43,6 +43,7 @@ pub mod scenario;
 pub mod sensing;
 pub mod sim;
 pub mod snapshot;
+pub mod sweep;
 pub mod trace;
 pub mod video;
 

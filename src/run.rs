@@ -274,17 +274,22 @@ pub fn execute(spec: &RunSpec, base: &Scenario) -> Result<Record> {
 /// depend on the thread count (each run has its own world). A run that panics is reported as an
 /// error naming its label.
 pub fn run_all(base: &Scenario, specs: &[RunSpec]) -> Result<Vec<Record>> {
-    run_all_with(specs, |spec| execute(spec, base))
+    run_all_with(specs, 0, |spec| execute(spec, base))
 }
 
-/// [`run_all`] with any job per spec.
-fn run_all_with<T: Send>(
+/// [`run_all`] on at most `jobs` threads (0: one per core).
+pub fn run_all_on(base: &Scenario, specs: &[RunSpec], jobs: usize) -> Result<Vec<Record>> {
+    run_all_with(specs, jobs, |spec| execute(spec, base))
+}
+
+/// Runs `job` for every spec on at most `jobs` threads (0: one per core), results in order.
+pub fn run_all_with<T: Send>(
     specs: &[RunSpec],
+    jobs: usize,
     job: impl Fn(&RunSpec) -> Result<T> + Sync,
 ) -> Result<Vec<T>> {
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .min(specs.len().max(1));
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = if jobs == 0 { cores } else { jobs }.min(specs.len().max(1));
     let next = std::sync::atomic::AtomicUsize::new(0);
     let mut finished: Vec<(usize, Result<T>)> = std::thread::scope(|scope| {
         let workers: Vec<_> = (0..threads)
@@ -442,7 +447,7 @@ mod tests {
             RunSpec::new("fine", crate::scenario::RobotKind::Ideal, Mode::Open, &[]),
             RunSpec::new("broken", crate::scenario::RobotKind::Ideal, Mode::Open, &[]),
         ];
-        let result = run_all_with(&specs, |spec| {
+        let result = run_all_with(&specs, 0, |spec| {
             if spec.label == "broken" {
                 panic!("the follower divided by zero");
             }

@@ -230,3 +230,191 @@ impl Trace {
         csv
     }
 }
+
+/// The header of a trace file, before its comment lines and columns.
+const TRACE_FILE_MAGIC: &str = "# pathreel trace 1";
+
+impl Trace {
+    /// The whole trace as a file that [`Trace::from_file`] reads back exactly: what ran (robot,
+    /// mode, controller, pose source, whether it finished, the link names), the open-loop
+    /// segment ends, and every sample with its estimate, fix and link poses.
+    pub fn to_file(&self) -> String {
+        let mut out = String::new();
+        let _ = writeln!(out, "{TRACE_FILE_MAGIC}");
+        let _ = writeln!(out, "# robot: {}", self.robot);
+        let _ = writeln!(out, "# mode: {}", self.mode.as_str());
+        let _ = writeln!(out, "# controller: {}", self.controller);
+        let _ = writeln!(out, "# sensing: {}", self.sensing);
+        let _ = writeln!(out, "# finished: {}", self.finished);
+        let _ = writeln!(out, "# links: {}", self.link_names.join(","));
+        for e in &self.segment_ends {
+            let kind = match e.kind {
+                SegmentKind::Turn => "turn",
+                SegmentKind::Straight => "straight",
+            };
+            let _ = writeln!(
+                out,
+                "# segment: {},{kind},{},{},{},{},{},{}",
+                e.index, e.commanded_s, e.t_s, e.pose.x, e.pose.y, e.pose.yaw, e.contact_steps
+            );
+        }
+        out.push_str(
+            "t_s,x_m,y_m,yaw_rad,v_left,v_right,contact_steps,contact_s,est_x_m,est_y_m,\
+             est_yaw_rad,fix_x_m,fix_y_m,fix_yaw_rad,links\n",
+        );
+        let pose =
+            |p: Option<Pose2>| p.map_or(",,".to_string(), |p| format!("{},{},{}", p.x, p.y, p.yaw));
+        for s in &self.samples {
+            let _ = write!(
+                out,
+                "{},{},{},{},{},{},{},{},{},{}",
+                s.t_s,
+                s.pose.x,
+                s.pose.y,
+                s.pose.yaw,
+                s.wheels.left,
+                s.wheels.right,
+                s.contact_steps,
+                s.contact_s,
+                pose(s.estimate),
+                pose(s.fix)
+            );
+            for l in &s.links {
+                let [x, y, z] = l.translation;
+                let [qx, qy, qz, qw] = l.rotation;
+                let _ = write!(out, ",{x},{y},{z},{qx},{qy},{qz},{qw}");
+            }
+            out.push('\n');
+        }
+        out
+    }
+
+    /// Reads a trace written by [`Trace::to_file`] and recomputes its metrics on `plan`.
+    pub fn from_file(text: &str, plan: &Plan, control: &ControlParams) -> Result<Trace, String> {
+        let mut lines = text.lines().enumerate();
+        match lines.next() {
+            Some((_, first)) if first == TRACE_FILE_MAGIC => {}
+            _ => {
+                return Err(format!(
+                    "not a pathreel trace (its first line is not {TRACE_FILE_MAGIC:?})"
+                ));
+            }
+        }
+        let mut trace = Trace {
+            robot: String::new(),
+            mode: Mode::Closed,
+            controller: String::new(),
+            sensing: String::new(),
+            finished: false,
+            link_names: Vec::new(),
+            samples: Vec::new(),
+            segment_ends: Vec::new(),
+            metrics: Metrics::default(),
+        };
+        let number = |line: usize, field: &str| -> Result<f64, String> {
+            field
+                .parse::<f64>()
+                .map_err(|_| format!("line {}: {field:?} is not a number", line + 1))
+        };
+        for (n, line) in lines {
+            if let Some(comment) = line.strip_prefix("# ") {
+                let (key, value) = comment.split_once(": ").unwrap_or((comment, ""));
+                match key {
+                    "robot" => trace.robot = value.into(),
+                    "mode" => {
+                        trace.mode = match value {
+                            "open" => Mode::Open,
+                            "closed" => Mode::Closed,
+                            "odometry" => Mode::Odometry,
+                            other => return Err(format!("line {}: unknown mode {other:?}", n + 1)),
+                        }
+                    }
+                    "controller" => trace.controller = value.into(),
+                    "sensing" => trace.sensing = value.into(),
+                    "finished" => trace.finished = value == "true",
+                    "links" => {
+                        trace.link_names = value
+                            .split(',')
+                            .filter(|s| !s.is_empty())
+                            .map(String::from)
+                            .collect()
+                    }
+                    "segment" => {
+                        let f: Vec<&str> = value.split(',').collect();
+                        if f.len() != 8 {
+                            return Err(format!("line {}: a segment has 8 fields", n + 1));
+                        }
+                        trace.segment_ends.push(SegmentEnd {
+                            index: number(n, f[0])? as usize,
+                            kind: if f[1] == "turn" {
+                                SegmentKind::Turn
+                            } else {
+                                SegmentKind::Straight
+                            },
+                            commanded_s: number(n, f[2])?,
+                            t_s: number(n, f[3])?,
+                            pose: Pose2::new(number(n, f[4])?, number(n, f[5])?, number(n, f[6])?),
+                            contact_steps: number(n, f[7])? as usize,
+                        });
+                    }
+                    _ => {}
+                }
+                continue;
+            }
+            if line.starts_with("t_s,") || line.is_empty() {
+                continue;
+            }
+            let f: Vec<&str> = line.split(',').collect();
+            let expected = 14 + 7 * trace.link_names.len();
+            if f.len() != expected {
+                return Err(format!(
+                    "line {}: {} fields, expected {expected}",
+                    n + 1,
+                    f.len()
+                ));
+            }
+            let optional_pose = |a: usize| -> Result<Option<Pose2>, String> {
+                if f[a].is_empty() {
+                    return Ok(None);
+                }
+                Ok(Some(Pose2::new(
+                    number(n, f[a])?,
+                    number(n, f[a + 1])?,
+                    number(n, f[a + 2])?,
+                )))
+            };
+            let mut links = Vec::with_capacity(trace.link_names.len());
+            for chunk in f[14..].chunks(7) {
+                let v: Vec<f32> = chunk
+                    .iter()
+                    .map(|x| {
+                        x.parse::<f32>()
+                            .map_err(|_| format!("line {}: {x:?} is not a number", n + 1))
+                    })
+                    .collect::<Result<_, _>>()?;
+                links.push(LinkPose {
+                    translation: [v[0], v[1], v[2]],
+                    rotation: [v[3], v[4], v[5], v[6]],
+                });
+            }
+            trace.samples.push(Sample {
+                t_s: number(n, f[0])?,
+                pose: Pose2::new(number(n, f[1])?, number(n, f[2])?, number(n, f[3])?),
+                wheels: WheelSpeeds {
+                    left: number(n, f[4])?,
+                    right: number(n, f[5])?,
+                },
+                contact_steps: number(n, f[6])? as usize,
+                contact_s: number(n, f[7])?,
+                estimate: optional_pose(8)?,
+                fix: optional_pose(11)?,
+                links,
+            });
+        }
+        if trace.samples.is_empty() {
+            return Err("the trace has no samples".into());
+        }
+        trace.metrics = Metrics::from_trace(&trace, plan, control);
+        Ok(trace)
+    }
+}

@@ -1,0 +1,592 @@
+//! Parameter sweeps: the product of varied scenario keys, robots and modes as rows, run on every
+//! core, split into shards by index for CI matrices or batch arrays, and merged back into
+//! exactly the unsharded result.
+//!
+//! A sweep is a [`SweepSpec`]; [`SweepSpec::rows`] lists its rows, [`run`] runs those of one
+//! shard into a [`SweepDoc`] (the JSON document `pathreel sweep --json` prints), and [`merge`]
+//! joins shards. The document's `digest` names the sweep (its scenario and what it varies), so
+//! shards of different sweeps are never merged.
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use std::path::Path;
+
+use crate::error::{Error, Result};
+use crate::output::write_atomic;
+use crate::plan::Plan;
+use crate::run::{Record, run_all_on};
+use crate::scenario::{Mode, RobotKind, RunSpec, Scenario};
+use crate::trace::{Metrics, Trace};
+
+/// The most rows a sweep may have unless `--max-rows` says otherwise.
+pub const DEFAULT_MAX_ROWS: usize = 10_000;
+
+/// One varied key and its values (TOML literals, as `--set` takes them).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Varied {
+    pub key: String,
+    pub values: Vec<String>,
+}
+
+impl Varied {
+    /// Parses `KEY=VALUES`: a comma list (`control.k_omega=1,2,5`,
+    /// `control.follower=heading,stanley`) or a range `START:STOP:STEP`, STOP included when
+    /// the steps land on it (`1:5:1` → 1, 2, 3, 4, 5).
+    pub fn parse(text: &str) -> Result<Varied> {
+        let usage = |why: &str| Error::Usage(format!("--vary {text:?}: {why}"));
+        let (key, values) = text
+            .split_once('=')
+            .ok_or_else(|| usage("expected KEY=VALUES, e.g. control.k_omega=1,2,5 or 1:5:1"))?;
+        let key = key.trim();
+        if key.is_empty() {
+            return Err(usage("the key is empty"));
+        }
+        let values = values.trim();
+        let parts: Vec<&str> = values.split(':').collect();
+        let values: Vec<String> = if parts.len() == 3 {
+            let number = |s: &str| {
+                s.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| usage(&format!("{s:?} in the range is not a number")))
+            };
+            let (start, stop, step) = (number(parts[0])?, number(parts[1])?, number(parts[2])?);
+            if step <= 0.0 {
+                return Err(usage("the step must be greater than 0"));
+            }
+            if stop < start {
+                return Err(usage("the range runs backwards: STOP is below START"));
+            }
+            let count = ((stop - start) / step + 1e-9).floor() as usize + 1;
+            if count > DEFAULT_MAX_ROWS * 10 {
+                return Err(usage(&format!("the range has {count} values")));
+            }
+            (0..count)
+                .map(|i| format_number(start + i as f64 * step))
+                .collect()
+        } else {
+            values.split(',').map(|v| v.trim().to_string()).collect()
+        };
+        if values.iter().any(String::is_empty) {
+            return Err(usage("a value is empty"));
+        }
+        Ok(Varied {
+            key: key.to_string(),
+            values,
+        })
+    }
+}
+
+/// A number as a short TOML literal: integers without a fraction, others rounded to 12
+/// significant digits (so 0.1 + 0.2 steps print as 0.3).
+fn format_number(v: f64) -> String {
+    let rounded = format!("{:.12e}", v).parse::<f64>().unwrap_or(v);
+    if rounded.fract() == 0.0 && rounded.abs() < 1e15 {
+        format!("{rounded:.0}")
+    } else {
+        format!("{rounded}")
+    }
+}
+
+/// What a sweep varies: keys, robots, modes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepSpec {
+    pub varied: Vec<Varied>,
+    pub robots: Vec<RobotKind>,
+    pub modes: Vec<Mode>,
+}
+
+/// One row: its index, the values of the varied keys, robot and mode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RowSpec {
+    pub index: usize,
+    pub values: Vec<String>,
+    pub robot: RobotKind,
+    pub mode: Mode,
+}
+
+impl SweepSpec {
+    /// Every row, in index order: the first varied key changes slowest, the mode fastest.
+    pub fn rows(&self) -> Vec<RowSpec> {
+        let mut combinations: Vec<Vec<String>> = vec![Vec::new()];
+        for varied in &self.varied {
+            combinations = combinations
+                .into_iter()
+                .flat_map(|prefix| {
+                    varied.values.iter().map(move |v| {
+                        let mut next = prefix.clone();
+                        next.push(v.clone());
+                        next
+                    })
+                })
+                .collect();
+        }
+        let mut rows = Vec::new();
+        for values in combinations {
+            for &robot in &self.robots {
+                for &mode in &self.modes {
+                    rows.push(RowSpec {
+                        index: rows.len(),
+                        values: values.clone(),
+                        robot,
+                        mode,
+                    });
+                }
+            }
+        }
+        rows
+    }
+
+    /// How many rows without listing them.
+    pub fn row_count(&self) -> usize {
+        self.varied
+            .iter()
+            .map(|v| v.values.len())
+            .product::<usize>()
+            .saturating_mul(self.robots.len() * self.modes.len())
+    }
+
+    /// The run of one row: its robot and mode, the varied keys set.
+    pub fn run_spec(&self, row: &RowSpec) -> RunSpec {
+        let sets: Vec<String> = self
+            .varied
+            .iter()
+            .zip(&row.values)
+            .map(|(varied, value)| format!("{}={value}", varied.key))
+            .collect();
+        let set: Vec<&str> = sets.iter().map(String::as_str).collect();
+        RunSpec::new(&format!("row {}", row.index), row.robot, row.mode, &set)
+    }
+
+    /// Checks the sweep against `scenario` before any run: every key and value applies, and
+    /// there are at most `max_rows` rows.
+    pub fn check(&self, scenario: &Scenario, max_rows: usize) -> Result<()> {
+        if self.robots.is_empty() || self.modes.is_empty() {
+            return Err(Error::Usage(
+                "a sweep needs at least one robot and one mode".into(),
+            ));
+        }
+        let count = self.row_count();
+        if count > max_rows {
+            return Err(Error::Usage(format!(
+                "the sweep has {count} rows: more than --max-rows {max_rows}"
+            )));
+        }
+        for varied in &self.varied {
+            for value in &varied.values {
+                let mut trial = scenario.clone();
+                trial.set_from(
+                    &format!("--vary {}={value}", varied.key),
+                    &format!("{}={value}", varied.key),
+                )?;
+            }
+        }
+        Ok(())
+    }
+
+    /// A name for this sweep on `scenario`: SHA-256 of the effective scenario and of what varies.
+    pub fn digest(&self, scenario: &Scenario) -> String {
+        let mut hasher = Sha256::new();
+        hasher.update(scenario.to_toml().as_bytes());
+        hasher.update(serde_json::to_string(self).unwrap_or_default().as_bytes());
+        hasher
+            .finalize()
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect()
+    }
+}
+
+/// Which rows a shard runs: `K/N` (1-based) runs the rows whose index is K − 1 modulo N.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    pub k: usize,
+    pub n: usize,
+}
+
+impl Shard {
+    /// Parses `K/N` with 1 ≤ K ≤ N.
+    pub fn parse(text: &str) -> Result<Shard> {
+        let bad = || {
+            Error::Usage(format!(
+                "--shard {text:?}: expected K/N with 1 ≤ K ≤ N, e.g. 1/4 (as test runners count)"
+            ))
+        };
+        let (k, n) = text.split_once('/').ok_or_else(bad)?;
+        let (k, n): (usize, usize) = (
+            k.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if k == 0 || n == 0 || k > n {
+            return Err(bad());
+        }
+        Ok(Shard { k, n })
+    }
+
+    pub fn holds(&self, index: usize) -> bool {
+        index % self.n == self.k - 1
+    }
+}
+
+/// What a sweep (or a shard of it) produced: the JSON document.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepDoc {
+    pub sweep: SweepInfo,
+    pub rows: Vec<RowResult>,
+}
+
+/// The sweep a document belongs to.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepInfo {
+    #[serde(flatten)]
+    pub spec: SweepSpec,
+    /// SHA-256 of the scenario and the spec: shards merge only with their own sweep.
+    pub digest: String,
+    /// Rows of the whole sweep.
+    pub rows_total: usize,
+    /// The shard this document holds, or null for the whole sweep.
+    pub shard: Option<Shard>,
+}
+
+/// One row's result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RowResult {
+    #[serde(flatten)]
+    pub row: RowSpec,
+    #[serde(flatten)]
+    pub metrics: RowMetrics,
+}
+
+/// The metrics of `run --json` a row reports (those that read back as numbers).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RowMetrics {
+    pub reached: bool,
+    pub time_s: f64,
+    pub control_steps: usize,
+    pub goal_error_m: f64,
+    pub max_deviation_m: f64,
+    pub wall_contact_steps: usize,
+    pub wall_contact_s: f64,
+    pub final_yaw_deg: f64,
+    pub goal_heading_error_deg: Option<f64>,
+    pub believed_reached: Option<bool>,
+    pub estimate_error_rms_m: f64,
+    pub estimate_error_max_m: f64,
+}
+
+impl From<&Metrics> for RowMetrics {
+    fn from(m: &Metrics) -> Self {
+        RowMetrics {
+            reached: m.reached,
+            time_s: m.time_s,
+            control_steps: m.control_steps,
+            goal_error_m: m.goal_error_m,
+            max_deviation_m: m.max_deviation_m,
+            wall_contact_steps: m.wall_contact_steps,
+            wall_contact_s: m.wall_contact_s,
+            final_yaw_deg: m.final_yaw_deg,
+            goal_heading_error_deg: m.goal_heading_error_deg,
+            believed_reached: m.believed_reached,
+            estimate_error_rms_m: m.estimate_error_rms_m,
+            estimate_error_max_m: m.estimate_error_max_m,
+        }
+    }
+}
+
+/// Runs the rows of `shard` (all rows without one) on `jobs` threads (0: one per core);
+/// `progress(done, total)` after each batch. Results are in index order and do not depend on
+/// the number of threads.
+pub fn run(
+    scenario: &Scenario,
+    spec: &SweepSpec,
+    shard: Option<Shard>,
+    jobs: usize,
+    traces: Option<&Path>,
+    mut progress: impl FnMut(usize, usize),
+) -> Result<SweepDoc> {
+    if let Some(dir) = traces {
+        crate::output::ensure_writable_dir(dir)?;
+    }
+    let rows: Vec<RowSpec> = spec
+        .rows()
+        .into_iter()
+        .filter(|row| shard.is_none_or(|s| s.holds(row.index)))
+        .collect();
+    let mut results = Vec::with_capacity(rows.len());
+    // Batches keep the progress moving without giving up the parallel runs.
+    let batch = (jobs.max(1) * 4).max(8);
+    for chunk in rows.chunks(batch) {
+        let specs: Vec<RunSpec> = chunk.iter().map(|row| spec.run_spec(row)).collect();
+        let records = run_all_on(scenario, &specs, jobs)?;
+        for (row, record) in chunk.iter().zip(records) {
+            if let Some(dir) = traces {
+                write_atomic(
+                    &dir.join(trace_file_name(row.index)),
+                    record.trace.to_file().as_bytes(),
+                )?;
+            }
+            results.push(RowResult {
+                row: row.clone(),
+                metrics: RowMetrics::from(&record.trace.metrics),
+            });
+        }
+        progress(results.len(), rows.len());
+    }
+    let doc = SweepDoc {
+        sweep: SweepInfo {
+            spec: spec.clone(),
+            digest: spec.digest(scenario),
+            rows_total: spec.row_count(),
+            shard,
+        },
+        rows: results,
+    };
+    if let Some(dir) = traces {
+        let json = serde_json::to_string_pretty(&doc).map_err(|e| Error::Usage(e.to_string()))?;
+        write_atomic(&dir.join(TRACES_DOC), format!("{json}\n").as_bytes())?;
+    }
+    Ok(doc)
+}
+
+/// The sweep document written beside a sweep's traces.
+pub const TRACES_DOC: &str = "sweep.json";
+
+/// The file of row `index`'s trace in a traces folder.
+pub fn trace_file_name(index: usize) -> String {
+    format!("row_{index:05}.csv")
+}
+
+/// The records of `rows` of a sweep whose traces are in `dir` (written by `--traces`), on
+/// `scenario` (the one the sweep ran on: its digest must match), without simulating again.
+pub fn load_traced_rows(dir: &Path, scenario: &Scenario, rows: &[usize]) -> Result<Vec<Record>> {
+    let doc_path = dir.join(TRACES_DOC);
+    let text = std::fs::read_to_string(&doc_path).map_err(|e| {
+        Error::Usage(format!(
+            "{}: cannot read the sweep's document: {e}",
+            doc_path.display()
+        ))
+    })?;
+    let doc: SweepDoc = serde_json::from_str(&text)
+        .map_err(|e| Error::Usage(format!("{}: not a sweep document: {e}", doc_path.display())))?;
+    if doc.sweep.spec.digest(scenario) != doc.sweep.digest {
+        return Err(Error::Usage(format!(
+            "{}: the traces were made on another scenario (give the same --scenario and --set \
+             as the sweep)",
+            dir.display()
+        )));
+    }
+    let mut records = Vec::new();
+    for (n, &index) in rows.iter().enumerate() {
+        let row = doc
+            .rows
+            .iter()
+            .find(|r| r.row.index == index)
+            .ok_or_else(|| {
+                Error::Usage(format!(
+                    "--rows {index}: the sweep in {} has no such row",
+                    dir.display()
+                ))
+            })?;
+        let mut spec = doc.sweep.spec.run_spec(&row.row);
+        spec.label = format!("row {index} ({})", row.row.values.join(", "));
+        let run_scenario = spec.scenario(scenario)?;
+        let plan = Plan::from_scenario(&run_scenario)?;
+        let path = dir.join(trace_file_name(index));
+        let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+        let trace = Trace::from_file(&text, &plan, &run_scenario.control)
+            .map_err(|e| Error::Usage(format!("{}: {e}", path.display())))?;
+        records.push(Record {
+            colour: crate::scenario::RUN_PALETTE[n % crate::scenario::RUN_PALETTE.len()],
+            spec,
+            scenario: run_scenario,
+            plan,
+            trace,
+        });
+    }
+    Ok(records)
+}
+
+/// Joins shard documents (`origins` name them in errors) into the unsharded document: the same
+/// sweep (digest), every row exactly once.
+pub fn merge(docs: &[(String, SweepDoc)]) -> Result<SweepDoc> {
+    let Some((first_origin, first)) = docs.first() else {
+        return Err(Error::Usage("merge needs at least one shard".into()));
+    };
+    for (origin, doc) in docs {
+        if doc.sweep.digest != first.sweep.digest || doc.sweep.spec != first.sweep.spec {
+            return Err(Error::Usage(format!(
+                "{origin} is a shard of another sweep than {first_origin} (digest {} against {})",
+                &doc.sweep.digest[..12.min(doc.sweep.digest.len())],
+                &first.sweep.digest[..12.min(first.sweep.digest.len())]
+            )));
+        }
+    }
+    let total = first.sweep.rows_total;
+    let mut rows: Vec<Option<(RowResult, &str)>> = vec![None; total];
+    for (origin, doc) in docs {
+        for row in &doc.rows {
+            let index = row.row.index;
+            let Some(slot) = rows.get_mut(index) else {
+                return Err(Error::Usage(format!(
+                    "{origin}: row {index} is beyond the sweep's {total} rows"
+                )));
+            };
+            if let Some((_, earlier)) = slot {
+                return Err(Error::Usage(format!(
+                    "row {index} is in both {earlier} and {origin}"
+                )));
+            }
+            *slot = Some((row.clone(), origin.as_str()));
+        }
+    }
+    let missing: Vec<usize> = rows
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.is_none())
+        .map(|(i, _)| i)
+        .collect();
+    if !missing.is_empty() {
+        let shown: Vec<String> = missing.iter().take(10).map(|i| i.to_string()).collect();
+        return Err(Error::Usage(format!(
+            "{} rows are missing (a shard not given?): {}{}",
+            missing.len(),
+            shown.join(", "),
+            if missing.len() > 10 { ", …" } else { "" }
+        )));
+    }
+    Ok(SweepDoc {
+        sweep: SweepInfo {
+            shard: None,
+            ..first.sweep.clone()
+        },
+        rows: rows.into_iter().flatten().map(|(row, _)| row).collect(),
+    })
+}
+
+impl SweepDoc {
+    /// One line per row: index, the varied keys' values, robot, mode, then the metrics.
+    pub fn to_csv(&self) -> String {
+        let keys: Vec<&str> = self
+            .sweep
+            .spec
+            .varied
+            .iter()
+            .map(|v| v.key.as_str())
+            .collect();
+        let mut csv = String::from("index,");
+        for key in &keys {
+            csv.push_str(key);
+            csv.push(',');
+        }
+        csv.push_str(
+            "robot,mode,reached,time_s,control_steps,goal_error_m,max_deviation_m,\
+             wall_contact_steps,wall_contact_s,final_yaw_deg,goal_heading_error_deg,\
+             believed_reached,estimate_error_rms_m,estimate_error_max_m\n",
+        );
+        let opt = |v: Option<String>| v.unwrap_or_default();
+        for r in &self.rows {
+            let m = &r.metrics;
+            let mut fields = vec![r.row.index.to_string()];
+            fields.extend(r.row.values.iter().map(|v| csv_field(v)));
+            fields.extend([
+                r.row.robot.as_str().to_string(),
+                r.row.mode.as_str().to_string(),
+                m.reached.to_string(),
+                m.time_s.to_string(),
+                m.control_steps.to_string(),
+                m.goal_error_m.to_string(),
+                m.max_deviation_m.to_string(),
+                m.wall_contact_steps.to_string(),
+                m.wall_contact_s.to_string(),
+                m.final_yaw_deg.to_string(),
+                opt(m.goal_heading_error_deg.map(|v| v.to_string())),
+                opt(m.believed_reached.map(|v| v.to_string())),
+                m.estimate_error_rms_m.to_string(),
+                m.estimate_error_max_m.to_string(),
+            ]);
+            csv.push_str(&fields.join(","));
+            csv.push('\n');
+        }
+        csv
+    }
+}
+
+/// A CSV field, quoted when it holds a comma or a quote.
+fn csv_field(value: &str) -> String {
+    if value.contains([',', '"', '\n']) {
+        format!("\"{}\"", value.replace('"', "\"\""))
+    } else {
+        value.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values_are_lists_or_inclusive_ranges() {
+        let v = Varied::parse("control.k_omega=1:5:1").unwrap();
+        assert_eq!(v.values, ["1", "2", "3", "4", "5"]);
+        let v = Varied::parse("control.r_switch_m=0.1:0.5:0.2").unwrap();
+        assert_eq!(v.values, ["0.1", "0.3", "0.5"]);
+        let v = Varied::parse("control.k_omega=1:4.5:2").unwrap();
+        assert_eq!(v.values, ["1", "3"], "4.5 is not landed on");
+        let v = Varied::parse("control.follower=heading, stanley").unwrap();
+        assert_eq!(v.values, ["heading", "stanley"]);
+        for bad in [
+            "k",
+            "=1",
+            "control.k_omega=",
+            "control.k_omega=5:1:1",
+            "control.k_omega=1:5:0",
+            "control.k_omega=1:x:1",
+            "control.k_omega=1,,2",
+        ] {
+            assert!(Varied::parse(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn rows_are_the_product_and_shards_split_them_stably() {
+        let spec = SweepSpec {
+            varied: vec![
+                Varied::parse("control.k_omega=2,5").unwrap(),
+                Varied::parse("control.r_switch_m=0.2,0.5").unwrap(),
+            ],
+            robots: vec![RobotKind::Ideal],
+            modes: vec![Mode::Closed, Mode::Open],
+        };
+        let rows = spec.rows();
+        assert_eq!(rows.len(), 8);
+        assert_eq!(spec.row_count(), 8);
+        assert_eq!(rows[0].values, ["2", "0.2"]);
+        assert_eq!(
+            (rows[1].values.clone(), rows[1].mode),
+            (vec!["2".to_string(), "0.2".into()], Mode::Open)
+        );
+        assert_eq!(rows[7].values, ["5", "0.5"]);
+        assert!(rows.iter().enumerate().all(|(i, r)| r.index == i));
+        let shards: Vec<Shard> = (1..=3)
+            .map(|k| Shard::parse(&format!("{k}/3")).unwrap())
+            .collect();
+        for row in &rows {
+            assert_eq!(shards.iter().filter(|s| s.holds(row.index)).count(), 1);
+        }
+        assert!(shards[0].holds(0) && shards[0].holds(3) && shards[2].holds(2));
+        for bad in ["0/2", "3/2", "1", "a/b", "1/0"] {
+            assert!(Shard::parse(bad).is_err(), "{bad}");
+        }
+        let run = spec.run_spec(&rows[5]);
+        assert_eq!(run.set, ["control.k_omega=5", "control.r_switch_m=0.2"]);
+    }
+
+    #[test]
+    fn numbers_print_short() {
+        assert_eq!(format_number(3.0), "3");
+        assert_eq!(format_number(0.1 + 0.2), "0.3");
+        assert_eq!(format_number(-0.5), "-0.5");
+    }
+}
