@@ -96,6 +96,21 @@ value_enum!(AdapterArg => AdapterChoice {
     Auto,
 });
 
+/// Whether the PNG frames are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum FramesArg {
+    /// Numbered PNG frames in DIR/frames/.
+    Png,
+    /// No frames on disk: only the GIF and MP4.
+    None,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum OnOff {
+    On,
+    Off,
+}
+
 value_enum!(Mp4Arg => Mp4 {
     /// When ffmpeg is on the PATH.
     Auto,
@@ -449,7 +464,13 @@ struct RenderArgs {
     /// Output folder (frames/, comparison.gif, comparison.mp4).
     #[arg(long, default_value = "out")]
     out: PathBuf,
-    /// MP4 via ffmpeg: auto (when on the PATH), on, off.
+    /// The numbered PNG frames: png (write them into DIR/frames/) or none (only the clips).
+    #[arg(long, value_enum, default_value = "png")]
+    frames: FramesArg,
+    /// The GIF: on or off.
+    #[arg(long, value_enum, default_value = "on")]
+    gif: OnOff,
+    /// MP4 via ffmpeg (encoded while the frames are drawn): auto (when on the PATH), on, off.
     #[arg(long, value_enum, default_value = "auto")]
     mp4: Mp4Arg,
     /// No progress bar.
@@ -702,11 +723,18 @@ fn render(scenario: &Scenario, args: &RenderArgs) -> Result<()> {
         hold_s: args.hold,
         out_dir: args.out.clone(),
         mp4: args.mp4.into(),
-        gif: true,
+        gif: args.gif == OnOff::On,
+        png_frames: args.frames == FramesArg::Png,
         max_frames: args.max_frames,
         check_free_space: !args.ignore_free_space,
     };
     clip.validate()?;
+    if args.frames == FramesArg::None && args.gif == OnOff::Off && args.mp4 == Mp4Arg::Off {
+        return Err(pathreel::Error::Usage(
+            "--frames none --gif off --mp4 off would write nothing: keep one of them".into(),
+        )
+        .into());
+    }
     pathreel::output::check_writable_target(&args.out.join("frames"))?;
     let comparison = args.view.comparison(scenario)?;
     let bar = (!args.quiet && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
@@ -734,7 +762,11 @@ fn render(scenario: &Scenario, args: &RenderArgs) -> Result<()> {
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
-    let mut outputs = vec![format!("{}/", summary.frames_dir.display())];
+    let mut outputs: Vec<String> = summary
+        .frames_dir
+        .iter()
+        .map(|d| format!("{}/", d.display()))
+        .collect();
     outputs.extend(summary.gif.iter().map(|p| p.display().to_string()));
     outputs.extend(summary.mp4.iter().map(|p| p.display().to_string()));
     outln!(

@@ -571,3 +571,101 @@ fn chase_picks_and_layouts_are_checked() {
     let e = input_error(&["frame", "--chase", &seven.join(","), "--out", "/tmp/x.png"]);
     assert!(e.contains("1 to 6"), "{e}");
 }
+
+/// ffmpeg on the PATH, or why the MP4 tests cannot run (a failure under CI, where `.ci/run`
+/// installs it).
+fn ffmpeg_or_skip(test: &str) -> bool {
+    let found = Command::new("ffmpeg")
+        .arg("-version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !found {
+        if std::env::var_os("CI").is_some() {
+            panic!("{test}: ffmpeg is not on the PATH, and CI is set: this test must run there");
+        }
+        eprintln!("note: {test} did not run: ffmpeg is not on the PATH");
+    }
+    found
+}
+
+#[test]
+fn the_mp4_is_encoded_while_rendering_with_every_frame() {
+    if !ffmpeg_or_skip("the_mp4_is_encoded_while_rendering_with_every_frame") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("clip");
+    // 59.05 s at 30× and 5 fps: 10 frames play, 1 s of hold = 5 more.
+    let output = pathreel(
+        &[
+            "render",
+            "--width",
+            "201",
+            "--height",
+            "67",
+            "--fps",
+            "5",
+            "--speed",
+            "30",
+            "--hold",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+            "--mp4",
+            "on",
+            "--frames",
+            "none",
+            "--gif",
+            "off",
+            "--quiet",
+        ],
+        &[],
+    );
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(!out.join("frames").exists() && !out.join("comparison.gif").exists());
+    let probe = Command::new("ffprobe")
+        .args([
+            "-v",
+            "error",
+            "-count_frames",
+            "-select_streams",
+            "v:0",
+            "-show_entries",
+        ])
+        .args(["stream=nb_read_frames,width,height", "-of", "csv=p=0"])
+        .arg(out.join("comparison.mp4"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&probe.stdout);
+    assert_eq!(
+        text.trim(),
+        "202,68,15",
+        "odd sizes padded to even, every frame: {text}"
+    );
+    let leftovers: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".partial"))
+        .collect();
+    assert!(leftovers.is_empty());
+}
+
+#[test]
+fn writing_nothing_is_refused() {
+    let e = input_error(&[
+        "render",
+        "--frames",
+        "none",
+        "--gif",
+        "off",
+        "--mp4",
+        "off",
+        "--out",
+        "/tmp/pathreel-never",
+    ]);
+    assert!(e.contains("write nothing"), "{e}");
+}
