@@ -229,6 +229,27 @@ enum Command {
         #[command(flatten)]
         output: SweepOutput,
     },
+    /// Write an HTML report of the scenario's runs: the clip (MP4 with ffmpeg, else GIF), the
+    /// figures, a row per run, the fidelity verdicts (for the article), the scenario and its
+    /// provenance; optionally a sweep and the snapshot images that changed.
+    Report {
+        /// Output folder (index.html and its files).
+        #[arg(long, default_value = "out/report")]
+        out: PathBuf,
+        /// Inline every image and the clip, so index.html works moved alone.
+        #[arg(long)]
+        self_contained: bool,
+        /// Add a sweep's table and figure (a `sweep --json` or `merge` document).
+        #[arg(long, value_name = "FILE")]
+        sweep: Option<PathBuf>,
+        /// Show failed snapshot comparisons found below this folder (NAME-actual.png and
+        /// NAME-diff.png beside the golden NAME.png), with their FLIP figures.
+        #[arg(long, value_name = "DIR")]
+        snapshots: Option<PathBuf>,
+        /// MP4 via ffmpeg: auto, on, off.
+        #[arg(long, value_enum, default_value = "auto")]
+        mp4: Mp4Arg,
+    },
     /// List the graphics adapters and say which one rendering would use.
     Doctor {
         #[arg(long, value_enum, default_value = "software")]
@@ -521,6 +542,33 @@ pub fn main() -> Result<ExitCode> {
         Command::Frame { time, out, view } => frame(&scenario, time, &out, &view)?,
         Command::Doctor { adapter } => doctor(adapter.into())?,
         Command::Sweep(args) => sweep(&scenario, &args)?,
+        Command::Report {
+            out,
+            self_contained,
+            sweep,
+            snapshots,
+            mp4,
+        } => {
+            let options = pathreel::report::ReportOptions {
+                out_dir: out,
+                self_contained,
+                sweep,
+                snapshots,
+                mp4: mp4.into(),
+            };
+            let summary = pathreel::report::write(&scenario, &options)?;
+            outln!(
+                "{} ({} runs, {} KB{})",
+                summary.index.display(),
+                summary.runs,
+                summary.bytes / 1000,
+                if self_contained {
+                    ", self-contained"
+                } else {
+                    ""
+                }
+            );
+        }
         Command::Merge { files, output } => merge(&files, &output)?,
         Command::Compare {
             expected,

@@ -12,6 +12,7 @@
 //!   → trace             what a run produced, and the metrics computed from it
 //!   → run               the one run loop, run records, the scenario loader
 //!   → experiments | sweep | figures | render → video     tables, sweeps, plots, clips
+//!   → report            the HTML page of all of it
 //! ```
 //!
 //! The controllers see poses, never robots; the renderer draws [`run::Record`]s, never runs a
@@ -38,6 +39,7 @@ pub mod output;
 pub mod plan;
 pub mod planar;
 pub mod render;
+pub mod report;
 pub mod run;
 pub mod scenario;
 pub mod sensing;

@@ -19,6 +19,7 @@ jobs:
       - name: Software renderer (Mesa lavapipe)
         run: |
           sudo apt-get update -qq
+          # The report's browser test uses the runner's Google Chrome.
           sudo apt-get install -y -qq --no-install-recommends mesa-vulkan-drivers ffmpeg
 
       - name: Rust
@@ -32,6 +33,14 @@ jobs:
           cargo run --release -- doctor
           cargo run --release -- figures --out out/figures
           cargo run --release -- render --quiet --out out
+          cargo run --release -- report --self-contained --out out/report
+
+      - name: Report (open this first)
+        if: always()
+        uses: actions/upload-artifact@v4
+        with:
+          name: pathreel-report
+          path: out/report/index.html
 
       - name: Upload
         if: always()
