@@ -286,7 +286,7 @@ struct ViewArgs {
     /// chase,map/chase,chase; 4 → chase,map,chase/chase,plot,chase; 5 → chase,map,chase/
     /// chase,chase,chase; 6 → chase,chase,map,chase/chase,chase,plot,chase), or rows
     /// separated by '/' of panels separated by ',', each chase (the next chase run), map or
-    /// plot (distance to the path over time). three, two and map are chase,map,chase,
+    /// plot (distance to the path over time; plot:heading for the heading error). three, two and map are chase,map,chase,
     /// chase,chase and map.
     #[arg(long, default_value = "auto", value_parser = Layout::parse)]
     layout: Layout,
@@ -660,9 +660,6 @@ fn run(scenario: &Scenario, args: &RunArgs) -> Result<()> {
 /// Which robot a run loads: its URDF's name and path, and the joints that drive it.
 fn describe_robot(scenario: &Scenario) -> Result<()> {
     let model = pathreel::model::RobotModel::for_scenario(scenario)?;
-    for warning in model.missing_visual_meshes() {
-        eprintln!("warning: {warning}");
-    }
     let named = &scenario.robot;
     let names = (!named.left_wheels.is_empty())
         .then_some((named.left_wheels.as_slice(), named.right_wheels.as_slice()));

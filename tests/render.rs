@@ -75,7 +75,14 @@ fn odd_widths_read_back_without_padding_bytes() {
 #[test]
 fn every_antialias_mode_and_layout_renders() {
     for antialias in [Antialias::Fxaa, Antialias::Msaa, Antialias::Off] {
-        for layout in ["three", "two", "map", "auto", "chase,plot/map"] {
+        for layout in [
+            "three",
+            "two",
+            "map",
+            "auto",
+            "chase,plot/map",
+            "plot:heading,map",
+        ] {
             let options = RenderOptions {
                 antialias,
                 layout: Layout::parse(layout).unwrap(),

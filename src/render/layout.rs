@@ -3,7 +3,8 @@
 //! A layout is rows of panels, top row first; each row is split across the frame's width (by
 //! weight: a wide map may get a wider panel), the rows share its height evenly. As text (the
 //! `--layout` grammar): rows separated by `/`, panels by `,`, each panel `chase`, `map` or
-//! `plot`, e.g. `chase,map,chase` or `chase,map/chase,plot`; the n-th `chase` shows the n-th run
+//! `plot` (distance to the path; `plot:heading` for the heading error), e.g. `chase,map,chase`
+//! or `chase,map/chase,plot`; the n-th `chase` shows the n-th run
 //! that has a chase panel. `auto` picks by the number of chase panels (see [`Layout::auto`]);
 //! `three`, `two` and `map` are the older names of `chase,map,chase`, `chase,chase` and `map`.
 
@@ -14,8 +15,18 @@ pub enum Panel {
     Chase,
     /// The top-down map with every run.
     Map,
-    /// Each run's distance to the planned path over time, growing with the clip.
-    Plot,
+    /// Each run's distance to the planned path (or heading error) over time, growing with
+    /// the clip.
+    Plot(PlotKind),
+}
+
+/// What a plot panel plots, for every run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlotKind {
+    /// The distance to the planned path (m).
+    Distance,
+    /// The heading error against the planned path's nearest segment (degrees).
+    Heading,
 }
 
 /// A panel placed in the frame: what it shows and its rectangle (x, y, w, h) in pixels.
@@ -24,7 +35,7 @@ pub enum PanelKind {
     /// The chase camera of the comparison's run with this index.
     Chase(usize),
     Map,
-    Plot,
+    Plot(PlotKind),
 }
 
 /// The most chase panels a comparison has.
@@ -57,12 +68,14 @@ impl Layout {
                 panels.push(match name.trim() {
                     "chase" => Panel::Chase,
                     "map" => Panel::Map,
-                    "plot" => Panel::Plot,
+                    "plot" | "plot:distance" => Panel::Plot(PlotKind::Distance),
+                    "plot:heading" => Panel::Plot(PlotKind::Heading),
                     "" => return Err(format!("row {} of {text:?} has an empty panel", r + 1)),
                     other => {
                         return Err(format!(
                             "unknown panel {other:?} in {text:?}: panels are chase, map and plot \
-                             (rows separated by '/', panels by ','), or use auto, three, two"
+                             (or plot:heading) (rows separated by '/', panels by ','), or use \
+                             auto, three, two"
                         ));
                     }
                 });
@@ -76,7 +89,8 @@ impl Layout {
     /// chase; 3 → a 2 × 2 grid; 4 and 5 → 3 × 2 (the spare cell shows the plot); 6 → 4 × 2
     /// (likewise). No chase panel: the map alone.
     pub fn auto(chases: usize) -> Vec<Vec<Panel>> {
-        use Panel::{Chase as C, Map as M, Plot as P};
+        use Panel::{Chase as C, Map as M};
+        const P: Panel = Panel::Plot(PlotKind::Distance);
         match chases {
             0 => vec![vec![M]],
             1 => vec![vec![C, M]],
@@ -121,7 +135,7 @@ impl Layout {
 fn weight(panel: Panel, map_weight: f64) -> f64 {
     match panel {
         Panel::Map => map_weight,
-        Panel::Chase | Panel::Plot => 1.0,
+        Panel::Chase | Panel::Plot(_) => 1.0,
     }
 }
 
@@ -165,7 +179,7 @@ pub fn place(
                     PanelKind::Chase(chase - 1)
                 }
                 Panel::Map => PanelKind::Map,
-                Panel::Plot => PanelKind::Plot,
+                Panel::Plot(plot) => PanelKind::Plot(plot),
             };
             if x1 > x0 && y1 > y0 {
                 placed.push((kind, [x0, y0, x1 - x0, y1 - y0]));
@@ -198,7 +212,11 @@ mod tests {
         assert_eq!(Layout::parse("auto").unwrap(), Layout::Auto);
         assert_eq!(
             Layout::parse(" chase, map / plot ").unwrap(),
-            Layout::Rows(vec![vec![Chase, Map], vec![Plot]])
+            Layout::Rows(vec![vec![Chase, Map], vec![Plot(PlotKind::Distance)]])
+        );
+        assert_eq!(
+            Layout::parse("plot:heading").unwrap(),
+            Layout::Rows(vec![vec![Plot(PlotKind::Heading)]])
         );
     }
 

@@ -32,7 +32,7 @@ use geometry::{
     static_world,
 };
 pub use gpu::{AdapterChoice, Gpu};
-pub use layout::{Layout, MAX_CHASE_PANELS, Panel, PanelKind};
+pub use layout::{Layout, MAX_CHASE_PANELS, Panel, PanelKind, PlotKind};
 
 /// The frame's colour format: the shader writes linear colour, the texture stores sRGB bytes.
 pub const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
@@ -669,7 +669,7 @@ impl<'a> ComparisonRenderer<'a> {
             .collect();
         let plot = panels
             .iter()
-            .any(|(kind, _)| *kind == PanelKind::Plot)
+            .any(|(kind, _)| matches!(kind, PanelKind::Plot(_)))
             .then(|| plot::PlotData::new(comparison));
         let pipeline = ScenePipeline::new(&gpu.device, samples, panels.len());
         let targets = FrameTargets::new(&gpu.device, options.width, options.height, samples);
@@ -778,7 +778,7 @@ impl<'a> ComparisonRenderer<'a> {
             pass.set_pipeline(&self.pipeline.pipeline);
             let mut map_index = 0;
             for (i, &(kind, [x, y, w, h])) in self.panels.iter().enumerate() {
-                if kind == PanelKind::Plot {
+                if matches!(kind, PanelKind::Plot(_)) {
                     continue;
                 }
                 pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
@@ -989,7 +989,7 @@ impl<'a> ComparisonRenderer<'a> {
                     Some(map) => (map.view_proj, 0.75, [cell, 0.03, map.grid_darkness, 0.0]),
                     None => (Mat4::IDENTITY, 0.75, [cell, 0.03, 1.0, 0.0]),
                 },
-                PanelKind::Plot => (Mat4::IDENTITY, 1.0, [cell, 0.0, 1.0, 0.0]),
+                PanelKind::Plot(_) => (Mat4::IDENTITY, 1.0, [cell, 0.0, 1.0, 0.0]),
             };
             self.view_projs.push(view_proj);
             let light = Vector::new(0.35, 0.25, 1.0).normalize();
@@ -1092,7 +1092,7 @@ impl<'a> ComparisonRenderer<'a> {
                     };
                     (lines, corner)
                 }
-                PanelKind::Plot => continue,
+                PanelKind::Plot(_) => continue,
             };
             labels.push(PanelLabel {
                 lines,
@@ -1111,8 +1111,10 @@ impl<'a> ComparisonRenderer<'a> {
         };
         self.panels
             .iter()
-            .filter(|(kind, _)| *kind == PanelKind::Plot)
-            .map(|&(_, rect)| (rect, data.draw(rect[2], rect[3], t_s)))
+            .filter_map(|&(kind, rect)| match kind {
+                PanelKind::Plot(plot) => Some((rect, data.draw(rect[2], rect[3], t_s, plot))),
+                _ => None,
+            })
             .collect()
     }
 }

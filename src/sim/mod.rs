@@ -63,6 +63,22 @@ pub trait Robot {
     }
 }
 
+/// Says once per robot description (on stderr) which of its visual meshes are missing: they are
+/// drawn as placeholders, and every command that loads the robot should say so.
+fn warn_missing_meshes(model: &RobotModel) {
+    static WARNED: std::sync::Mutex<Vec<std::path::PathBuf>> = std::sync::Mutex::new(Vec::new());
+    let Ok(mut warned) = WARNED.lock() else {
+        return;
+    };
+    if warned.contains(&model.source) {
+        return;
+    }
+    warned.push(model.source.clone());
+    for warning in model.missing_visual_meshes() {
+        eprintln!("warning: {warning}");
+    }
+}
+
 /// Builds the robot of `kind` at the plan's start pose.
 pub fn build_robot(
     kind: RobotKind,
@@ -82,6 +98,7 @@ pub fn build_robot(
         )),
         RobotKind::Husky => {
             let model = RobotModel::for_scenario(scenario)?;
+            warn_missing_meshes(&model);
             Ok(Box::new(HuskyRobot::new(&model, plan, scenario, start)?))
         }
     }
