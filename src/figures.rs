@@ -142,6 +142,31 @@ fn line(
     Ok(())
 }
 
+/// A chart of something over time on the whole of `root`: its title, axis ranges and axis
+/// titles, in the figures' common style.
+fn time_chart<'a, 'b>(
+    root: &'a DrawingArea<BitMapBackend<'b>, Shift>,
+    title: &str,
+    (x, y): (std::ops::Range<f64>, std::ops::Range<f64>),
+    (x_desc, y_desc): (&str, &str),
+) -> Result<Chart<'a, 'b>> {
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, (FONT, 20))
+        .margin(14)
+        .x_label_area_size(42)
+        .y_label_area_size(56)
+        .build_cartesian_2d(x, y)
+        .map_err(plot_error)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style((FONT, 14))
+        .draw()
+        .map_err(plot_error)?;
+    Ok(chart)
+}
+
 /// A dashed grey reference line with its legend entry.
 fn reference_line(chart: &mut Chart<'_, '_>, points: Vec<(f64, f64)>, label: &str) -> Result<()> {
     chart
@@ -386,23 +411,12 @@ pub fn heading_first_corner(runs: &FigureRuns) -> Result<Vec<u8>> {
     });
     let pad = (high - low).max(10.0) * 0.12;
     draw_png((900, 520), |root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(
-                format!("Heading through the first corner ({before:.0}° → {after:.0}°)"),
-                (FONT, 20),
-            )
-            .margin(14)
-            .x_label_area_size(42)
-            .y_label_area_size(56)
-            .build_cartesian_2d(0.0..window_s, (low - pad)..(high + pad))
-            .map_err(plot_error)?;
-        chart
-            .configure_mesh()
-            .x_desc("time since 1 m before the corner (s)")
-            .y_desc("yaw (degrees)")
-            .label_style((FONT, 14))
-            .draw()
-            .map_err(plot_error)?;
+        let mut chart = time_chart(
+            root,
+            &format!("Heading through the first corner ({before:.0}° → {after:.0}°)"),
+            (0.0..window_s, (low - pad)..(high + pad)),
+            ("time since 1 m before the corner (s)", "yaw (degrees)"),
+        )?;
         if let Some((from, to, colour)) = turn {
             chart
                 .draw_series(std::iter::once(Rectangle::new(
@@ -457,20 +471,12 @@ pub fn deviation(runs: &FigureRuns) -> Result<Vec<u8>> {
         "Deviation from the planned path"
     };
     draw_png((900, 480), |root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, (FONT, 20))
-            .margin(14)
-            .x_label_area_size(42)
-            .y_label_area_size(56)
-            .build_cartesian_2d(0.0..t_max, 0.0..y_max)
-            .map_err(plot_error)?;
-        chart
-            .configure_mesh()
-            .x_desc("time (s)")
-            .y_desc("distance to the planned polyline (m)")
-            .label_style((FONT, 14))
-            .draw()
-            .map_err(plot_error)?;
+        let mut chart = time_chart(
+            root,
+            title,
+            (0.0..t_max, 0.0..y_max),
+            ("time (s)", "distance to the planned polyline (m)"),
+        )?;
         reference_line(
             &mut chart,
             vec![(0.0, clearance), (t_max, clearance)],
@@ -513,20 +519,12 @@ pub fn estimate_error(runs: &FigureRuns) -> Result<Option<Vec<u8>>> {
         .fold(1.0, f64::max);
     let y_max = curves.iter().flatten().map(|p| p.1).fold(0.05, f64::max) * 1.1;
     draw_png((900, 480), |root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption("Estimate error: believed against true position", (FONT, 20))
-            .margin(14)
-            .x_label_area_size(42)
-            .y_label_area_size(56)
-            .build_cartesian_2d(0.0..t_max, 0.0..y_max)
-            .map_err(plot_error)?;
-        chart
-            .configure_mesh()
-            .x_desc("time (s)")
-            .y_desc("estimate error (m)")
-            .label_style((FONT, 14))
-            .draw()
-            .map_err(plot_error)?;
+        let mut chart = time_chart(
+            root,
+            "Estimate error: believed against true position",
+            (0.0..t_max, 0.0..y_max),
+            ("time (s)", "estimate error (m)"),
+        )?;
         for (run, curve) in shown.iter().zip(curves) {
             line(&mut chart, curve, run.colour, &run.label)?;
         }

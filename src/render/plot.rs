@@ -6,7 +6,8 @@ use plotters::prelude::*;
 
 use super::text::{PLOT_FONT, register_plot_font};
 use super::{Comparison, PlotKind};
-use crate::planar::{Point, distance_to_segment, heading, wrap};
+use crate::plan::Plan;
+use crate::planar::{Point, Pose2, distance_to_segment, heading, wrap};
 
 /// One run's curve: its colour and (time s, distance to its plan's path m) at every sample.
 type Series = ([u8; 3], Vec<(f64, f64)>);
@@ -20,6 +21,24 @@ pub struct PlotData {
     y_max_deg: f64,
 }
 
+/// Every run's curve of `value` (of its plan and the pose) at each of its samples.
+fn curves(comparison: &Comparison, value: impl Fn(&Plan, &Pose2) -> f64) -> Vec<Series> {
+    comparison
+        .runs
+        .iter()
+        .map(|run| {
+            let record = &run.record;
+            let points = record
+                .trace
+                .samples
+                .iter()
+                .map(|s| (s.t_s, value(&record.plan, &s.pose)))
+                .collect();
+            (record.colour, points)
+        })
+        .collect()
+}
+
 /// The heading error at `p` facing `yaw`: against the direction of the polyline's segment
 /// nearest to `p` (degrees, 0 to 180).
 fn heading_error_deg(line: &[Point], p: Point, yaw: f64) -> f64 {
@@ -31,41 +50,10 @@ fn heading_error_deg(line: &[Point], p: Point, yaw: f64) -> f64 {
 
 impl PlotData {
     pub fn new(comparison: &Comparison) -> Self {
-        let series: Vec<Series> = comparison
-            .runs
-            .iter()
-            .map(|run| {
-                let record = &run.record;
-                let points = record
-                    .trace
-                    .samples
-                    .iter()
-                    .map(|s| (s.t_s, record.plan.deviation(s.pose.position())))
-                    .collect();
-                (record.colour, points)
-            })
-            .collect();
-        let headings: Vec<Series> = comparison
-            .runs
-            .iter()
-            .map(|run| {
-                let record = &run.record;
-                let points = record
-                    .trace
-                    .samples
-                    .iter()
-                    .map(|s| {
-                        let error = heading_error_deg(
-                            &record.plan.waypoints,
-                            s.pose.position(),
-                            s.pose.yaw,
-                        );
-                        (s.t_s, error)
-                    })
-                    .collect();
-                (record.colour, points)
-            })
-            .collect();
+        let series = curves(comparison, |plan, pose| plan.deviation(pose.position()));
+        let headings = curves(comparison, |plan, pose| {
+            heading_error_deg(&plan.waypoints, pose.position(), pose.yaw)
+        });
         let highest = |all: &[Series]| {
             all.iter()
                 .flat_map(|(_, points)| points.iter().map(|p| p.1))
