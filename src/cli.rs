@@ -898,12 +898,7 @@ fn sweep(scenario: &Scenario, args: &SweepArgs) -> Result<()> {
 fn merge(files: &[PathBuf], output: &SweepOutput) -> Result<()> {
     let mut docs = Vec::new();
     for path in files {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            pathreel::Error::Usage(format!("{}: cannot read the shard: {e}", path.display()))
-        })?;
-        let doc: pathreel::sweep::SweepDoc = serde_json::from_str(&text).map_err(|e| {
-            pathreel::Error::Usage(format!("{}: not a sweep document: {e}", path.display()))
-        })?;
+        let doc = pathreel::sweep::SweepDoc::read(path)?;
         docs.push((path.display().to_string(), doc));
     }
     let merged = pathreel::sweep::merge(&docs)?;
@@ -927,13 +922,7 @@ fn emit_sweep(doc: &pathreel::sweep::SweepDoc, output: &SweepOutput) -> Result<(
     } else if output.csv {
         out!("{}", doc.to_csv());
     } else if output.out.is_none() {
-        let keys: Vec<&str> = doc
-            .sweep
-            .spec
-            .varied
-            .iter()
-            .map(|v| v.key.as_str())
-            .collect();
+        let keys = doc.sweep.spec.keys();
         outln!(
             "{:>5}  {:<28} {:<6} {:<8} {:>7} {:>8} {:>8} {:>8} {:>9}",
             "row",

@@ -270,18 +270,9 @@ struct SweepSection {
 }
 
 fn sweep_section(path: &Path, assets: &Assets<'_>) -> Result<SweepSection> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Error::Usage(format!("{}: cannot read the sweep: {e}", path.display())))?;
-    let doc: crate::sweep::SweepDoc = serde_json::from_str(&text)
-        .map_err(|e| Error::Usage(format!("{}: not a sweep document: {e}", path.display())))?;
+    let doc = crate::sweep::SweepDoc::read(path)?;
     let plot = assets.put("sweep.png", &crate::figures::sweep_plot(&doc)?, "image/png")?;
-    let keys: Vec<&str> = doc
-        .sweep
-        .spec
-        .varied
-        .iter()
-        .map(|v| v.key.as_str())
-        .collect();
+    let keys = doc.sweep.spec.keys();
     let rows = doc
         .rows
         .iter()

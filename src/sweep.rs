@@ -139,6 +139,11 @@ impl SweepSpec {
         rows
     }
 
+    /// The varied keys, in order.
+    pub fn keys(&self) -> Vec<&str> {
+        self.varied.iter().map(|v| v.key.as_str()).collect()
+    }
+
     /// How many rows without listing them.
     pub fn row_count(&self) -> usize {
         self.varied
@@ -361,15 +366,7 @@ pub fn trace_file_name(index: usize) -> String {
 /// The records of `rows` of a sweep whose traces are in `dir` (written by `--traces`), on
 /// `scenario` (the one the sweep ran on: its digest must match), without simulating again.
 pub fn load_traced_rows(dir: &Path, scenario: &Scenario, rows: &[usize]) -> Result<Vec<Record>> {
-    let doc_path = dir.join(TRACES_DOC);
-    let text = std::fs::read_to_string(&doc_path).map_err(|e| {
-        Error::Usage(format!(
-            "{}: cannot read the sweep's document: {e}",
-            doc_path.display()
-        ))
-    })?;
-    let doc: SweepDoc = serde_json::from_str(&text)
-        .map_err(|e| Error::Usage(format!("{}: not a sweep document: {e}", doc_path.display())))?;
+    let doc = SweepDoc::read(&dir.join(TRACES_DOC))?;
     if doc.sweep.spec.digest(scenario) != doc.sweep.digest {
         return Err(Error::Usage(format!(
             "{}: the traces were made on another scenario (give the same --scenario and --set \
@@ -466,15 +463,22 @@ pub fn merge(docs: &[(String, SweepDoc)]) -> Result<SweepDoc> {
 }
 
 impl SweepDoc {
+    /// Reads a sweep document (`sweep --json`, `merge --json`, or the one `--traces` writes);
+    /// the error names the file.
+    pub fn read(path: &Path) -> Result<SweepDoc> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            Error::Usage(format!(
+                "{}: cannot read the sweep document: {e}",
+                path.display()
+            ))
+        })?;
+        serde_json::from_str(&text)
+            .map_err(|e| Error::Usage(format!("{}: not a sweep document: {e}", path.display())))
+    }
+
     /// One line per row: index, the varied keys' values, robot, mode, then the metrics.
     pub fn to_csv(&self) -> String {
-        let keys: Vec<&str> = self
-            .sweep
-            .spec
-            .varied
-            .iter()
-            .map(|v| v.key.as_str())
-            .collect();
+        let keys = self.sweep.spec.keys();
         let mut csv = String::from("index,");
         for key in &keys {
             csv.push_str(key);

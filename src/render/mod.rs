@@ -1411,16 +1411,22 @@ mod tests {
         assert!(!sphere_visible(&m, Vector::new(40.0, 15.0, 0.0), 0.5));
     }
 
-    #[test]
-    fn run_and_chase_limits_are_refused() {
+    /// A short closed-loop run of the ideal robot on the article's map.
+    fn ideal_record(timeout: &str) -> Record {
         let scenario = crate::Scenario::article().unwrap();
+        let set = format!("control.timeout_s={timeout}");
         let spec = crate::RunSpec::new(
             "ideal",
             crate::RobotKind::Ideal,
             crate::Mode::Closed,
-            &["control.timeout_s=0.5"],
+            &[&set],
         );
-        let record = crate::run::execute(&spec, &scenario).unwrap();
+        crate::run::execute(&spec, &scenario).unwrap()
+    }
+
+    #[test]
+    fn run_and_chase_limits_are_refused() {
+        let record = ideal_record("0.5");
         let many = vec![record.clone(); MAX_RUNS + 1];
         let e = Comparison::new(many).err().unwrap().to_string();
         assert!(e.contains("at most 16"), "{e}");
@@ -1454,14 +1460,7 @@ mod tests {
 
     #[test]
     fn a_trace_recorded_with_other_links_is_refused() {
-        let scenario = crate::Scenario::article().unwrap();
-        let spec = crate::RunSpec::new(
-            "ideal",
-            crate::RobotKind::Ideal,
-            crate::Mode::Closed,
-            &["control.timeout_s=1"],
-        );
-        let record = crate::run::execute(&spec, &scenario).unwrap();
+        let record = ideal_record("1");
         assert!(
             Comparison::new(vec![record.clone()]).is_ok(),
             "no links: drawn at rest"
