@@ -116,6 +116,7 @@ pub fn drive(
     while !controller.done() && tick - 1 < max_ticks {
         let measured = localizer.estimate(t, robot.pose());
         recorder.fix = localizer.take_new_fix().or(recorder.fix);
+        controller.set_position_sigma(localizer.position_sigma_m());
         let command = controller.step(t, measured);
         let estimate = (!localizer.is_truth()).then_some(measured);
         recorder.sample(robot, t, command.wheels, estimate);

@@ -171,6 +171,9 @@ section! {
         r_switch_m: f64,
         /// Goal tolerance (m). Default 0.1.
         goal_tolerance_m: f64,
+        /// A follower fed an uncertain pose stops once within the goal tolerance less this many
+        /// of the pose source's position σ (never less than half the tolerance). Default 1.
+        arrival_margin_sigma: f64,
         /// Control and pose-measurement rate (Hz). Default 20.
         rate_hz: f64,
         /// Closed-loop run timeout (s). Default 120.
@@ -624,7 +627,7 @@ impl Scenario {
         // infinities fail every range.
         let c = &self.control;
         let sensing = &self.sensing;
-        let ranges: [(&str, f64, f64, f64, bool); 35] = [
+        let ranges: [(&str, f64, f64, f64, bool); 36] = [
             (
                 "sensing.fix_rate_hz",
                 sensing.fix_rate_hz,
@@ -682,6 +685,13 @@ impl Scenario {
                 0.0,
                 100.0,
                 false,
+            ),
+            (
+                "control.arrival_margin_sigma",
+                c.arrival_margin_sigma,
+                0.0,
+                10.0,
+                true,
             ),
             ("control.rate_hz", c.rate_hz, 0.1, 1000.0, true),
             ("control.timeout_s", c.timeout_s, 0.0, MAX_SIM_S, false),

@@ -35,6 +35,13 @@ pub trait Localizer {
     fn take_new_fix(&mut self) -> Option<Pose2> {
         None
     }
+
+    /// How uncertain the last estimate's position is, as a σ per axis (m): the fixes' stated
+    /// noise, or the filter's covariance. 0 where the source takes itself as exact (the truth,
+    /// and dead reckoning, which is the article's lesson).
+    fn position_sigma_m(&self) -> f64 {
+        0.0
+    }
 }
 
 /// The simulator's true pose: what the article's closed loop measures.
@@ -114,6 +121,7 @@ impl Localizer for DeadReckoning {
 pub struct Fixes {
     period_s: f64,
     latency_s: f64,
+    position_sigma_m: f64,
     position: Normal<f64>,
     yaw: Normal<f64>,
     rng: ChaCha8Rng,
@@ -132,6 +140,7 @@ impl Fixes {
         Fixes {
             period_s: 1.0 / params.fix_rate_hz,
             latency_s: params.latency_s,
+            position_sigma_m: params.position_sigma_m,
             position: normal(params.position_sigma_m),
             yaw: normal(params.yaw_sigma_deg.to_radians()),
             rng: ChaCha8Rng::seed_from_u64(params.seed),
@@ -142,18 +151,20 @@ impl Fixes {
         }
     }
 
-    /// The newest fix that has arrived by `t_s`, if a new one has.
-    fn update(&mut self, t_s: f64, truth: Pose2) -> Option<Pose2> {
+    /// The newest fix that has arrived by `t_s`, if a new one has: when it was taken, and the
+    /// pose it gives.
+    fn update(&mut self, t_s: f64, truth: Pose2) -> Option<(f64, Pose2)> {
         self.history.push((t_s, truth));
         let mut newest = None;
         while (self.next as f64) * self.period_s + self.latency_s <= t_s + 1e-9 {
             let taken = self.next as f64 * self.period_s;
             let true_then = pose_at_time(&self.history, taken, |&item| item);
-            newest = Some(Pose2::new(
+            let fix = Pose2::new(
                 true_then.x + self.position.sample(&mut self.rng),
                 true_then.y + self.position.sample(&mut self.rng),
                 wrap(true_then.yaw + self.yaw.sample(&mut self.rng)),
-            ));
+            );
+            newest = Some((taken, fix));
             self.next += 1;
         }
         // History older than the latency is never read again.
@@ -162,8 +173,8 @@ impl Fixes {
         if stale > 64 {
             self.history.drain(..stale - 1);
         }
-        if newest.is_some() {
-            self.fresh = newest;
+        if let Some((_, fix)) = newest {
+            self.fresh = Some(fix);
         }
         newest
     }
@@ -175,7 +186,7 @@ impl Localizer for Fixes {
     }
 
     fn estimate(&mut self, t_s: f64, truth: Pose2) -> Pose2 {
-        if let Some(fix) = self.update(t_s, truth) {
+        if let Some((_, fix)) = self.update(t_s, truth) {
             self.last = Some(fix);
         }
         // Before the first fix arrives, the start pose (known at the start) stands in.
@@ -185,12 +196,21 @@ impl Localizer for Fixes {
     fn take_new_fix(&mut self) -> Option<Pose2> {
         self.fresh.take()
     }
+
+    fn position_sigma_m(&self) -> f64 {
+        self.position_sigma_m
+    }
 }
 
 /// An extended Kalman filter on (x, y, yaw): predicts with odometry or encoders at every
-/// advance, corrects with each fix (taken as of its arrival).
+/// advance, corrects with each fix. A fix that arrives late is first carried forward by the
+/// motion the odometry saw since it was taken.
 pub struct Fused {
     fixes: Fixes,
+    /// The prediction alone, never corrected, at every estimate: the motion between two times.
+    odometry: Vec<(f64, Pose2)>,
+    /// The prediction alone now.
+    dead_reckoned: Option<Pose2>,
     tread_m: f64,
     predict: PredictSource,
     state: Option<Pose2>,
@@ -207,6 +227,8 @@ impl Fused {
         let yaw = params.yaw_sigma_deg.to_radians().powi(2).max(1e-12);
         Fused {
             fixes: Fixes::new(params),
+            odometry: Vec::new(),
+            dead_reckoned: None,
             tread_m,
             predict: params.predict,
             state: None,
@@ -240,10 +262,21 @@ impl Localizer for Fused {
 
     fn estimate(&mut self, t_s: f64, truth: Pose2) -> Pose2 {
         let state = *self.state.get_or_insert(truth);
+        let now = *self.dead_reckoned.get_or_insert(truth);
+        self.odometry.push((t_s, now));
         let state = match self.fixes.update(t_s, truth) {
-            Some(fix) => self.correct(state, fix),
+            Some((taken_s, fix)) => {
+                let then = pose_at_time(&self.odometry, taken_s, |&item| item);
+                self.correct(state, carried(fix, then, now))
+            }
             None => state,
         };
+        // Odometry older than the oldest fix still to come is never read again.
+        let keep_from = t_s - self.fixes.latency_s - 2.0 * self.fixes.period_s;
+        let stale = self.odometry.partition_point(|&(t, _)| t < keep_from);
+        if stale > 64 {
+            self.odometry.drain(..stale - 1);
+        }
         self.state = Some(state);
         state
     }
@@ -267,11 +300,41 @@ impl Localizer for Fused {
         self.covariance =
             f * self.covariance * f.transpose() + DMat3::from_diagonal(self.process * dt_s);
         self.state = Some(arc_step(state, v, omega, dt_s));
+        self.dead_reckoned = self
+            .dead_reckoned
+            .map(|pose| arc_step(pose, v, omega, dt_s));
     }
 
     fn take_new_fix(&mut self) -> Option<Pose2> {
         self.fixes.take_new_fix()
     }
+
+    fn position_sigma_m(&self) -> f64 {
+        self.covariance
+            .x_axis
+            .x
+            .max(self.covariance.y_axis.y)
+            .sqrt()
+    }
+}
+
+/// `fix`, taken where the odometry said `then`, carried forward by the distance the odometry saw
+/// from there to `now`, in the fix's own frame. Its heading is kept: a skid-steer robot turns
+/// less than its commands say, and carrying the odometry's turn made the Husky's heading worse
+/// (measured over 50 seeds of the poor localizer: 16 runs touching a wall against 1).
+fn carried(fix: Pose2, then: Pose2, now: Pose2) -> Pose2 {
+    let (sin, cos) = then.yaw.sin_cos();
+    let (dx, dy) = (now.x - then.x, now.y - then.y);
+    if dx == 0.0 && dy == 0.0 {
+        return fix;
+    }
+    let (ahead, left) = (cos * dx + sin * dy, -sin * dx + cos * dy);
+    let (sin, cos) = fix.yaw.sin_cos();
+    Pose2::new(
+        fix.x + cos * ahead - sin * left,
+        fix.y + sin * ahead + cos * left,
+        fix.yaw,
+    )
 }
 
 /// The pose source a run of `mode` uses: the truth for the open loop, dead reckoning for
@@ -301,6 +364,20 @@ pub fn for_mode(mode: Mode, tread_m: f64) -> Box<dyn Localizer> {
 mod tests {
     use super::*;
     use crate::scenario::Scenario;
+
+    #[test]
+    fn a_late_fix_is_carried_forward_by_the_odometry_in_its_own_frame() {
+        // The odometry moved 1 m ahead (along +x, facing +x) since the fix was taken; the fix
+        // says the robot faces +y: it is carried 1 m along +y, its heading kept.
+        let then = Pose2::new(0.0, 0.0, 0.0);
+        let now = Pose2::new(1.0, 0.0, 0.3);
+        let fix = Pose2::new(5.0, 5.0, std::f64::consts::FRAC_PI_2);
+        let moved = carried(fix, then, now);
+        assert!((moved.x - 5.0).abs() < 1e-12 && (moved.y - 6.0).abs() < 1e-12);
+        assert_eq!(moved.yaw, fix.yaw);
+        // No motion since: the fix as it is.
+        assert_eq!(carried(fix, now, now), fix);
+    }
 
     #[test]
     fn dead_reckoning_starts_from_the_first_pose_and_ignores_the_truth_after() {

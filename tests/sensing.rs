@@ -67,22 +67,28 @@ fn the_filter_beats_the_fixes_it_fuses_on_both_robots() {
     }
 }
 
-/// The Husky on a good localizer (10 Hz, 0.05 m, 2°), over ten seeds: never a wall, and the
-/// goal reached in most (a fix is up to 0.1 s old, 8 cm at cruise speed, and the follower stops
-/// on what the fix says).
+/// The Husky on a good localizer (10 Hz, 0.05 m, 2°): at the default seed it reaches with no
+/// contact; over ten seeds it never touches a wall and reaches in most. The follower stops only
+/// once its fix is within the tolerance less the fixes' σ: without that margin the default seed
+/// stops on a fix that falls inside the tolerance while the robot is outside it.
 #[test]
 fn a_good_localizer_keeps_the_husky_off_the_walls() {
     let scenario = Scenario::article().unwrap();
-    let specs: Vec<RunSpec> = (1..=10)
-        .map(|seed| {
-            closed(
-                &format!("seed {seed}"),
-                RobotKind::Husky,
-                &["sensing.source=fixes", &format!("sensing.seed={seed}")],
-            )
-        })
-        .collect();
+    let seeded = |seed: u64, extra: &[&str]| {
+        let seed = format!("sensing.seed={seed}");
+        let mut set = vec!["sensing.source=fixes", seed.as_str()];
+        set.extend_from_slice(extra);
+        closed(&format!("{seed} {extra:?}"), RobotKind::Husky, &set)
+    };
+    let mut specs: Vec<RunSpec> = (1..=10).map(|seed| seeded(seed, &[])).collect();
+    specs.push(seeded(1, &["control.arrival_margin_sigma=0"]));
     let runs = simulate(&scenario, &specs);
+    let (without_margin, runs) = runs.split_last().unwrap();
+    let default_seed = &runs[0].trace.metrics;
+    assert!(
+        default_seed.reached && default_seed.wall_contact_steps == 0,
+        "{default_seed:?}"
+    );
     assert!(runs.iter().all(|r| r.trace.metrics.wall_contact_steps == 0));
     let reached = runs.iter().filter(|r| r.trace.metrics.reached).count();
     assert!(reached >= 7, "reached in {reached} of 10 seeds");
@@ -90,6 +96,9 @@ fn a_good_localizer_keeps_the_husky_off_the_walls() {
         runs.iter()
             .all(|r| r.trace.metrics.believed_reached == Some(true))
     );
+    let without_margin = &without_margin.trace.metrics;
+    assert_eq!(without_margin.believed_reached, Some(true));
+    assert!(!without_margin.reached, "{without_margin:?}");
 }
 
 #[test]

@@ -69,6 +69,10 @@ impl Controller for GoalHeading {
     fn target(&self) -> Option<usize> {
         self.follower.target()
     }
+
+    fn set_position_sigma(&mut self, sigma_m: f64) {
+        self.follower.set_position_sigma(sigma_m);
+    }
 }
 
 #[cfg(test)]

@@ -1,8 +1,8 @@
 //! The article's closed-loop waypoint follower: heading-error feedback on the same kinematic
 //! formulas.
 
-use super::TickFollower;
 use super::kinematics::{inverse, limit};
+use super::{Arrival, TickFollower};
 use crate::planar::{Point, Pose2, WheelSpeeds, heading, wrap};
 use crate::scenario::ControlParams;
 
@@ -12,6 +12,7 @@ pub struct HeadingFollower {
     waypoints: Vec<Point>,
     target: usize,
     done: bool,
+    arrival: Arrival,
     params: ControlParams,
 }
 
@@ -23,6 +24,7 @@ impl HeadingFollower {
             waypoints,
             target: 1,
             done,
+            arrival: Arrival::new(&params),
             params,
         }
     }
@@ -43,16 +45,13 @@ impl HeadingFollower {
             return WheelSpeeds::STOP;
         }
         let last = self.waypoints.len() - 1;
-        let radius = if self.target == last {
-            self.params.goal_tolerance_m
-        } else {
-            self.params.r_switch_m
-        };
-        if pose.distance_to(self.waypoints[self.target]) < radius {
-            if self.target == last {
+        let distance = pose.distance_to(self.waypoints[self.target]);
+        if self.target == last {
+            if self.arrival.reached(distance) {
                 self.done = true;
                 return WheelSpeeds::STOP;
             }
+        } else if distance < self.params.r_switch_m {
             self.target += 1;
         }
         let heading_err = wrap(heading(pose.position(), self.waypoints[self.target]) - pose.yaw);
@@ -79,6 +78,10 @@ impl TickFollower for HeadingFollower {
 
     fn heading_for(&self) -> usize {
         self.target
+    }
+
+    fn arrival(&mut self) -> &mut Arrival {
+        &mut self.arrival
     }
 }
 

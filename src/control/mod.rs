@@ -6,6 +6,7 @@
 //! the article's heading follower ([`HeadingFollower`]) is a feedback one. A new controller is one
 //! new file here plus one line in [`for_mode`].
 
+mod arrival;
 mod goal_heading;
 mod heading;
 mod kinematics;
@@ -14,6 +15,7 @@ mod path;
 mod pure_pursuit;
 mod stanley;
 
+pub use arrival::Arrival;
 pub use goal_heading::GoalHeading;
 pub use heading::HeadingFollower;
 pub use kinematics::{arc_step, forward, inverse, limit};
@@ -71,6 +73,10 @@ pub trait Controller {
     fn target(&self) -> Option<usize> {
         None
     }
+
+    /// How uncertain the poses it is given are, as their position σ per axis (m): a follower
+    /// stops that much further inside its goal tolerance (see [`Arrival`]).
+    fn set_position_sigma(&mut self, _sigma_m: f64) {}
 }
 
 /// A feedback follower that decides anew at every control tick: its wheel speeds for a measured
@@ -86,6 +92,9 @@ trait TickFollower {
 
     /// The waypoint it heads for.
     fn heading_for(&self) -> usize;
+
+    /// Its goal check.
+    fn arrival(&mut self) -> &mut Arrival;
 }
 
 impl<T: TickFollower> Controller for T {
@@ -106,6 +115,10 @@ impl<T: TickFollower> Controller for T {
 
     fn target(&self) -> Option<usize> {
         Some(self.heading_for())
+    }
+
+    fn set_position_sigma(&mut self, sigma_m: f64) {
+        self.arrival().set_position_sigma(sigma_m);
     }
 }
 

@@ -6,9 +6,9 @@
 //! `rotate_to_heading_deg`, `regulated_min_radius_m`, `approach_distance_m`, `min_speed`, and the
 //! shared `v_cruise`, `v_max`, `k_omega` (the in-place turn's gain), `goal_tolerance_m`.
 
-use super::TickFollower;
 use super::kinematics::{inverse, limit};
 use super::path::PathProgress;
+use super::{Arrival, TickFollower};
 use crate::planar::{Point, Pose2, WheelSpeeds};
 use crate::scenario::ControlParams;
 
@@ -17,6 +17,7 @@ use crate::scenario::ControlParams;
 pub struct PurePursuit {
     path: PathProgress,
     params: ControlParams,
+    arrival: Arrival,
     done: bool,
 }
 
@@ -26,6 +27,7 @@ impl PurePursuit {
             done: waypoints.len() < 2,
             path: PathProgress::new(waypoints),
             params: params.clone(),
+            arrival: Arrival::new(params),
         }
     }
 
@@ -34,7 +36,7 @@ impl PurePursuit {
         let p = &self.params;
         let goal = self.path.waypoints()[self.path.waypoints().len() - 1];
         let to_goal = pose.distance_to(goal);
-        if to_goal < p.goal_tolerance_m {
+        if self.arrival.reached(to_goal) {
             self.done = true;
             return WheelSpeeds::STOP;
         }
@@ -81,6 +83,10 @@ impl TickFollower for PurePursuit {
 
     fn heading_for(&self) -> usize {
         self.path.segment() + 1
+    }
+
+    fn arrival(&mut self) -> &mut Arrival {
+        &mut self.arrival
     }
 }
 

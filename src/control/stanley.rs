@@ -8,9 +8,9 @@
 //! `corner_slowdown_m`, `corner_switch_m`, `approach_distance_m`, `min_speed`, and the shared `k_omega`,
 //! `angle_gate_deg`, `v_cruise`, `v_max`, `goal_tolerance_m`.
 
-use super::TickFollower;
 use super::kinematics::{inverse, limit};
 use super::path::PathProgress;
+use super::{Arrival, TickFollower};
 use crate::planar::{Point, Pose2, WheelSpeeds, heading, wrap};
 use crate::scenario::ControlParams;
 
@@ -27,6 +27,7 @@ const TURN_DONE_FRACTION: f64 = 0.8;
 pub struct Stanley {
     path: PathProgress,
     params: ControlParams,
+    arrival: Arrival,
     turning: bool,
     done: bool,
 }
@@ -37,6 +38,7 @@ impl Stanley {
             done: waypoints.len() < 2,
             path: PathProgress::new(waypoints),
             params: params.clone(),
+            arrival: Arrival::new(params),
             turning: false,
         }
     }
@@ -46,7 +48,7 @@ impl Stanley {
         let position = pose.position();
         let goal = self.path.waypoints()[self.path.waypoints().len() - 1];
         let to_goal = pose.distance_to(goal);
-        if to_goal < p.goal_tolerance_m {
+        if self.arrival.reached(to_goal) {
             self.done = true;
             return WheelSpeeds::STOP;
         }
@@ -107,6 +109,10 @@ impl TickFollower for Stanley {
 
     fn heading_for(&self) -> usize {
         self.path.segment() + 1
+    }
+
+    fn arrival(&mut self) -> &mut Arrival {
+        &mut self.arrival
     }
 }
 
