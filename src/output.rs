@@ -40,7 +40,7 @@ pub fn encode_png(
         image::codecs::png::PngEncoder::new_with_quality(
             &mut bytes,
             image::codecs::png::CompressionType::Fast,
-            image::codecs::png::FilterType::Adaptive,
+            image::codecs::png::FilterType::Paeth,
         ),
         pixels,
         width,

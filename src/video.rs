@@ -2,7 +2,7 @@
 
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc;
+use std::sync::{Arc, mpsc};
 use std::time::Instant;
 
 use crate::error::{Error, Result};
@@ -211,9 +211,10 @@ pub fn render_clip(
     };
 
     let gif_path = clip.out_dir.join("comparison.gif");
-    let (png_sender, png_receiver) = mpsc::sync_channel::<(usize, Frame)>(2);
-    let (gif_sender, gif_receiver) = mpsc::sync_channel::<Frame>(2);
-    let (mp4_sender, mp4_receiver) = mpsc::sync_channel::<Frame>(2);
+    // Each finished frame is shared by the writers, not copied for each.
+    let (png_sender, png_receiver) = mpsc::sync_channel::<(usize, Arc<Frame>)>(2);
+    let (gif_sender, gif_receiver) = mpsc::sync_channel::<Arc<Frame>>(2);
+    let (mp4_sender, mp4_receiver) = mpsc::sync_channel::<Arc<Frame>>(2);
     let result = std::thread::scope(|scope| -> Result<()> {
         let png_dir = frames_dir.clone();
         let png_enabled = clip.png_frames;
@@ -227,7 +228,7 @@ pub fn render_clip(
         });
         let mp4_worker = encoder.as_mut().map(|encoder| {
             scope.spawn(move || -> Result<()> {
-                let mut last: Option<Frame> = None;
+                let mut last: Option<Arc<Frame>> = None;
                 for frame in mp4_receiver {
                     encoder.write(&frame.rgba)?;
                     last = Some(frame);
@@ -246,11 +247,11 @@ pub fn render_clip(
         let (gif_enabled, mp4_enabled) = (clip.gif, mp4_worker.is_some());
         let finisher = scope.spawn(move || -> Result<()> {
             for (k, pending) in finish_receiver {
-                let frame = pending.finish();
-                if gif_enabled && gif_sender.send(frame.clone()).is_err() {
+                let frame = Arc::new(pending.finish());
+                if gif_enabled && gif_sender.send(Arc::clone(&frame)).is_err() {
                     break;
                 }
-                if mp4_enabled && mp4_sender.send(frame.clone()).is_err() {
+                if mp4_enabled && mp4_sender.send(Arc::clone(&frame)).is_err() {
                     break;
                 }
                 if png_sender.send((k, frame)).is_err() {
@@ -476,7 +477,7 @@ fn find_ffmpeg() -> Option<PathBuf> {
 /// name; it is renamed into place only when every frame arrived.
 fn write_gif(
     path: &Path,
-    frames: mpsc::Receiver<Frame>,
+    frames: mpsc::Receiver<Arc<Frame>>,
     expected: usize,
     (width, height): (u16, u16),
     fps: f64,

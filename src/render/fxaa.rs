@@ -15,55 +15,91 @@ fn luma(p: &[u8]) -> u8 {
 
 /// Smooths the edges of an RGBA8 image (sRGB bytes, worked on as they are: FXAA wants gamma
 /// space). Alpha is left as it is.
+///
+/// Every blend reads the image as it came in: the lumas are worked out first, then each core
+/// finds its rows' edge pixels and their new colours, and those are written back at the end
+/// (a few percent of the pixels), so the image is never copied whole.
 pub fn fxaa(rgba: &mut [u8], width: u32, height: u32) {
     let (w, h) = (width as usize, height as usize);
     if w < 3 || h < 3 {
         return;
     }
-    let source = rgba.to_vec();
-    let lumas: Vec<u8> = source.chunks_exact(4).map(luma).collect();
-    // Strips of rows dealt to the cores in turn (edges cluster where the robots are, so
-    // interleaved strips share the work evenly); each strip writes only its own rows.
-    const STRIP_ROWS: usize = 8;
     let threads = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .min(4);
-    let mut strips: Vec<Vec<(usize, &mut [u8])>> = (0..threads).map(|_| Vec::new()).collect();
-    for (i, strip) in rgba.chunks_mut(STRIP_ROWS * w * 4).enumerate() {
-        strips[i % threads].push((i * STRIP_ROWS, strip));
-    }
+    let mut lumas = vec![0u8; w * h];
+    let rows_each = h.div_ceil(threads);
     std::thread::scope(|scope| {
-        for share in strips {
-            let (source, lumas) = (&source, &lumas);
+        let pixels = rgba.chunks(rows_each * w * 4);
+        for (share, source) in lumas.chunks_mut(rows_each * w).zip(pixels) {
             scope.spawn(move || {
-                for (first, strip) in share {
-                    for (offset, out_row) in strip.chunks_exact_mut(w * 4).enumerate() {
-                        let y = first + offset;
-                        if y > 0 && y + 1 < h {
-                            smooth_row(source, lumas, w, h, y, out_row);
-                        }
-                    }
+                for (l, p) in share.iter_mut().zip(source.chunks_exact(4)) {
+                    *l = luma(p);
                 }
             });
         }
     });
+    // Strips of rows dealt to the cores in turn (edges cluster where the robots are, so
+    // interleaved strips share the work evenly).
+    const STRIP_ROWS: usize = 8;
+    let strips = h.div_ceil(STRIP_ROWS);
+    let source: &[u8] = rgba;
+    let changes: Vec<Vec<(usize, [u8; 3])>> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads)
+            .map(|first| {
+                let lumas = &lumas;
+                scope.spawn(move || {
+                    let mut changes = Vec::new();
+                    let mut edge = Vec::with_capacity(w);
+                    for strip in (first..strips).step_by(threads) {
+                        let rows = strip * STRIP_ROWS..((strip + 1) * STRIP_ROWS).min(h);
+                        for y in rows.filter(|&y| y > 0 && y + 1 < h) {
+                            smooth_row(source, lumas, (w, h), y, &mut edge, &mut changes);
+                        }
+                    }
+                    changes
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .map(|worker| {
+                worker
+                    .join()
+                    .unwrap_or_else(|e| std::panic::resume_unwind(e))
+            })
+            .collect()
+    });
+    for (index, rgb) in changes.into_iter().flatten() {
+        rgba[index..index + 3].copy_from_slice(&rgb);
+    }
 }
 
-/// FXAA for the pixels of row `y` (not the first or last column), written into `out_row`.
-fn smooth_row(source: &[u8], lumas: &[u8], w: usize, h: usize, y: usize, out_row: &mut [u8]) {
+/// FXAA for the pixels of row `y` (not the first or last column): each edge pixel's byte
+/// offset and new colour, pushed onto `changes`. `edge` is scratch space.
+fn smooth_row(
+    source: &[u8],
+    lumas: &[u8],
+    (w, h): (usize, usize),
+    y: usize,
+    edge: &mut Vec<bool>,
+    changes: &mut Vec<(usize, [u8; 3])>,
+) {
     let above = &lumas[(y - 1) * w..y * w];
     let row = &lumas[y * w..(y + 1) * w];
     let below = &lumas[(y + 1) * w..(y + 2) * w];
     // The edge test for the whole row first, written so the compiler can vectorise it.
-    let edge: Vec<bool> = (above[..w - 2].iter().zip(&above[2..]))
-        .zip(below[..w - 2].iter().zip(&below[2..]))
-        .zip(&row[1..w - 1])
-        .map(|(((&nw, &ne), (&sw, &se)), &m)| {
-            let low = m.min(nw).min(ne).min(sw).min(se);
-            let high = m.max(nw).max(ne).max(sw).max(se);
-            high - low >= EDGE_THRESHOLD_MIN.max(high >> 3)
-        })
-        .collect();
+    edge.clear();
+    edge.extend(
+        (above[..w - 2].iter().zip(&above[2..]))
+            .zip(below[..w - 2].iter().zip(&below[2..]))
+            .zip(&row[1..w - 1])
+            .map(|(((&nw, &ne), (&sw, &se)), &m)| {
+                let low = m.min(nw).min(ne).min(sw).min(se);
+                let high = m.max(nw).max(ne).max(sw).max(se);
+                high - low >= EDGE_THRESHOLD_MIN.max(high >> 3)
+            }),
+    );
     for x in (1..w - 1).filter(|&x| edge[x - 1]) {
         let (m, nw, ne, sw, se) = (
             row[x],
@@ -76,7 +112,7 @@ fn smooth_row(source: &[u8], lumas: &[u8], w: usize, h: usize, y: usize, out_row
         let high = m.max(nw).max(ne).max(sw).max(se);
         let diagonal = [nw, ne, sw, se].map(|l| f32::from(l) / 255.0);
         let chosen = blend(source, (w, h), (x, y), diagonal, (low, high));
-        out_row[x * 4..x * 4 + 3].copy_from_slice(&chosen);
+        changes.push(((y * w + x) * 4, chosen));
     }
 }
 
