@@ -52,6 +52,24 @@ fn the_same_frame_twice_is_byte_identical() {
     assert_eq!(b.render(25.0).unwrap(), first);
 }
 
+/// The map panels' world drawn once and copied in gives the very pixels of drawing it on every
+/// frame: at the start, mid-run with robots near walls, and after the end marks appear.
+#[test]
+fn the_backdrop_changes_no_pixel() {
+    let mut with = ComparisonRenderer::new(comparison(), small(480, 160)).unwrap();
+    let options = RenderOptions {
+        backdrop: false,
+        ..small(480, 160)
+    };
+    let mut without = ComparisonRenderer::new(comparison(), options).unwrap();
+    for t in [0.0, 22.0, 40.0, 80.0] {
+        assert!(
+            with.render(t).unwrap() == without.render(t).unwrap(),
+            "t = {t} s"
+        );
+    }
+}
+
 #[test]
 fn frames_change_with_time() {
     let mut r = ComparisonRenderer::new(comparison(), small(240, 80)).unwrap();

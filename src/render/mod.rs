@@ -81,6 +81,10 @@ pub struct RenderOptions {
     pub antialias: Antialias,
     /// Chase camera placement. Default 3.5 m behind, 2 m above.
     pub chase: ChaseSettings,
+    /// Draw the map panels' unchanging world (ground, walls, mud, path) once and start every
+    /// frame from a copy of it, where the adapter allows: the same pixels, less work. Default
+    /// true.
+    pub backdrop: bool,
 }
 
 impl Default for RenderOptions {
@@ -92,6 +96,7 @@ impl Default for RenderOptions {
             adapter: AdapterChoice::Software,
             antialias: Antialias::Fxaa,
             chase: ChaseSettings::default(),
+            backdrop: true,
         }
     }
 }
@@ -454,13 +459,25 @@ struct FrameTargets {
     msaa_view: Option<wgpu::TextureView>,
     resolve_texture: wgpu::Texture,
     resolve_view: wgpu::TextureView,
+    depth_texture: wgpu::Texture,
     depth_view: wgpu::TextureView,
     readback: wgpu::Buffer,
     padded_row: u32,
+    /// With one sample a pixel, a map panel and an adapter that copies depth: what every frame
+    /// starts from (sky, and each map panel's ground, walls, mud and path with their depths),
+    /// drawn once and copied in.
+    backdrop: Option<Backdrop>,
+}
+
+/// The frame's unchanging part: colour and depth as they stand after the map panels' world is
+/// drawn on the cleared frame. Copying it in is the same as clearing and drawing that world.
+struct Backdrop {
+    colour: wgpu::Texture,
+    depth: wgpu::Texture,
 }
 
 impl FrameTargets {
-    fn new(device: &wgpu::Device, width: u32, height: u32, samples: u32) -> Self {
+    fn new(device: &wgpu::Device, width: u32, height: u32, samples: u32, backdrop: bool) -> Self {
         let size = wgpu::Extent3d {
             width,
             height,
@@ -478,11 +495,20 @@ impl FrameTargets {
                 view_formats: &[],
             })
         };
+        let backdrop = (backdrop && samples == 1).then(|| {
+            let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
+            Backdrop {
+                colour: texture("backdrop", COLOUR_FORMAT, 1, usage),
+                depth: texture("backdrop depth", DEPTH_FORMAT, 1, usage),
+            }
+        });
         let resolve_texture = texture(
             "frame",
             COLOUR_FORMAT,
             1,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::COPY_SRC
+                | wgpu::TextureUsages::COPY_DST,
         );
         let msaa_view = (samples > 1).then(|| {
             texture(
@@ -493,13 +519,13 @@ impl FrameTargets {
             )
             .create_view(&Default::default())
         });
-        let depth_view = texture(
+        let depth_texture = texture(
             "depth",
             DEPTH_FORMAT,
             samples,
-            wgpu::TextureUsages::RENDER_ATTACHMENT,
-        )
-        .create_view(&Default::default());
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_DST,
+        );
+        let depth_view = depth_texture.create_view(&Default::default());
         let resolve_view = resolve_texture.create_view(&Default::default());
         let padded_row = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
             * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
@@ -513,9 +539,11 @@ impl FrameTargets {
             msaa_view,
             resolve_texture,
             resolve_view,
+            depth_texture,
             depth_view,
             readback,
             padded_row,
+            backdrop,
         }
     }
 }
@@ -672,12 +700,22 @@ impl<'a> ComparisonRenderer<'a> {
             .any(|(kind, _)| matches!(kind, PanelKind::Plot(_)))
             .then(|| plot::PlotData::new(comparison));
         let pipeline = ScenePipeline::new(&gpu.device, samples, panels.len());
-        let targets = FrameTargets::new(&gpu.device, options.width, options.height, samples);
+        // The GL backend copies textures through a colour framebuffer, so it cannot copy a depth
+        // texture: there every frame draws its maps' world itself.
+        let backdrop =
+            options.backdrop && !maps.is_empty() && gpu.info.backend != wgpu::Backend::Gl;
+        let targets = FrameTargets::new(
+            &gpu.device,
+            options.width,
+            options.height,
+            samples,
+            backdrop,
+        );
         let scene = SceneDrawing::new(&gpu.device, comparison, options.chase, maps.len());
         for warning in &scene.warnings {
             eprintln!("warning: {warning}");
         }
-        Ok(ComparisonRenderer {
+        let mut renderer = ComparisonRenderer {
             robot_scratch: Vec::with_capacity(scene.robot_vertices),
             panels,
             gpu,
@@ -693,7 +731,9 @@ impl<'a> ComparisonRenderer<'a> {
             map_ranges: Vec::new(),
             view_projs: Vec::new(),
             options,
-        })
+        };
+        renderer.draw_backdrop()?;
+        Ok(renderer)
     }
 
     /// The panels of this renderer's frames: what each shows and where (x, y, w, h).
@@ -741,40 +781,35 @@ impl<'a> ComparisonRenderer<'a> {
         self.upload(t_s);
         let device = &self.gpu.device;
         let mut encoder = device.create_command_encoder(&Default::default());
+        let backdrop = self.targets.backdrop.as_ref();
+        if let Some(backdrop) = backdrop {
+            let size = backdrop.colour.size();
+            encoder.copy_texture_to_texture(
+                backdrop.colour.as_image_copy(),
+                self.targets.resolve_texture.as_image_copy(),
+                size,
+            );
+            encoder.copy_texture_to_texture(
+                backdrop.depth.as_image_copy(),
+                self.targets.depth_texture.as_image_copy(),
+                size,
+            );
+        }
         {
             let (view, resolve_target) = match &self.targets.msaa_view {
                 Some(msaa) => (msaa, Some(&self.targets.resolve_view)),
                 None => (&self.targets.resolve_view, None),
             };
-            let sky = geometry::linear(palette::SKY);
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("frame"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view,
-                    depth_slice: None,
-                    resolve_target,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: f64::from(sky[0]),
-                            g: f64::from(sky[1]),
-                            b: f64::from(sky[2]),
-                            a: 1.0,
-                        }),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &self.targets.depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+            let kind = match backdrop {
+                Some(_) => PassKind::OnBackdrop,
+                None => PassKind::Cleared,
+            };
+            let mut pass = scene_pass(
+                &mut encoder,
+                (view, resolve_target),
+                &self.targets.depth_view,
+                kind,
+            );
             pass.set_pipeline(&self.pipeline.pipeline);
             let mut map_index = 0;
             for (i, &(kind, [x, y, w, h])) in self.panels.iter().enumerate() {
@@ -802,8 +837,11 @@ impl<'a> ComparisonRenderer<'a> {
                         self.chase_range.clone(),
                     ),
                 };
-                pass.set_vertex_buffer(0, world.slice(..));
-                pass.draw(0..world_vertices, 0..1);
+                // A map panel's world is in the backdrop, where there is one.
+                if kind != PanelKind::Map || backdrop.is_none() {
+                    pass.set_vertex_buffer(0, world.slice(..));
+                    pass.draw(0..world_vertices, 0..1);
+                }
                 if kind == PanelKind::Map {
                     let (buffer, times) = &self.maps[map_index - 1].fixes;
                     let shown = times.partition_point(|&t| t <= t_s) as u32;
@@ -866,6 +904,44 @@ impl<'a> ComparisonRenderer<'a> {
                 finish: Duration::ZERO,
             },
         ))
+    }
+
+    /// Draws the backdrop, where the frame has one: the sky, and each map panel's world.
+    fn draw_backdrop(&mut self) -> Result<()> {
+        if self.targets.backdrop.is_none() {
+            return Ok(());
+        }
+        // The map panels' cameras do not change with time; any frame's upload sets them.
+        self.upload(0.0);
+        let Some(backdrop) = &self.targets.backdrop else {
+            return Ok(());
+        };
+        let device = &self.gpu.device;
+        let mut encoder = device.create_command_encoder(&Default::default());
+        {
+            let colour = backdrop.colour.create_view(&Default::default());
+            let depth = backdrop.depth.create_view(&Default::default());
+            let mut pass = scene_pass(&mut encoder, (&colour, None), &depth, PassKind::Backdrop);
+            pass.set_pipeline(&self.pipeline.pipeline);
+            let maps = self
+                .panels
+                .iter()
+                .enumerate()
+                .filter(|(_, (kind, _))| *kind == PanelKind::Map);
+            for ((i, &(_, [x, y, w, h])), map) in maps.zip(&self.maps) {
+                pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
+                pass.set_scissor_rect(x, y, w, h);
+                pass.set_bind_group(
+                    0,
+                    &self.pipeline.camera_bind_group,
+                    &[(i as u64 * UNIFORM_STRIDE) as u32],
+                );
+                pass.set_vertex_buffer(0, map.world_buffer.slice(..));
+                pass.draw(0..map.world_vertices, 0..1);
+            }
+        }
+        let index = self.gpu.queue.submit([encoder.finish()]);
+        self.wait(index)
     }
 
     fn wait(&self, index: wgpu::SubmissionIndex) -> Result<()> {
@@ -1232,6 +1308,70 @@ impl PendingFrame {
         }
         self.frame
     }
+}
+
+/// How a scene pass starts and what it keeps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum PassKind {
+    /// A frame drawn from scratch: cleared to the sky and the far plane.
+    Cleared,
+    /// A frame going on from the backdrop copied into it.
+    OnBackdrop,
+    /// The backdrop itself: cleared, and its depth kept.
+    Backdrop,
+}
+
+/// The scene's render pass on `colour` (and its resolve target) and `depth`.
+fn scene_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    (view, resolve_target): (&wgpu::TextureView, Option<&wgpu::TextureView>),
+    depth: &wgpu::TextureView,
+    kind: PassKind,
+) -> wgpu::RenderPass<'e> {
+    let sky = geometry::linear(palette::SKY);
+    let (colour_load, depth_load) = if kind != PassKind::OnBackdrop {
+        let sky = wgpu::Color {
+            r: f64::from(sky[0]),
+            g: f64::from(sky[1]),
+            b: f64::from(sky[2]),
+            a: 1.0,
+        };
+        (wgpu::LoadOp::Clear(sky), wgpu::LoadOp::Clear(1.0))
+    } else {
+        (wgpu::LoadOp::Load, wgpu::LoadOp::Load)
+    };
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(if kind == PassKind::Backdrop {
+            "backdrop"
+        } else {
+            "frame"
+        }),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target,
+            ops: wgpu::Operations {
+                load: colour_load,
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: depth,
+            depth_ops: Some(wgpu::Operations {
+                load: depth_load,
+                // The backdrop's depth is kept; a frame's is not needed after its pass.
+                store: if kind == PassKind::Backdrop {
+                    wgpu::StoreOp::Store
+                } else {
+                    wgpu::StoreOp::Discard
+                },
+            }),
+            stencil_ops: None,
+        }),
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
 }
 
 /// Whether a sphere can show in the view of `view_proj` (planes taken from the matrix rows).
