@@ -1051,24 +1051,71 @@ fn bench_render(
         return Ok(());
     }
     let dir = std::env::temp_dir().join(format!("pathreel-bench-{}", std::process::id()));
-    let clip = ClipOptions {
-        out_dir: dir.clone(),
-        mp4: Mp4::Off,
-        ..Default::default()
-    };
-    let summary = pathreel::video::render_clip(&comparison, options, &clip, |_, _| {})?;
-    let _ = std::fs::remove_dir_all(&dir);
-    let (playing, holding) = clip.frame_counts(duration);
-    let plays_s = (playing + holding) as f64 / clip.fps;
-    outln!(
-        "whole clip: {} frames (PNG + GIF) in {:.2} s = {:.1} ms/frame; the clip plays {:.2} s ({:.2}x real time)",
-        summary.frames,
-        summary.seconds,
-        summary.seconds * 1e3 / summary.frames as f64,
-        plays_s,
-        plays_s / summary.seconds
-    );
+    // The whole clip as `render` makes it: without the MP4, then with it where ffmpeg is found.
+    let mut without_mp4 = None;
+    for mp4 in [Mp4::Off, Mp4::Auto] {
+        let clip = ClipOptions {
+            out_dir: dir.clone(),
+            mp4,
+            ..Default::default()
+        };
+        let cpu_before = cpu_seconds();
+        let summary = pathreel::video::render_clip(&comparison, options.clone(), &clip, |_, _| {});
+        let _ = std::fs::remove_dir_all(&dir);
+        let summary = summary?;
+        let cpu = cpu_before.zip(cpu_seconds()).map(|(a, b)| b - a);
+        if mp4 == Mp4::Auto && summary.mp4.is_none() {
+            outln!("whole clip with MP4: not measured (ffmpeg is not on the PATH)");
+            break;
+        }
+        let (playing, holding) = clip.frame_counts(duration);
+        let plays_s = (playing + holding) as f64 / clip.fps;
+        let what = if mp4 == Mp4::Off {
+            "PNG + GIF"
+        } else {
+            "PNG + GIF + MP4"
+        };
+        out!(
+            "whole clip, {what}: {} frames in {:.2} s = {:.1} ms/frame; the clip plays {:.2} s ({:.2}x real time)",
+            summary.frames,
+            summary.seconds,
+            summary.seconds * 1e3 / summary.frames as f64,
+            plays_s,
+            plays_s / summary.seconds
+        );
+        match without_mp4 {
+            Some(off) => out!(
+                "; the MP4 adds {:.0} %",
+                (summary.seconds / off - 1.0) * 100.0
+            ),
+            None => without_mp4 = Some(summary.seconds),
+        }
+        match cpu {
+            Some(cpu) => outln!(
+                "; cores busy {:.2} of {cores} (CPU {:.2} s, ffmpeg's included)",
+                cpu / summary.seconds,
+                cpu
+            ),
+            None => outln!(""),
+        }
+    }
     Ok(())
+}
+
+/// CPU seconds this process and its waited-for children (ffmpeg) have used, where the system
+/// says (Linux's /proc/self/stat, in its usual 100 ticks a second); None elsewhere.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // The fields after the command name in parentheses: utime, stime, cutime and cstime are
+    // the 12th to 15th of them.
+    let after = stat.rsplit_once(')')?.1;
+    let ticks: Vec<f64> = after
+        .split_whitespace()
+        .skip(11)
+        .take(4)
+        .map(|field| field.parse().ok())
+        .collect::<Option<_>>()?;
+    (ticks.len() == 4).then(|| ticks.iter().sum::<f64>() / 100.0)
 }
 
 fn compare(
