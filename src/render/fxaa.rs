@@ -143,7 +143,19 @@ fn blend(
     } else {
         far
     };
-    chosen.map(|c| c.round().clamp(0.0, 255.0) as u8)
+    chosen.map(round_byte)
+}
+
+/// `c.round().clamp(0.0, 255.0) as u8`, without the library call: for a number in [0, 255],
+/// the whole part by truncation and the fraction (exact in floating point) against one half.
+fn round_byte(c: f32) -> u8 {
+    let c = c.clamp(0.0, 255.0);
+    let whole = c as u8;
+    if c - f32::from(whole) >= 0.5 {
+        whole + 1
+    } else {
+        whole
+    }
 }
 
 fn mix(a: [f32; 3], b: [f32; 3], t: f32) -> [f32; 3] {
@@ -158,7 +170,8 @@ fn mix(a: [f32; 3], b: [f32; 3], t: f32) -> [f32; 3] {
 fn bilinear(rgba: &[u8], w: usize, h: usize, x: f32, y: f32) -> [f32; 3] {
     let x = (x - 0.5).clamp(0.0, (w - 1) as f32);
     let y = (y - 0.5).clamp(0.0, (h - 1) as f32);
-    let (x0, y0) = (x.floor() as usize, y.floor() as usize);
+    // Both are clamped to be non-negative: truncation is the floor.
+    let (x0, y0) = (x as usize, y as usize);
     let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
     let (fx, fy) = (x - x0 as f32, y - y0 as f32);
     let texel = |x: usize, y: usize| {
@@ -189,6 +202,27 @@ mod tests {
             }
         }
         v
+    }
+
+    #[test]
+    fn rounding_matches_the_library() {
+        let mut c = -3.0_f32;
+        while c < 260.0 {
+            assert_eq!(round_byte(c), c.round().clamp(0.0, 255.0) as u8, "{c}");
+            c += 0.0625;
+        }
+        for c in [
+            0.49999997,
+            0.5,
+            1.5,
+            254.49998,
+            254.5,
+            255.0,
+            f32::NAN,
+            f32::INFINITY,
+        ] {
+            assert_eq!(round_byte(c), c.round().clamp(0.0, 255.0) as u8, "{c}");
+        }
     }
 
     #[test]
