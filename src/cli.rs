@@ -491,6 +491,11 @@ struct RenderArgs {
     /// The GIF: on or off.
     #[arg(long, value_enum, default_value = "on")]
     gif: OnOff,
+    /// The GIF's highest frame rate, in (0, 240]: it takes every round(fps / gif-fps)-th frame
+    /// and the last (all of them where --fps is not above it); the PNG frames and the MP4 keep
+    /// every frame.
+    #[arg(long, default_value_t = 15.0, allow_negative_numbers = true)]
+    gif_fps: f64,
     /// MP4 via ffmpeg (encoded while the frames are drawn): auto (when on the PATH), on, off.
     #[arg(long, value_enum, default_value = "auto")]
     mp4: Mp4Arg,
@@ -769,6 +774,7 @@ fn render(scenario: &Scenario, args: &RenderArgs) -> Result<()> {
         out_dir: args.out.clone(),
         mp4: args.mp4.into(),
         gif: args.gif == OnOff::On,
+        gif_fps: args.gif_fps,
         png_frames: args.frames == FramesArg::Png,
         max_frames: args.max_frames,
         check_free_space: !args.ignore_free_space,

@@ -35,6 +35,11 @@ pub struct ClipOptions {
     pub mp4: Mp4,
     /// Write the GIF. Default true.
     pub gif: bool,
+    /// The GIF's highest frame rate: it takes every round(fps / gif_fps)-th frame of the clip
+    /// (every frame where the clip's own rate is not above it), and the last, each shown until
+    /// the next. Default 15: at the default 30 fps half the frames, half the GIF's size and
+    /// encoding time; the MP4 and the PNG frames keep them all.
+    pub gif_fps: f64,
     /// Write the numbered PNG frames. Default true.
     pub png_frames: bool,
     /// The most frames the clip may have. Default [`DEFAULT_MAX_FRAMES`].
@@ -52,6 +57,7 @@ impl Default for ClipOptions {
             out_dir: PathBuf::from("out"),
             mp4: Mp4::Auto,
             gif: true,
+            gif_fps: 15.0,
             png_frames: true,
             max_frames: DEFAULT_MAX_FRAMES,
             check_free_space: true,
@@ -71,6 +77,12 @@ impl ClipOptions {
                     "{name} {value}: must be a number in (0, {high}]"
                 )));
             }
+        }
+        if !(self.gif_fps.is_finite() && self.gif_fps > 0.0 && self.gif_fps <= 240.0) {
+            return Err(Error::Usage(format!(
+                "--gif-fps {}: must be a number in (0, 240]",
+                self.gif_fps
+            )));
         }
         if !(self.hold_s.is_finite() && (0.0..=3600.0).contains(&self.hold_s)) {
             return Err(Error::Usage(format!(
@@ -114,6 +126,16 @@ impl ClipOptions {
             )));
         }
         Ok(())
+    }
+
+    /// The GIF takes frame k of the `playing` frames when k is a multiple of this, and the last.
+    pub fn gif_step(&self) -> usize {
+        (self.fps / self.gif_fps).round().max(1.0) as usize
+    }
+
+    /// Whether frame `k` of `playing` goes into the GIF.
+    pub fn in_gif(&self, k: usize, playing: usize) -> bool {
+        k.is_multiple_of(self.gif_step()) || k + 1 == playing
     }
 
     /// Frames that play the runs (frame k shows sim time k × speed / fps) and frames that hold.
@@ -205,7 +227,11 @@ pub fn render_clip(
     // The MP4 is encoded while the frames are drawn: ffmpeg reads raw frames on its stdin.
     let mut encoder = match &ffmpeg {
         Some(ffmpeg) => Some(Mp4Encoder::start(
-            ffmpeg, &mp4_path, width, height, clip.fps,
+            ffmpeg,
+            &mp4_path,
+            (width, height),
+            clip.fps,
+            holding,
         )?),
         None => None,
     };
@@ -213,7 +239,7 @@ pub fn render_clip(
     let gif_path = clip.out_dir.join("comparison.gif");
     // Each finished frame is shared by the writers, not copied for each.
     let (png_sender, png_receiver) = mpsc::sync_channel::<(usize, Arc<Frame>)>(2);
-    let (gif_sender, gif_receiver) = mpsc::sync_channel::<Arc<Frame>>(2);
+    let (gif_sender, gif_receiver) = mpsc::sync_channel::<(usize, Arc<Frame>)>(2);
     let (mp4_sender, mp4_receiver) = mpsc::sync_channel::<Arc<Frame>>(2);
     let result = std::thread::scope(|scope| -> Result<()> {
         let png_dir = frames_dir.clone();
@@ -228,16 +254,9 @@ pub fn render_clip(
         });
         let mp4_worker = encoder.as_mut().map(|encoder| {
             scope.spawn(move || -> Result<()> {
-                let mut last: Option<Arc<Frame>> = None;
+                // ffmpeg itself repeats the last frame for the hold.
                 for frame in mp4_receiver {
                     encoder.write(&frame.rgba)?;
-                    last = Some(frame);
-                }
-                // The hold: the last frame again.
-                if let Some(frame) = last {
-                    for _ in 0..holding {
-                        encoder.write(&frame.rgba)?;
-                    }
                 }
                 Ok(())
             })
@@ -248,7 +267,10 @@ pub fn render_clip(
         let finisher = scope.spawn(move || -> Result<()> {
             for (k, pending) in finish_receiver {
                 let frame = Arc::new(pending.finish());
-                if gif_enabled && gif_sender.send(Arc::clone(&frame)).is_err() {
+                if gif_enabled
+                    && clip.in_gif(k, playing)
+                    && gif_sender.send((k, Arc::clone(&frame))).is_err()
+                {
                     break;
                 }
                 if mp4_enabled && mp4_sender.send(Arc::clone(&frame)).is_err() {
@@ -264,11 +286,12 @@ pub fn render_clip(
         let gif_worker = clip.gif.then(|| {
             let path = gif_path.clone();
             let (fps, hold_s) = (clip.fps, clip.hold_s);
+            let expected = (0..playing).filter(|&k| clip.in_gif(k, playing)).count();
             scope.spawn(move || -> Result<()> {
                 write_gif(
                     &path,
                     gif_receiver,
-                    playing,
+                    expected,
                     gif_size,
                     fps,
                     hold_s,
@@ -352,8 +375,26 @@ struct Mp4Encoder {
 }
 
 impl Mp4Encoder {
-    fn start(ffmpeg: &Path, target: &Path, width: u32, height: u32, fps: f64) -> Result<Self> {
+    /// ffmpeg reading `width` × `height` RGBA frames at `fps`, adding `hold_frames` copies of
+    /// the last one.
+    fn start(
+        ffmpeg: &Path,
+        target: &Path,
+        (width, height): (u32, u32),
+        fps: f64,
+        hold_frames: usize,
+    ) -> Result<Self> {
         let temporary = temporary_path(target);
+        // x264's 4:2:0 wants even sides; the colours are converted before the hold's copies
+        // are made, so those cost no conversion.
+        let mut filters = Vec::new();
+        if width % 2 == 1 || height % 2 == 1 {
+            filters.push("pad=ceil(iw/2)*2:ceil(ih/2)*2".to_string());
+        }
+        filters.push("format=yuv420p".to_string());
+        if hold_frames > 0 {
+            filters.push(format!("tpad=stop_mode=clone:stop={hold_frames}"));
+        }
         let mut child = std::process::Command::new(ffmpeg)
             .args([
                 "-y",
@@ -377,15 +418,10 @@ impl Mp4Encoder {
                 "ultrafast",
                 "-crf",
                 "20",
-            ])
-            .args([
-                "-pix_fmt",
-                "yuv420p",
                 "-vf",
-                "pad=ceil(iw/2)*2:ceil(ih/2)*2",
-                "-f",
-                "mp4",
             ])
+            .arg(filters.join(","))
+            .args(["-f", "mp4"])
             .arg(&temporary)
             .stdin(std::process::Stdio::piped())
             .stdout(std::process::Stdio::null())
@@ -473,11 +509,12 @@ fn find_ffmpeg() -> Option<PathBuf> {
         .find(|candidate| candidate.is_file())
 }
 
-/// Streams `expected` frames into a GIF at `fps`, the last held `hold_s` longer, under a temporary
-/// name; it is renamed into place only when every frame arrived.
+/// Streams `expected` frames, each with its index in the clip, into a GIF: each shows until the
+/// next (times from the clip's `fps`), the last one frame and `hold_s` longer. Written under a
+/// temporary name, renamed into place only when every frame arrived.
 fn write_gif(
     path: &Path,
-    frames: mpsc::Receiver<Arc<Frame>>,
+    frames: mpsc::Receiver<(usize, Arc<Frame>)>,
     expected: usize,
     (width, height): (u16, u16),
     fps: f64,
@@ -498,9 +535,12 @@ fn write_gif(
         // Each frame waits for the next, so that the last one can be given the hold.
         let mut pending: Option<(gif::Frame<'static>, usize)> = None;
         let mut previous_indices: Option<Vec<u8>> = None;
-        for (k, frame) in frames.into_iter().enumerate() {
+        let mut received = 0;
+        for (k, frame) in frames {
+            received += 1;
+            // A frame shows until the next one the GIF takes.
             if let Some((mut previous, index)) = pending.take() {
-                previous.delay = centiseconds(index + 1) - centiseconds(index);
+                previous.delay = centiseconds(k) - centiseconds(index);
                 encoder.write_frame(&previous).map_err(gif_error)?;
             }
             let indices = palette.index_frame(&frame.rgba);
@@ -531,7 +571,6 @@ fn write_gif(
             };
             pending = Some((gif_frame, k));
         }
-        let received = pending.as_ref().map_or(0, |(_, index)| index + 1);
         if received != expected {
             return Err(Error::Render(format!(
                 "the clip stopped after {received} of {expected} frames; no GIF written"

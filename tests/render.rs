@@ -185,6 +185,57 @@ fn a_short_clip_has_the_right_frames() {
     assert!(leftovers.is_empty(), "{leftovers:?}");
 }
 
+/// At 10 fps with --gif-fps 5 the GIF takes every other frame and the last: 59.05 s at 60×
+/// plays frames 0..=9 (0.1 s each); the GIF shows 0, 2, 4, 6, 8 for 0.2 s, and 9, the last, for
+/// 0.1 s plus the 0.5 s hold.
+#[test]
+fn the_gif_takes_every_other_frame_at_half_the_rate() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().display().to_string();
+    let output = pathreel(
+        &[
+            "render",
+            "--width",
+            "120",
+            "--height",
+            "40",
+            "--fps",
+            "10",
+            "--speed",
+            "60",
+            "--hold",
+            "0.5",
+            "--gif-fps",
+            "5",
+            "--out",
+            &out,
+            "--mp4",
+            "off",
+            "--quiet",
+        ],
+        &[],
+    );
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let frames = std::fs::read_dir(dir.path().join("frames"))
+        .unwrap()
+        .count();
+    assert_eq!(frames, 15, "the PNG frames keep every frame and the hold");
+    let gif = std::fs::File::open(dir.path().join("comparison.gif")).unwrap();
+    let mut decoder = gif::DecodeOptions::new().read_info(gif).unwrap();
+    let mut delays = Vec::new();
+    while let Some(frame) = decoder.read_next_frame().unwrap() {
+        delays.push(frame.delay);
+    }
+    assert_eq!(delays, vec![20, 20, 20, 20, 10, 60]);
+    let bad = pathreel(&["render", "--gif-fps", "0", "--out", &out], &[]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--gif-fps 0"));
+}
+
 #[test]
 fn no_adapter_names_the_package() {
     // No DirectX on Linux: wgpu finds no adapter at all.
