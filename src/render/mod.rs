@@ -37,6 +37,8 @@ pub use layout::{Layout, MAX_CHASE_PANELS, Panel, PanelKind, PlotKind};
 /// The frame's colour format: the shader writes linear colour, the texture stores sRGB bytes.
 pub const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// The backdrop is used where the map panels cover at least 1 / this of the frame.
+const BACKDROP_MIN_SHARE: u64 = 3;
 /// Walls are this tall (m).
 pub const WALL_HEIGHT_M: f32 = 0.5;
 
@@ -700,10 +702,20 @@ impl<'a> ComparisonRenderer<'a> {
             .any(|(kind, _)| matches!(kind, PanelKind::Plot(_)))
             .then(|| plot::PlotData::new(comparison));
         let pipeline = ScenePipeline::new(&gpu.device, samples, panels.len());
-        // The GL backend copies textures through a colour framebuffer, so it cannot copy a depth
-        // texture: there every frame draws its maps' world itself.
-        let backdrop =
-            options.backdrop && !maps.is_empty() && gpu.info.backend != wgpu::Backend::Gl;
+        // The backdrop costs two copies of the whole frame and pays where the map panels are a
+        // good share of it (lavapipe, measured: 2 runs at 1440 × 480, the map a third of the
+        // frame, 1.5 ms a frame less; 4 runs at 1440 × 960, a sixth, 3 ms more). The GL backend
+        // copies textures through a colour framebuffer, so it cannot copy a depth texture: there
+        // every frame draws its maps' world itself.
+        let map_area: u64 = panels
+            .iter()
+            .filter(|(kind, _)| *kind == PanelKind::Map)
+            .map(|&(_, [_, _, w, h])| u64::from(w) * u64::from(h))
+            .sum();
+        let frame_area = u64::from(options.width) * u64::from(options.height);
+        let backdrop = options.backdrop
+            && map_area * BACKDROP_MIN_SHARE >= frame_area
+            && gpu.info.backend != wgpu::Backend::Gl;
         let targets = FrameTargets::new(
             &gpu.device,
             options.width,
