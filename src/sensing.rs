@@ -151,6 +151,12 @@ impl Fixes {
         }
     }
 
+    /// The oldest time a fix still to come after `t_s` may have been taken at: poses before it
+    /// are never read again.
+    fn oldest_read_s(&self, t_s: f64) -> f64 {
+        t_s - self.latency_s - 2.0 * self.period_s
+    }
+
     /// The newest fix that has arrived by `t_s`, if a new one has: when it was taken, and the
     /// pose it gives.
     fn update(&mut self, t_s: f64, truth: Pose2) -> Option<(f64, Pose2)> {
@@ -167,12 +173,8 @@ impl Fixes {
             newest = Some((taken, fix));
             self.next += 1;
         }
-        // History older than the latency is never read again.
-        let keep_from = t_s - self.latency_s - 2.0 * self.period_s;
-        let stale = self.history.partition_point(|&(t, _)| t < keep_from);
-        if stale > 64 {
-            self.history.drain(..stale - 1);
-        }
+        let keep_from = self.oldest_read_s(t_s);
+        forget_before(&mut self.history, keep_from);
         if let Some((_, fix)) = newest {
             self.fresh = Some(fix);
         }
@@ -209,8 +211,8 @@ pub struct Fused {
     fixes: Fixes,
     /// The prediction alone, never corrected, at every estimate: the motion between two times.
     odometry: Vec<(f64, Pose2)>,
-    /// The prediction alone now.
-    dead_reckoned: Option<Pose2>,
+    /// The prediction alone, integrated from the first pose.
+    dead_reckoning: DeadReckoning,
     tread_m: f64,
     predict: PredictSource,
     state: Option<Pose2>,
@@ -228,7 +230,10 @@ impl Fused {
         Fused {
             fixes: Fixes::new(params),
             odometry: Vec::new(),
-            dead_reckoned: None,
+            dead_reckoning: match params.predict {
+                PredictSource::Odometry => DeadReckoning::new(tread_m),
+                PredictSource::Encoders => DeadReckoning::encoders(tread_m),
+            },
             tread_m,
             predict: params.predict,
             state: None,
@@ -262,7 +267,7 @@ impl Localizer for Fused {
 
     fn estimate(&mut self, t_s: f64, truth: Pose2) -> Pose2 {
         let state = *self.state.get_or_insert(truth);
-        let now = *self.dead_reckoned.get_or_insert(truth);
+        let now = self.dead_reckoning.estimate(t_s, truth);
         self.odometry.push((t_s, now));
         let state = match self.fixes.update(t_s, truth) {
             Some((taken_s, fix)) => {
@@ -271,12 +276,7 @@ impl Localizer for Fused {
             }
             None => state,
         };
-        // Odometry older than the oldest fix still to come is never read again.
-        let keep_from = t_s - self.fixes.latency_s - 2.0 * self.fixes.period_s;
-        let stale = self.odometry.partition_point(|&(t, _)| t < keep_from);
-        if stale > 64 {
-            self.odometry.drain(..stale - 1);
-        }
+        forget_before(&mut self.odometry, self.fixes.oldest_read_s(t_s));
         self.state = Some(state);
         state
     }
@@ -300,9 +300,7 @@ impl Localizer for Fused {
         self.covariance =
             f * self.covariance * f.transpose() + DMat3::from_diagonal(self.process * dt_s);
         self.state = Some(arc_step(state, v, omega, dt_s));
-        self.dead_reckoned = self
-            .dead_reckoned
-            .map(|pose| arc_step(pose, v, omega, dt_s));
+        self.dead_reckoning.advanced(commanded, measured, dt_s);
     }
 
     fn take_new_fix(&mut self) -> Option<Pose2> {
@@ -315,6 +313,15 @@ impl Localizer for Fused {
             .x
             .max(self.covariance.y_axis.y)
             .sqrt()
+    }
+}
+
+/// Drops the timed poses before `keep_from_s`, all but the last of them (a time between it and
+/// the next is still interpolated), in batches rather than at every call.
+fn forget_before(timed: &mut Vec<(f64, Pose2)>, keep_from_s: f64) {
+    let stale = timed.partition_point(|&(t, _)| t < keep_from_s);
+    if stale > 64 {
+        timed.drain(..stale - 1);
     }
 }
 
