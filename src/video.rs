@@ -71,18 +71,16 @@ pub const DEFAULT_MAX_FRAMES: usize = 100_000;
 impl ClipOptions {
     /// Checks the numbers before any work starts.
     pub fn validate(&self) -> Result<()> {
-        for (name, value, high) in [("--fps", self.fps, 240.0), ("--speed", self.speed, 1000.0)] {
+        for (name, value, high) in [
+            ("--fps", self.fps, 240.0),
+            ("--speed", self.speed, 1000.0),
+            ("--gif-fps", self.gif_fps, 240.0),
+        ] {
             if !(value.is_finite() && value > 0.0 && value <= high) {
                 return Err(Error::Usage(format!(
                     "{name} {value}: must be a number in (0, {high}]"
                 )));
             }
-        }
-        if !(self.gif_fps.is_finite() && self.gif_fps > 0.0 && self.gif_fps <= 240.0) {
-            return Err(Error::Usage(format!(
-                "--gif-fps {}: must be a number in (0, 240]",
-                self.gif_fps
-            )));
         }
         if !(self.hold_s.is_finite() && (0.0..=3600.0).contains(&self.hold_s)) {
             return Err(Error::Usage(format!(

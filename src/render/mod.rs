@@ -497,7 +497,7 @@ impl FrameTargets {
                 view_formats: &[],
             })
         };
-        let backdrop = (backdrop && samples == 1).then(|| {
+        let backdrop = backdrop.then(|| {
             let usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
             Backdrop {
                 colour: texture("backdrop", COLOUR_FORMAT, 1, usage),
@@ -702,11 +702,12 @@ impl<'a> ComparisonRenderer<'a> {
             .any(|(kind, _)| matches!(kind, PanelKind::Plot(_)))
             .then(|| plot::PlotData::new(comparison));
         let pipeline = ScenePipeline::new(&gpu.device, samples, panels.len());
-        // The backdrop costs two copies of the whole frame and pays where the map panels are a
-        // good share of it (lavapipe, measured: 2 runs at 1440 × 480, the map a third of the
-        // frame, 1.5 ms a frame less; 4 runs at 1440 × 960, a sixth, 3 ms more). The GL backend
-        // copies textures through a colour framebuffer, so it cannot copy a depth texture: there
-        // every frame draws its maps' world itself.
+        // The backdrop, with one sample a pixel only (multisampled copies are left alone). It
+        // costs two copies of the whole frame and pays where the map panels are a good share of
+        // it (lavapipe, measured: 2 runs at 1440 × 480, the map a third of the frame, 1.5 ms a
+        // frame less; 4 runs at 1440 × 960, a sixth, 3 ms more). The GL backend copies textures
+        // through a colour framebuffer, so it cannot copy a depth texture: there every frame
+        // draws its maps' world itself.
         let map_area: u64 = panels
             .iter()
             .filter(|(kind, _)| *kind == PanelKind::Map)
@@ -714,6 +715,7 @@ impl<'a> ComparisonRenderer<'a> {
             .sum();
         let frame_area = u64::from(options.width) * u64::from(options.height);
         let backdrop = options.backdrop
+            && samples == 1
             && map_area * BACKDROP_MIN_SHARE >= frame_area
             && gpu.info.backend != wgpu::Backend::Gl;
         let targets = FrameTargets::new(
@@ -920,14 +922,11 @@ impl<'a> ComparisonRenderer<'a> {
 
     /// Draws the backdrop, where the frame has one: the sky, and each map panel's world.
     fn draw_backdrop(&mut self) -> Result<()> {
-        if self.targets.backdrop.is_none() {
-            return Ok(());
-        }
-        // The map panels' cameras do not change with time; any frame's upload sets them.
-        self.upload(0.0);
-        let Some(backdrop) = &self.targets.backdrop else {
+        let Some(backdrop) = self.targets.backdrop.take() else {
             return Ok(());
         };
+        // The map panels' cameras do not change with time; any frame's upload sets them.
+        self.upload(0.0);
         let device = &self.gpu.device;
         let mut encoder = device.create_command_encoder(&Default::default());
         {
@@ -953,6 +952,7 @@ impl<'a> ComparisonRenderer<'a> {
             }
         }
         let index = self.gpu.queue.submit([encoder.finish()]);
+        self.targets.backdrop = Some(backdrop);
         self.wait(index)
     }
 
