@@ -67,24 +67,31 @@ fn in_origin(origin: &str, error: Error) -> Error {
 /// Drives `robot` along `plan` in `mode` with the pose source the scenario's `[sensing]` names
 /// for a closed-loop run, and records what happened.
 pub fn run_scenario(robot: &mut dyn Robot, plan: &Plan, scenario: &Scenario, mode: Mode) -> Trace {
-    let control = &scenario.control;
-    let mut controller = control::for_mode(mode, &plan.waypoints, control);
-    let mut localizer = sensing::for_run(mode, &scenario.sensing, control);
-    drive(
-        robot,
-        controller.as_mut(),
-        localizer.as_mut(),
-        plan,
-        control,
-        mode,
-    )
+    let localizer = sensing::for_run(mode, &scenario.sensing, &scenario.control);
+    drive_mode(robot, plan, &scenario.control, mode, localizer)
 }
 
 /// Drives `robot` along `plan` in `mode` (the mode's controller; the truth, or dead reckoning
 /// for `odometry`) and records what happened.
 pub fn run(robot: &mut dyn Robot, plan: &Plan, control: &ControlParams, mode: Mode) -> Trace {
+    drive_mode(
+        robot,
+        plan,
+        control,
+        mode,
+        sensing::for_mode(mode, control.tread_m),
+    )
+}
+
+/// [`drive`] with the controller of `mode` and the given pose source.
+fn drive_mode(
+    robot: &mut dyn Robot,
+    plan: &Plan,
+    control: &ControlParams,
+    mode: Mode,
+    mut localizer: Box<dyn Localizer>,
+) -> Trace {
     let mut controller = control::for_mode(mode, &plan.waypoints, control);
-    let mut localizer = sensing::for_mode(mode, control.tread_m);
     drive(
         robot,
         controller.as_mut(),
