@@ -1017,7 +1017,9 @@ fn bench_render(
     let mut readback = Vec::new();
     let mut finish = Vec::new();
     let mut encode = Vec::new();
+    let mut yuv = Vec::new();
     let mut total = Vec::new();
+    let mut planes = pathreel::video::Yuv420::new(width, height);
     for k in 0..frames {
         let t = duration * k as f64 / frames as f64;
         let started = Instant::now();
@@ -1027,6 +1029,9 @@ fn bench_render(
         encode.push(encode_started.elapsed());
         total.push(started.elapsed());
         std::hint::black_box(png);
+        let yuv_started = Instant::now();
+        std::hint::black_box(planes.convert(&frame)?);
+        yuv.push(yuv_started.elapsed());
         render.push(timing.render);
         readback.push(timing.readback);
         finish.push(timing.finish);
@@ -1051,6 +1056,10 @@ fn bench_render(
     outln!(
         "  frame     {:7.2}  (sequential sum; the clip overlaps encoding with rendering)",
         median(&mut total)
+    );
+    outln!(
+        "  yuv420    {:7.2}  (the MP4's frame conversion, in its writer thread)",
+        median(&mut yuv)
     );
     drop(renderer);
     if frames_only {

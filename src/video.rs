@@ -254,7 +254,7 @@ pub fn render_clip(
             scope.spawn(move || -> Result<()> {
                 // ffmpeg itself repeats the last frame for the hold.
                 for frame in mp4_receiver {
-                    encoder.write(&frame.rgba)?;
+                    encoder.write(&frame)?;
                 }
                 Ok(())
             })
@@ -361,20 +361,24 @@ pub fn render_clip(
     })
 }
 
-/// ffmpeg encoding an MP4 from raw RGBA frames on its stdin, under a temporary name until it
-/// finishes. x264 at CRF 20 keeps the lines and flat colours crisp; the `ultrafast` preset
-/// costs the least CPU beside the renderer on two cores (measured on the default clip: 5.6 MB
-/// and +20 % over no MP4; `superfast` 3.6 MB and +30 %, `veryfast` 1.6 MB and +40 %).
+/// ffmpeg encoding an MP4 from 4:2:0 frames on its stdin, under a temporary name until it
+/// finishes. The frames are converted here (a SIMD converter, in the writer thread beside the
+/// renderer) rather than by ffmpeg's scaler, which cost more CPU than x264 itself and read 2.7
+/// times the bytes through the pipe. x264 at CRF 20 keeps the lines and flat colours crisp; the
+/// `ultrafast` preset costs the least CPU beside the renderer on two cores (measured on the
+/// default clip: 5.6 MB and +20 % over no MP4; `superfast` 3.6 MB and +30 %, `veryfast` 1.6 MB
+/// and +40 %).
 struct Mp4Encoder {
     child: Option<std::process::Child>,
     stdin: Option<std::process::ChildStdin>,
+    planes: Yuv420,
     temporary: PathBuf,
     target: PathBuf,
 }
 
 impl Mp4Encoder {
-    /// ffmpeg reading `width` × `height` RGBA frames at `fps`, adding `hold_frames` copies of
-    /// the last one.
+    /// ffmpeg reading `width` × `height` frames (sides rounded up to even) at `fps`, adding
+    /// `hold_frames` copies of the last one.
     fn start(
         ffmpeg: &Path,
         target: &Path,
@@ -383,28 +387,12 @@ impl Mp4Encoder {
         hold_frames: usize,
     ) -> Result<Self> {
         let temporary = temporary_path(target);
-        // x264's 4:2:0 wants even sides; the colours are converted before the hold's copies
-        // are made, so those cost no conversion.
-        let mut filters = Vec::new();
-        if width % 2 == 1 || height % 2 == 1 {
-            filters.push("pad=ceil(iw/2)*2:ceil(ih/2)*2".to_string());
-        }
-        filters.push("format=yuv420p".to_string());
-        if hold_frames > 0 {
-            filters.push(format!("tpad=stop_mode=clone:stop={hold_frames}"));
-        }
-        let mut child = std::process::Command::new(ffmpeg)
-            .args([
-                "-y",
-                "-loglevel",
-                "error",
-                "-f",
-                "rawvideo",
-                "-pix_fmt",
-                "rgba",
-                "-s",
-            ])
-            .arg(format!("{width}x{height}"))
+        let planes = Yuv420::new(width, height);
+        let mut command = std::process::Command::new(ffmpeg);
+        command
+            .args(["-y", "-loglevel", "error"])
+            .args(["-f", "rawvideo", "-pix_fmt", "yuv420p", "-s"])
+            .arg(format!("{}x{}", planes.width, planes.height))
             .arg("-r")
             .arg(format!("{fps}"))
             .args([
@@ -416,9 +404,22 @@ impl Mp4Encoder {
                 "ultrafast",
                 "-crf",
                 "20",
-                "-vf",
-            ])
-            .arg(filters.join(","))
+            ]);
+        if hold_frames > 0 {
+            command
+                .arg("-vf")
+                .arg(format!("tpad=stop_mode=clone:stop={hold_frames}"));
+        }
+        // The stream says how its colours were converted, so players show the rendered ones.
+        for (option, value) in [
+            ("-color_range", "tv"),
+            ("-colorspace", "bt709"),
+            ("-color_primaries", "bt709"),
+            ("-color_trc", "bt709"),
+        ] {
+            command.args([option, value]);
+        }
+        let mut child = command
             .args(["-f", "mp4"])
             .arg(&temporary)
             .stdin(std::process::Stdio::piped())
@@ -430,19 +431,21 @@ impl Mp4Encoder {
         Ok(Mp4Encoder {
             child: Some(child),
             stdin,
+            planes,
             temporary,
             target: target.to_path_buf(),
         })
     }
 
-    fn write(&mut self, rgba: &[u8]) -> Result<()> {
+    fn write(&mut self, frame: &Frame) -> Result<()> {
         use std::io::Write;
+        let bytes = self.planes.convert(frame)?;
         let stdin = self
             .stdin
             .as_mut()
             .ok_or_else(|| Error::Render("ffmpeg's input is closed".into()))?;
         stdin
-            .write_all(rgba)
+            .write_all(bytes)
             .map_err(|e| Error::Render(format!("ffmpeg stopped reading frames: {e}")))
     }
 
@@ -475,6 +478,84 @@ impl Mp4Encoder {
             let _ = child.wait();
         }
         let _ = std::fs::remove_file(&self.temporary);
+    }
+}
+
+/// A frame as the MP4 encoder reads it, ffmpeg's `yuv420p`: BT.709 limited-range YCbCr, the
+/// chroma halved both ways, the sides rounded up to even (x264's 4:2:0 wants them so) by
+/// repeating the last column and row.
+pub struct Yuv420 {
+    width: u32,
+    height: u32,
+    /// The Y plane, then U, then V.
+    bytes: Vec<u8>,
+}
+
+impl Yuv420 {
+    /// Planes for frames of `width` × `height`.
+    pub fn new(width: u32, height: u32) -> Self {
+        let (width, height) = (width.next_multiple_of(2), height.next_multiple_of(2));
+        let luma = width as usize * height as usize;
+        Yuv420 {
+            width,
+            height,
+            bytes: vec![0; luma + luma / 2],
+        }
+    }
+
+    /// The planes' sides: the frame's, rounded up to even.
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    /// The planes of `frame` (of the size given to [`Yuv420::new`]), one after another.
+    pub fn convert(&mut self, frame: &Frame) -> Result<&[u8]> {
+        use yuvutils_rs::{BufferStoreMut, YuvPlanarImageMut};
+        if (
+            frame.width.next_multiple_of(2),
+            frame.height.next_multiple_of(2),
+        ) != self.size()
+        {
+            return Err(Error::Render(format!(
+                "a {}x{} frame in a {}x{} clip",
+                frame.width, frame.height, self.width, self.height
+            )));
+        }
+        let (w, h) = (self.width as usize, self.height as usize);
+        let (y, chroma) = self.bytes.split_at_mut(w * h);
+        let (u, v) = chroma.split_at_mut(chroma.len() / 2);
+        // The converter is given the frame's own rows: an odd last row shares its chroma row.
+        let frame_rows = w * frame.height as usize;
+        let mut planes = YuvPlanarImageMut {
+            y_plane: BufferStoreMut::Borrowed(&mut y[..frame_rows]),
+            y_stride: self.width,
+            u_plane: BufferStoreMut::Borrowed(u),
+            u_stride: self.width / 2,
+            v_plane: BufferStoreMut::Borrowed(v),
+            v_stride: self.width / 2,
+            width: frame.width,
+            height: frame.height,
+        };
+        yuvutils_rs::rgba_to_yuv420(
+            &mut planes,
+            &frame.rgba,
+            frame.width * 4,
+            yuvutils_rs::YuvRange::Limited,
+            yuvutils_rs::YuvStandardMatrix::Bt709,
+            yuvutils_rs::YuvConversionMode::Balanced,
+        )
+        .map_err(|e| Error::Render(format!("converting a frame for the MP4: {e}")))?;
+        // The chroma already covers an odd side; the luma's extra column and row repeat.
+        if frame.width as usize == w - 1 {
+            for row in y.chunks_exact_mut(w) {
+                row[w - 1] = row[w - 2];
+            }
+        }
+        if frame.height as usize == h - 1 {
+            let (above, last) = y.split_at_mut((h - 1) * w);
+            last.copy_from_slice(&above[(h - 2) * w..]);
+        }
+        Ok(&self.bytes)
     }
 }
 

@@ -730,6 +730,123 @@ fn the_mp4_is_encoded_while_rendering_with_every_frame() {
     assert!(leftovers.is_empty());
 }
 
+/// The MP4's frames, decoded as its tags say, show the rendered colours: the conversion's matrix,
+/// range and planes agree with the tags, and an odd side's padding stays outside the picture.
+#[test]
+fn the_mp4_shows_the_frames_colours() {
+    if !ffmpeg_or_skip("the_mp4_shows_the_frames_colours") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("clip");
+    let (width, height) = (241usize, 81usize);
+    let output = pathreel(
+        &[
+            "render",
+            "--width",
+            "241",
+            "--height",
+            "81",
+            "--fps",
+            "5",
+            "--speed",
+            "30",
+            "--hold",
+            "0",
+            "--gif",
+            "off",
+            "--mp4",
+            "on",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let mp4 = out.join("comparison.mp4");
+    let probe = Command::new("ffprobe")
+        .args(["-v", "error", "-select_streams", "v:0", "-show_entries"])
+        .args([
+            "stream=color_range,color_space,color_primaries",
+            "-of",
+            "csv=p=0",
+        ])
+        .arg(&mp4)
+        .output()
+        .unwrap();
+    assert_eq!(
+        String::from_utf8_lossy(&probe.stdout).trim(),
+        "tv,bt709,bt709"
+    );
+    let png = image::open(out.join("frames").join("frame_00006.png"))
+        .unwrap()
+        .to_rgb8();
+    // Flat, saturated pixels (their 5 × 5 neighbourhood one colour): there 4:2:0 and x264 blur
+    // nothing, and a wrong matrix or range shows.
+    let flat: Vec<(usize, usize)> = (2..height - 2)
+        .flat_map(|y| (2..width - 2).map(move |x| (x, y)))
+        .filter(|&(x, y)| {
+            let p = png.get_pixel(x as u32, y as u32).0;
+            let saturated = p.iter().max().unwrap() - p.iter().min().unwrap() > 60;
+            saturated
+                && (y - 2..=y + 2)
+                    .all(|ny| (x - 2..=x + 2).all(|nx| png.get_pixel(nx as u32, ny as u32).0 == p))
+        })
+        .collect();
+    assert!(
+        flat.len() > 200,
+        "only {} flat saturated pixels",
+        flat.len()
+    );
+    // Frame 6 of the clip, decoded with the given matrix and range: the mean |error| per
+    // channel over all pixels and over the flat saturated ones.
+    let errors = |matrix: &str, range: &str| {
+        let decoded = Command::new("ffmpeg")
+            .args(["-loglevel", "error", "-i"])
+            .arg(&mp4)
+            .arg("-vf")
+            .arg(format!(
+                "select=eq(n\\,6),scale=in_color_matrix={matrix}:in_range={range},format=rgb24"
+            ))
+            .args(["-frames:v", "1", "-f", "rawvideo", "-"])
+            .output()
+            .unwrap();
+        assert!(decoded.status.success(), "{decoded:?}");
+        let padded = width + 1;
+        assert_eq!(decoded.stdout.len(), padded * (height + 1) * 3);
+        let error = |x: usize, y: usize| -> f64 {
+            let rendered = png.get_pixel(x as u32, y as u32).0;
+            let shown = &decoded.stdout[(y * padded + x) * 3..][..3];
+            (0..3)
+                .map(|c| f64::from(shown[c].abs_diff(rendered[c])))
+                .sum::<f64>()
+                / 3.0
+        };
+        let all = (0..height)
+            .flat_map(|y| (0..width).map(move |x| (x, y)))
+            .map(|(x, y)| error(x, y))
+            .sum::<f64>()
+            / (width * height) as f64;
+        let saturated = flat.iter().map(|&(x, y)| error(x, y)).sum::<f64>() / flat.len() as f64;
+        (all, saturated)
+    };
+    let (all, saturated) = errors("bt709", "tv");
+    assert!(all < 5.0, "mean |error| {all:.2} per channel");
+    assert!(saturated < 2.5, "flat saturated pixels: {saturated:.2}");
+    let (_, other_matrix) = errors("bt601", "tv");
+    let (_, other_range) = errors("bt709", "pc");
+    assert!(
+        saturated < other_matrix && saturated < other_range,
+        "the tags decode best: {saturated:.2} against {other_matrix:.2} (BT.601) and \
+         {other_range:.2} (full range)"
+    );
+}
+
 #[test]
 fn writing_nothing_is_refused() {
     let e = input_error(&[
