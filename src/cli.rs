@@ -1020,6 +1020,20 @@ fn bench_render(
     let mut yuv = Vec::new();
     let mut total = Vec::new();
     let mut planes = pathreel::video::Yuv420::new(width, height);
+    // Where frames start from the backdrop, the same frames drawn from scratch too, one after
+    // each: what the backdrop saves, measured in the same go.
+    let mut scratch = None;
+    if renderer.uses_backdrop() {
+        let without = RenderOptions {
+            backdrop: false,
+            ..options.clone()
+        };
+        let mut r = ComparisonRenderer::new(&comparison, without)?;
+        for t in [0.0, 10.0, 20.0] {
+            r.render(t)?;
+        }
+        scratch = Some((r, Vec::new()));
+    }
     for k in 0..frames {
         let t = duration * k as f64 / frames as f64;
         let started = Instant::now();
@@ -1032,6 +1046,9 @@ fn bench_render(
         let yuv_started = Instant::now();
         std::hint::black_box(planes.convert(&frame)?);
         yuv.push(yuv_started.elapsed());
+        if let Some((r, times)) = &mut scratch {
+            times.push(r.render_timed(t)?.1.render);
+        }
         render.push(timing.render);
         readback.push(timing.readback);
         finish.push(timing.finish);
@@ -1061,6 +1078,12 @@ fn bench_render(
         "  yuv420    {:7.2}  (the MP4's frame conversion, in its writer thread)",
         median(&mut yuv)
     );
+    if let Some(scratch) = &mut scratch {
+        outln!(
+            "  render    {:7.2}  without the backdrop (each frame draws the map's world)",
+            median(&mut scratch.1)
+        );
+    }
     drop(renderer);
     if frames_only {
         return Ok(());

@@ -707,7 +707,8 @@ impl<'a> ComparisonRenderer<'a> {
         // it (lavapipe, measured: 2 runs at 1440 × 480, the map a third of the frame, 1.5 ms a
         // frame less; 4 runs at 1440 × 960, a sixth, 3 ms more). The GL backend copies textures
         // through a colour framebuffer, so it cannot copy a depth texture: there every frame
-        // draws its maps' world itself.
+        // draws its maps' world itself (a draw writing the backdrop's colour and depth into the
+        // map panels instead was measured no faster on llvmpipe: 27.9 against 27.8 ms).
         let map_area: u64 = panels
             .iter()
             .filter(|(kind, _)| *kind == PanelKind::Map)
@@ -768,6 +769,11 @@ impl<'a> ComparisonRenderer<'a> {
     /// MSAA samples in use.
     pub fn sample_count(&self) -> u32 {
         self.samples
+    }
+
+    /// Whether frames start from the backdrop ([`RenderOptions::backdrop`], where it is used).
+    pub fn uses_backdrop(&self) -> bool {
+        self.targets.backdrop.is_some()
     }
 
     /// The frame at sim time `t_s`.
