@@ -1006,11 +1006,15 @@ fn bench_render(
         antialias,
         ..Default::default()
     };
-    let mut renderer = ComparisonRenderer::new(&comparison, options.clone())?;
-    // Warm up: the first frames compile shaders and fill caches.
-    for t in [0.0, 10.0, 20.0] {
-        renderer.render(t)?;
-    }
+    // Warmed up: the first frames compile shaders and fill caches.
+    let warmed = |options: RenderOptions| -> Result<ComparisonRenderer<'_>> {
+        let mut renderer = ComparisonRenderer::new(&comparison, options)?;
+        for t in [0.0, 10.0, 20.0] {
+            renderer.render(t)?;
+        }
+        Ok(renderer)
+    };
+    let mut renderer = warmed(options.clone())?;
     let frames = 30 * repeat;
     let duration = comparison.duration_s();
     let mut render = Vec::new();
@@ -1028,11 +1032,7 @@ fn bench_render(
             backdrop: false,
             ..options.clone()
         };
-        let mut r = ComparisonRenderer::new(&comparison, without)?;
-        for t in [0.0, 10.0, 20.0] {
-            r.render(t)?;
-        }
-        scratch = Some((r, Vec::new()));
+        scratch = Some((warmed(without)?, Vec::new()));
     }
     for k in 0..frames {
         let t = duration * k as f64 / frames as f64;

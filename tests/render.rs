@@ -668,6 +668,19 @@ fn ffmpeg_or_skip(test: &str) -> bool {
     found
 }
 
+/// ffprobe's `entries` (comma-separated) of the video stream of `mp4`, its frames counted.
+fn probe_stream(mp4: &Path, entries: &str) -> String {
+    let probe = Command::new("ffprobe")
+        .args(["-v", "error", "-count_frames", "-select_streams", "v:0"])
+        .arg("-show_entries")
+        .arg(format!("stream={entries}"))
+        .args(["-of", "csv=p=0"])
+        .arg(mp4)
+        .output()
+        .unwrap();
+    String::from_utf8_lossy(&probe.stdout).trim().to_string()
+}
+
 #[test]
 fn the_mp4_is_encoded_while_rendering_with_every_frame() {
     if !ffmpeg_or_skip("the_mp4_is_encoded_while_rendering_with_every_frame") {
@@ -707,23 +720,9 @@ fn the_mp4_is_encoded_while_rendering_with_every_frame() {
         String::from_utf8_lossy(&output.stderr)
     );
     assert!(!out.join("frames").exists() && !out.join("comparison.gif").exists());
-    let probe = Command::new("ffprobe")
-        .args([
-            "-v",
-            "error",
-            "-count_frames",
-            "-select_streams",
-            "v:0",
-            "-show_entries",
-        ])
-        .args(["stream=nb_read_frames,width,height", "-of", "csv=p=0"])
-        .arg(out.join("comparison.mp4"))
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&probe.stdout);
+    let text = probe_stream(&out.join("comparison.mp4"), "nb_read_frames,width,height");
     assert_eq!(
-        text.trim(),
-        "202,68,15",
+        text, "202,68,15",
         "odd sizes padded to even, every frame: {text}"
     );
     let leftovers: Vec<_> = std::fs::read_dir(&out)
@@ -773,18 +772,8 @@ fn the_mp4_shows_the_frames_colours() {
         String::from_utf8_lossy(&output.stderr)
     );
     let mp4 = out.join("comparison.mp4");
-    let probe = Command::new("ffprobe")
-        .args(["-v", "error", "-select_streams", "v:0", "-show_entries"])
-        .args([
-            "stream=color_range,color_space,color_primaries",
-            "-of",
-            "csv=p=0",
-        ])
-        .arg(&mp4)
-        .output()
-        .unwrap();
     assert_eq!(
-        String::from_utf8_lossy(&probe.stdout).trim(),
+        probe_stream(&mp4, "color_range,color_space,color_primaries"),
         "tv,bt709,bt709"
     );
     let png = image::open(out.join("frames").join("frame_00006.png"))
