@@ -9,8 +9,16 @@ const EDGE_THRESHOLD_MIN: u8 = 8;
 const SPAN_MAX: f32 = 8.0;
 
 /// Luma of an sRGB pixel, 0–255 (Rec. 601 weights in fixed point).
+#[cfg(test)]
 fn luma(p: &[u8]) -> u8 {
     ((u32::from(p[0]) * 77 + u32::from(p[1]) * 150 + u32::from(p[2]) * 29) >> 8) as u8
+}
+
+/// [`luma`] of a pixel read as one little-endian word (red in the low byte), which the
+/// compiler turns into wide shifts and masks rather than byte-by-byte loads.
+fn luma_of_word(p: u32) -> u8 {
+    let (r, g, b) = (p & 0xff, (p >> 8) & 0xff, (p >> 16) & 0xff);
+    ((r * 77 + g * 150 + b * 29) >> 8) as u8
 }
 
 /// Smooths the edges of an RGBA8 image (sRGB bytes, worked on as they are: FXAA wants gamma
@@ -34,7 +42,7 @@ pub fn fxaa(rgba: &mut [u8], width: u32, height: u32) {
         for (share, source) in lumas.chunks_mut(rows_each * w).zip(pixels) {
             scope.spawn(move || {
                 for (l, p) in share.iter_mut().zip(source.chunks_exact(4)) {
-                    *l = luma(p);
+                    *l = luma_of_word(u32::from_le_bytes([p[0], p[1], p[2], p[3]]));
                 }
             });
         }
@@ -143,7 +151,7 @@ fn blend(
     } else {
         far
     };
-    chosen.map(round_byte)
+    [chosen[0], chosen[1], chosen[2]].map(round_byte)
 }
 
 /// `c.round().clamp(0.0, 255.0) as u8`, without the library call: for a number in [0, 255],
@@ -158,29 +166,31 @@ fn round_byte(c: f32) -> u8 {
     }
 }
 
-fn mix(a: [f32; 3], b: [f32; 3], t: f32) -> [f32; 3] {
+/// A colour as four lanes (red, green, blue and the alpha, which goes along unused), so that
+/// each step works on all of them at once.
+type Lanes = [f32; 4];
+
+fn mix(a: Lanes, b: Lanes, t: f32) -> Lanes {
     [
         a[0] + (b[0] - a[0]) * t,
         a[1] + (b[1] - a[1]) * t,
         a[2] + (b[2] - a[2]) * t,
+        a[3] + (b[3] - a[3]) * t,
     ]
 }
 
 /// The colour at (x, y) in pixel units (pixel centres at +0.5), clamped to the image.
-fn bilinear(rgba: &[u8], w: usize, h: usize, x: f32, y: f32) -> [f32; 3] {
+fn bilinear(rgba: &[u8], w: usize, h: usize, x: f32, y: f32) -> Lanes {
     let x = (x - 0.5).clamp(0.0, (w - 1) as f32);
     let y = (y - 0.5).clamp(0.0, (h - 1) as f32);
     // Both are clamped to be non-negative: truncation is the floor.
     let (x0, y0) = (x as usize, y as usize);
     let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
     let (fx, fy) = (x - x0 as f32, y - y0 as f32);
-    let texel = |x: usize, y: usize| {
+    let texel = |x: usize, y: usize| -> Lanes {
         let i = (y * w + x) * 4;
-        [
-            f32::from(rgba[i]),
-            f32::from(rgba[i + 1]),
-            f32::from(rgba[i + 2]),
-        ]
+        let p: [u8; 4] = rgba[i..i + 4].try_into().expect("four bytes a pixel");
+        p.map(f32::from)
     };
     mix(
         mix(texel(x0, y0), texel(x1, y0), fx),
@@ -222,6 +232,23 @@ mod tests {
             f32::INFINITY,
         ] {
             assert_eq!(round_byte(c), c.round().clamp(0.0, 255.0) as u8, "{c}");
+        }
+    }
+
+    #[test]
+    fn the_word_luma_is_the_byte_luma() {
+        for (r, g, b) in [
+            (0, 0, 0),
+            (255, 255, 255),
+            (255, 0, 0),
+            (0, 255, 0),
+            (0, 0, 255),
+        ]
+        .into_iter()
+        .chain((0..=255u8).map(|v| (v, 255 - v, v / 3)))
+        {
+            let p = [r, g, b, 77];
+            assert_eq!(luma_of_word(u32::from_le_bytes(p)), luma(&p), "{p:?}");
         }
     }
 
