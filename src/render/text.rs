@@ -23,6 +23,12 @@ pub fn font() -> FontRef<'static> {
     FontRef::try_from_slice(FONT_TTF).expect("the embedded font is a valid TrueType file")
 }
 
+/// `old` moved towards `value` by `alpha`, rounded.
+fn blended(old: u8, value: u8, alpha: f32) -> u8 {
+    let old = f32::from(old);
+    (old + (f32::from(value) - old) * alpha).round() as u8
+}
+
 /// An RGBA8 image to draw on.
 pub struct Canvas<'a> {
     pub pixels: &'a mut [u8],
@@ -37,16 +43,25 @@ impl Canvas<'_> {
         }
         let i = (y as usize * self.width as usize + x as usize) * 4;
         for (c, &value) in rgb.iter().enumerate() {
-            let old = f32::from(self.pixels[i + c]);
-            self.pixels[i + c] = (old + (f32::from(value) - old) * alpha).round() as u8;
+            self.pixels[i + c] = blended(self.pixels[i + c], value, alpha);
         }
     }
 
-    /// Darkens or tints a rectangle.
+    /// Darkens or tints a rectangle. Its colour and opacity are the same at every pixel, so
+    /// each channel's 256 possible results are worked out once and looked up.
     pub fn fill_rect(&mut self, x: i64, y: i64, w: i64, h: i64, rgb: [u8; 3], alpha: f32) {
-        for yy in y..y + h {
-            for xx in x..x + w {
-                self.blend(xx, yy, rgb, alpha);
+        let tables = rgb
+            .map(|value| std::array::from_fn::<u8, 256, _>(|old| blended(old as u8, value, alpha)));
+        let (width, height) = (i64::from(self.width), i64::from(self.height));
+        let x0 = x.clamp(0, width);
+        let x1 = (x + w).clamp(x0, width);
+        for yy in y.max(0)..(y + h).min(height) {
+            let row = yy as usize * self.width as usize;
+            let pixels = &mut self.pixels[(row + x0 as usize) * 4..(row + x1 as usize) * 4];
+            for pixel in pixels.chunks_exact_mut(4) {
+                for (channel, table) in pixel.iter_mut().zip(&tables) {
+                    *channel = table[usize::from(*channel)];
+                }
             }
         }
     }
@@ -146,6 +161,39 @@ impl Canvas<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_filled_rectangle_is_each_pixel_blended() {
+        let (w, h) = (23u32, 11u32);
+        let pixels: Vec<u8> = (0..w * h * 4).map(|i| (i * 37 % 256) as u8).collect();
+        let mut filled = pixels.clone();
+        let mut canvas = Canvas {
+            pixels: &mut filled,
+            width: w,
+            height: h,
+        };
+        // Partly off the canvas on the left and at the bottom.
+        canvas.fill_rect(-3, 4, 12, 20, [20, 20, 24], 0.6);
+        let mut one_by_one = pixels.clone();
+        let mut canvas = Canvas {
+            pixels: &mut one_by_one,
+            width: w,
+            height: h,
+        };
+        for y in 4..24 {
+            for x in -3..9 {
+                canvas.blend(x, y, [20, 20, 24], 0.6);
+            }
+        }
+        assert_eq!(filled, one_by_one);
+        assert_ne!(filled, pixels);
+        // Alpha and the pixels outside the rectangle are untouched.
+        assert_eq!(filled[3], pixels[3]);
+        assert_eq!(
+            filled[(4 * w as usize + 10) * 4],
+            pixels[(4 * w as usize + 10) * 4]
+        );
+    }
 
     #[test]
     fn text_marks_pixels() {
