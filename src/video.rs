@@ -604,7 +604,7 @@ fn write_gif(
     let result = (|| -> Result<()> {
         let gif_error = |e: gif::EncodingError| Error::Image(format!("writing the GIF: {e}"));
         let file = std::fs::File::create(&temporary).map_err(|e| Error::io(&temporary, e))?;
-        let palette = gif_palette::Palette::for_runs(run_colours);
+        let mut palette = gif_palette::Palette::for_runs(run_colours);
         let mut encoder = gif::Encoder::new(BufWriter::new(file), width, height, palette.rgb())
             .map_err(gif_error)?;
         encoder
@@ -622,24 +622,16 @@ fn write_gif(
                 previous.delay = centiseconds(k) - centiseconds(index);
                 encoder.write_frame(&previous).map_err(gif_error)?;
             }
-            let indices = palette.index_frame(&frame.rgba);
             // Pixels that did not change are left transparent over the previous frame: long runs
             // of one index, which LZW packs small and fast.
-            let buffer: Vec<u8> = match &previous_indices {
-                Some(previous) => indices
-                    .iter()
-                    .zip(previous)
-                    .map(|(&now, &before)| {
-                        if now == before {
-                            gif_palette::TRANSPARENT
-                        } else {
-                            now
-                        }
-                    })
-                    .collect(),
-                None => indices.clone(),
+            let buffer = match &mut previous_indices {
+                Some(previous) => palette.index_changes(&frame.rgba, previous),
+                None => {
+                    let indices = palette.index_frame(&frame.rgba);
+                    previous_indices = Some(indices.clone());
+                    indices
+                }
             };
-            previous_indices = Some(indices);
             let gif_frame = gif::Frame {
                 width,
                 height,
@@ -696,7 +688,9 @@ pub mod gif_palette {
     /// The palette index kept for "unchanged since the previous frame".
     pub const TRANSPARENT: u8 = 255;
 
-    /// The palette and its 6-bit-per-channel lookup table.
+    /// The palette and its 6-bit-per-channel lookup table, filled in as the frames need it
+    /// (a clip uses a few thousand of its 262,144 bins); a bin not yet looked up holds
+    /// [`TRANSPARENT`], which is never a bin's nearest colour.
     pub struct Palette {
         colours: Vec<[u8; 3]>,
         lookup: Vec<u8>,
@@ -760,18 +754,30 @@ pub mod gif_palette {
             colours.resize(usize::from(TRANSPARENT), [0, 0, 0]);
             // The transparent slot: never the nearest colour of anything.
             colours.push([255, 0, 255]);
-            let mut lookup = vec![0u8; 1 << 18];
-            let opaque = &colours[..usize::from(TRANSPARENT)];
-            for (bin, entry) in lookup.iter_mut().enumerate() {
-                let centre =
-                    [(bin >> 12) & 63, (bin >> 6) & 63, bin & 63].map(|c| (c * 4 + 2) as i32);
-                *entry = nearest(opaque, centre) as u8;
-            }
+            let mut lookup = vec![TRANSPARENT; 1 << 18];
             // A bin holding an exact colour maps to that colour.
             for (index, colour) in exact.iter().enumerate() {
                 lookup[bin_of(*colour)] = index as u8;
             }
             Palette { colours, lookup }
+        }
+
+        /// The palette index of a pixel: its bin's nearest colour (by the bin's centre).
+        #[inline]
+        fn index_of(&mut self, p: &[u8]) -> u8 {
+            let bin = bin_of([p[0], p[1], p[2]]);
+            match self.lookup[bin] {
+                TRANSPARENT => self.look_up(bin),
+                known => known,
+            }
+        }
+
+        #[cold]
+        fn look_up(&mut self, bin: usize) -> u8 {
+            let centre = [(bin >> 12) & 63, (bin >> 6) & 63, bin & 63].map(|c| (c * 4 + 2) as i32);
+            let index = nearest(&self.colours[..usize::from(TRANSPARENT)], centre) as u8;
+            self.lookup[bin] = index;
+            index
         }
 
         /// The palette as the GIF's global colour table.
@@ -784,9 +790,24 @@ pub mod gif_palette {
         }
 
         /// RGBA pixels → palette indices.
-        pub fn index_frame(&self, rgba: &[u8]) -> Vec<u8> {
+        pub fn index_frame(&mut self, rgba: &[u8]) -> Vec<u8> {
+            rgba.chunks_exact(4).map(|p| self.index_of(p)).collect()
+        }
+
+        /// RGBA pixels → palette indices, with [`TRANSPARENT`] where a pixel's index is the
+        /// one in `previous`; `previous` becomes this frame's indices.
+        pub fn index_changes(&mut self, rgba: &[u8], previous: &mut [u8]) -> Vec<u8> {
             rgba.chunks_exact(4)
-                .map(|p| self.lookup[bin_of([p[0], p[1], p[2]])])
+                .zip(previous)
+                .map(|(p, before)| {
+                    let now = self.index_of(p);
+                    if now == *before {
+                        TRANSPARENT
+                    } else {
+                        *before = now;
+                        now
+                    }
+                })
                 .collect()
         }
     }
@@ -817,7 +838,7 @@ pub mod gif_palette {
 
         #[test]
         fn exact_colours_stay_exact() {
-            let palette = Palette::new();
+            let mut palette = Palette::new();
             assert_eq!(palette.rgb().len(), 256 * 3);
             for colour in EXACT {
                 let index = palette.index_frame(&[colour[0], colour[1], colour[2], 255])[0];
@@ -828,7 +849,7 @@ pub mod gif_palette {
         #[test]
         fn every_run_colour_is_exact() {
             let runs = crate::scenario::RUN_PALETTE;
-            let palette = Palette::for_runs(&runs);
+            let mut palette = Palette::for_runs(&runs);
             for colour in runs.iter().chain(&EXACT) {
                 let index = palette.index_frame(&[colour[0], colour[1], colour[2], 255])[0];
                 assert_eq!(palette.colour(index), *colour);
@@ -836,15 +857,32 @@ pub mod gif_palette {
         }
 
         #[test]
+        fn unchanged_pixels_become_transparent() {
+            let mut palette = Palette::new();
+            let first = [palette::SKY, palette::GROUND, [100, 50, 200]]
+                .map(|[r, g, b]| [r, g, b, 255])
+                .concat();
+            let mut previous = palette.index_frame(&first);
+            let second = [palette::SKY, palette::PATH, [100, 50, 200]]
+                .map(|[r, g, b]| [r, g, b, 255])
+                .concat();
+            let changes = palette.index_changes(&second, &mut previous);
+            assert_eq!(changes[0], TRANSPARENT);
+            assert_eq!(palette.colour(changes[1]), palette::PATH);
+            assert_eq!(changes[2], TRANSPARENT);
+            assert_eq!(previous, palette.index_frame(&second));
+        }
+
+        #[test]
         fn nothing_maps_to_the_transparent_slot() {
-            let palette = Palette::new();
+            let mut palette = Palette::new();
             let all: Vec<u8> = (0..=255u8).flat_map(|v| [v, 255 - v, v / 2, 255]).collect();
             assert!(palette.index_frame(&all).iter().all(|&i| i != TRANSPARENT));
         }
 
         #[test]
         fn other_colours_land_close() {
-            let palette = Palette::new();
+            let mut palette = Palette::new();
             for colour in [[100u8, 50, 200], [12, 240, 90], [128, 128, 128]] {
                 let index = palette.index_frame(&[colour[0], colour[1], colour[2], 255])[0];
                 let got = palette.colour(index);
