@@ -236,13 +236,14 @@ pub fn render_clip(
 
     let gif_path = clip.out_dir.join("comparison.gif");
     // Each finished frame is shared by the writers, not copied for each.
-    let (png_sender, png_receiver) = mpsc::sync_channel::<(usize, Arc<Frame>)>(2);
-    let (gif_sender, gif_receiver) = mpsc::sync_channel::<(usize, Arc<Frame>)>(2);
-    let (mp4_sender, mp4_receiver) = mpsc::sync_channel::<Arc<Frame>>(2);
+    let (png_sender, png_receiver) = mpsc::sync_channel::<(usize, Arc<Frame>)>(WRITER_QUEUE);
+    let (gif_sender, gif_receiver) = mpsc::sync_channel::<(usize, Arc<Frame>)>(WRITER_QUEUE);
+    let (mp4_sender, mp4_receiver) = mpsc::sync_channel::<Arc<Frame>>(WRITER_QUEUE);
     let result = std::thread::scope(|scope| -> Result<()> {
         let png_dir = frames_dir.clone();
         let png_enabled = clip.png_frames;
         let png_worker = scope.spawn(move || -> Result<()> {
+            yield_to_the_renderer();
             for (k, frame) in png_receiver {
                 if png_enabled {
                     write_atomic(&png_dir.join(frame_name(k)), &encode_png(&frame)?)?;
@@ -252,6 +253,7 @@ pub fn render_clip(
         });
         let mp4_worker = encoder.as_mut().map(|encoder| {
             scope.spawn(move || -> Result<()> {
+                yield_to_the_renderer();
                 // ffmpeg itself repeats the last frame for the hold.
                 for frame in mp4_receiver {
                     encoder.write(&frame)?;
@@ -286,6 +288,7 @@ pub fn render_clip(
             let (fps, hold_s) = (clip.fps, clip.hold_s);
             let expected = (0..playing).filter(|&k| clip.in_gif(k, playing)).count();
             scope.spawn(move || -> Result<()> {
+                yield_to_the_renderer();
                 write_gif(
                     &path,
                     gif_receiver,
@@ -427,6 +430,8 @@ impl Mp4Encoder {
             .stderr(std::process::Stdio::piped())
             .spawn()
             .map_err(|e| Error::io(ffmpeg, e))?;
+        // Before the first frame, so that x264's threads, started then, inherit it.
+        lower_priority(child.id());
         let stdin = child.stdin.take();
         Ok(Mp4Encoder {
             child: Some(child),
@@ -560,6 +565,28 @@ impl Yuv420 {
 }
 
 /// The result of a worker thread; a panic becomes an error naming the `task` and its message.
+/// Frames a writer may fall behind the finisher.
+const WRITER_QUEUE: usize = 6;
+
+/// Lowers the calling thread's priority, so that the writers take the cores when the adapter
+/// leaves one free rather than slowing it down (they have frames queued to fill the gaps).
+fn yield_to_the_renderer() {
+    lower_priority(0);
+}
+
+/// Sets a thread's nice value to 10 (Linux; elsewhere nothing). On Linux, nice is a thread's
+/// own and its new threads inherit it; `thread` 0 is the calling thread, and a child process's
+/// id names its first thread.
+fn lower_priority(thread: u32) {
+    #[cfg(target_os = "linux")]
+    // SAFETY: setpriority only reads its arguments. Failing (no such thread) changes nothing.
+    unsafe {
+        libc::setpriority(libc::PRIO_PROCESS, thread, 10);
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = thread;
+}
+
 fn joined<T>(handle: std::thread::ScopedJoinHandle<'_, Result<T>>, task: &str) -> Result<T> {
     handle
         .join()
