@@ -564,7 +564,6 @@ impl Yuv420 {
     }
 }
 
-/// The result of a worker thread; a panic becomes an error naming the `task` and its message.
 /// Frames a writer may fall behind the finisher.
 const WRITER_QUEUE: usize = 6;
 
@@ -587,6 +586,7 @@ fn lower_priority(thread: u32) {
     let _ = thread;
 }
 
+/// The result of a worker thread; a panic becomes an error naming the `task` and its message.
 fn joined<T>(handle: std::thread::ScopedJoinHandle<'_, Result<T>>, task: &str) -> Result<T> {
     handle
         .join()
@@ -640,7 +640,9 @@ fn write_gif(
         let centiseconds = |k: usize| (k as f64 * 100.0 / fps).round() as u16;
         // Each frame waits for the next, so that the last one can be given the hold.
         let mut pending: Option<(gif::Frame<'static>, usize)> = None;
-        let mut previous_indices: Option<Vec<u8>> = None;
+        // Before the first frame, no index: every pixel of it counts as changed.
+        let mut previous_indices =
+            vec![gif_palette::TRANSPARENT; usize::from(width) * usize::from(height)];
         let mut received = 0;
         for (k, frame) in frames {
             received += 1;
@@ -651,14 +653,7 @@ fn write_gif(
             }
             // Pixels that did not change are left transparent over the previous frame: long runs
             // of one index, which LZW packs small and fast.
-            let buffer = match &mut previous_indices {
-                Some(previous) => palette.index_changes(&frame.rgba, previous),
-                None => {
-                    let indices = palette.index_frame(&frame.rgba);
-                    previous_indices = Some(indices.clone());
-                    indices
-                }
-            };
+            let buffer = palette.index_changes(&frame.rgba, &mut previous_indices);
             let gif_frame = gif::Frame {
                 width,
                 height,
@@ -822,7 +817,8 @@ pub mod gif_palette {
         }
 
         /// RGBA pixels → palette indices, with [`TRANSPARENT`] where a pixel's index is the
-        /// one in `previous`; `previous` becomes this frame's indices.
+        /// one in `previous`; `previous` becomes this frame's indices. No pixel's index is
+        /// [`TRANSPARENT`], so a `previous` of all [`TRANSPARENT`] gives every pixel's index.
         pub fn index_changes(&mut self, rgba: &[u8], previous: &mut [u8]) -> Vec<u8> {
             rgba.chunks_exact(4)
                 .zip(previous)
@@ -889,7 +885,12 @@ pub mod gif_palette {
             let first = [palette::SKY, palette::GROUND, [100, 50, 200]]
                 .map(|[r, g, b]| [r, g, b, 255])
                 .concat();
-            let mut previous = palette.index_frame(&first);
+            let mut previous = vec![TRANSPARENT; 3];
+            // Against no previous frame, every pixel is its own index.
+            assert_eq!(
+                palette.index_changes(&first, &mut previous),
+                palette.index_frame(&first)
+            );
             let second = [palette::SKY, palette::PATH, [100, 50, 200]]
                 .map(|[r, g, b]| [r, g, b, 255])
                 .concat();
