@@ -514,6 +514,25 @@ mod tests {
     }
 
     #[test]
+    fn the_worlds_face_the_way_their_normals_point() {
+        // The worlds are drawn with back faces culled: every triangle must be counter-clockwise
+        // seen from its normal's side, or it would vanish.
+        let scenario = crate::scenario::Scenario::article().unwrap();
+        let plan = Plan::from_scenario(&scenario).unwrap();
+        for (name, world) in [
+            ("chase", static_world(&plan, 1.0)),
+            ("map", map_world(&plan, 1.0, 0.05)),
+        ] {
+            assert!(!world.is_empty());
+            for t in world.chunks_exact(3) {
+                let [a, b, c] = [0, 1, 2].map(|i| Vector::from_array(t[i].position));
+                let facing = (b - a).cross(c - a).dot(Vector::from_array(t[0].normal));
+                assert!(facing > 0.0, "{name}: a triangle faces away: {t:?}");
+            }
+        }
+    }
+
+    #[test]
     fn husky_parts_load_without_warnings() {
         let model = RobotModel::builtin_husky().unwrap();
         let (parts, warnings) = robot_parts(&model);

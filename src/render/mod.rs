@@ -354,6 +354,8 @@ impl MapDrawing {
 /// What is made once per device: the shader, the pipeline and the per-panel camera uniforms.
 struct ScenePipeline {
     pipeline: wgpu::RenderPipeline,
+    /// The same with back faces culled, for the world's closed, outward-wound shapes.
+    world_pipeline: wgpu::RenderPipeline,
     camera_buffer: wgpu::Buffer,
     camera_bind_group: wgpu::BindGroup,
 }
@@ -389,44 +391,47 @@ impl ScenePipeline {
             step_mode: wgpu::VertexStepMode::Vertex,
             attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4],
         };
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("scene"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &shader,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(vertex_layout)],
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &shader,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: COLOUR_FORMAT,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState {
-                count: samples,
-                ..Default::default()
-            },
-            multiview_mask: None,
-            cache: None,
-        });
+        let pipeline = |cull_mode| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("scene"),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &shader,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(vertex_layout.clone())],
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: &shader,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: COLOUR_FORMAT,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    cull_mode,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState {
+                    count: samples,
+                    ..Default::default()
+                },
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let (world_pipeline, pipeline) = (pipeline(Some(wgpu::Face::Back)), pipeline(None));
 
         let camera_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("cameras"),
@@ -449,6 +454,7 @@ impl ScenePipeline {
 
         ScenePipeline {
             pipeline,
+            world_pipeline,
             camera_buffer,
             camera_bind_group,
         }
@@ -859,8 +865,10 @@ impl<'a> ComparisonRenderer<'a> {
                 };
                 // A map panel's world is in the backdrop, where there is one.
                 if kind != PanelKind::Map || backdrop.is_none() {
+                    pass.set_pipeline(&self.pipeline.world_pipeline);
                     pass.set_vertex_buffer(0, world.slice(..));
                     pass.draw(0..world_vertices, 0..1);
+                    pass.set_pipeline(&self.pipeline.pipeline);
                 }
                 if kind == PanelKind::Map {
                     let (buffer, times) = &self.maps[map_index - 1].fixes;
@@ -939,7 +947,7 @@ impl<'a> ComparisonRenderer<'a> {
             let colour = backdrop.colour.create_view(&Default::default());
             let depth = backdrop.depth.create_view(&Default::default());
             let mut pass = scene_pass(&mut encoder, (&colour, None), &depth, PassKind::Backdrop);
-            pass.set_pipeline(&self.pipeline.pipeline);
+            pass.set_pipeline(&self.pipeline.world_pipeline);
             let maps = self
                 .panels
                 .iter()
