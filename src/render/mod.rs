@@ -356,6 +356,12 @@ struct ScenePipeline {
     pipeline: wgpu::RenderPipeline,
     /// The same with back faces culled, for the world's closed, outward-wound shapes.
     world_pipeline: wgpu::RenderPipeline,
+    /// For drawing front to back: the chase views' traces and then their world, in the
+    /// reverse of the order they stand for, a fragment passing only where it is strictly
+    /// nearer. That keeps what is seen (the nearest, and at a tie the later in the original
+    /// order), while the ground, drawn last, is not shaded where walls, mud or a trace cover it.
+    reversed_pipeline: wgpu::RenderPipeline,
+    reversed_world_pipeline: wgpu::RenderPipeline,
     camera_buffer: wgpu::Buffer,
     camera_bind_group: wgpu::BindGroup,
 }
@@ -391,7 +397,7 @@ impl ScenePipeline {
             step_mode: wgpu::VertexStepMode::Vertex,
             attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4],
         };
-        let pipeline = |cull_mode| {
+        let pipeline = |cull_mode, depth_compare| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("scene"),
                 layout: Some(&pipeline_layout),
@@ -419,7 +425,7 @@ impl ScenePipeline {
                 depth_stencil: Some(wgpu::DepthStencilState {
                     format: DEPTH_FORMAT,
                     depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                    depth_compare: Some(depth_compare),
                     stencil: Default::default(),
                     bias: Default::default(),
                 }),
@@ -431,7 +437,12 @@ impl ScenePipeline {
                 cache: None,
             })
         };
-        let (world_pipeline, pipeline) = (pipeline(Some(wgpu::Face::Back)), pipeline(None));
+        use wgpu::CompareFunction::{Less, LessEqual};
+        let back = Some(wgpu::Face::Back);
+        let world_pipeline = pipeline(back, LessEqual);
+        let reversed_pipeline = pipeline(None, Less);
+        let reversed_world_pipeline = pipeline(back, Less);
+        let pipeline = pipeline(None, LessEqual);
 
         let camera_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("cameras"),
@@ -455,6 +466,8 @@ impl ScenePipeline {
         ScenePipeline {
             pipeline,
             world_pipeline,
+            reversed_pipeline,
+            reversed_world_pipeline,
             camera_buffer,
             camera_bind_group,
         }
@@ -587,6 +600,11 @@ impl SceneDrawing {
                 drawn.push(waypoints);
                 world.extend(geometry::path_ribbon(waypoints));
             }
+        }
+        // Triangles in reverse order: the chase views draw their world front to back.
+        world.reverse();
+        for triangle in world.chunks_exact_mut(3) {
+            triangle.reverse();
         }
         let world_buffer = vertex_buffer(device, "world", &world);
         let mut warnings = Vec::new();
@@ -863,27 +881,34 @@ impl<'a> ComparisonRenderer<'a> {
                         self.chase_range.clone(),
                     ),
                 };
-                // A map panel's world is in the backdrop, where there is one.
-                if kind != PanelKind::Map || backdrop.is_none() {
-                    pass.set_pipeline(&self.pipeline.world_pipeline);
-                    pass.set_vertex_buffer(0, world.slice(..));
-                    pass.draw(0..world_vertices, 0..1);
-                    pass.set_pipeline(&self.pipeline.pipeline);
-                }
                 if kind == PanelKind::Map {
+                    // A map panel's world is in the backdrop, where there is one.
+                    if backdrop.is_none() {
+                        pass.set_pipeline(&self.pipeline.world_pipeline);
+                        pass.set_vertex_buffer(0, world.slice(..));
+                        pass.draw(0..world_vertices, 0..1);
+                        pass.set_pipeline(&self.pipeline.pipeline);
+                    }
                     let (buffer, times) = &self.maps[map_index - 1].fixes;
                     let shown = times.partition_point(|&t| t <= t_s) as u32;
                     if shown > 0 {
                         pass.set_vertex_buffer(0, buffer.slice(..));
                         pass.draw(0..shown * 6, 0..1);
                     }
-                }
-                for ribbon in ribbons {
-                    let pieces = ribbon.piece_end_s.partition_point(|&end| end <= t_s) as u32;
-                    if pieces > 0 {
-                        pass.set_vertex_buffer(0, ribbon.buffer.slice(..));
-                        pass.draw(0..pieces * 6, 0..1);
+                    for ribbon in ribbons {
+                        draw_ribbon(&mut pass, ribbon, t_s);
                     }
+                } else {
+                    // Front to back: the traces, last run first, then the world (its buffer
+                    // is in reverse order), each passing only where strictly nearer.
+                    pass.set_pipeline(&self.pipeline.reversed_pipeline);
+                    for ribbon in ribbons.iter().rev() {
+                        draw_ribbon(&mut pass, ribbon, t_s);
+                    }
+                    pass.set_pipeline(&self.pipeline.reversed_world_pipeline);
+                    pass.set_vertex_buffer(0, world.slice(..));
+                    pass.draw(0..world_vertices, 0..1);
+                    pass.set_pipeline(&self.pipeline.pipeline);
                 }
                 pass.set_vertex_buffer(0, self.scene.robot_buffer.slice(..));
                 for (range, centre, radius) in &self.robot_ranges {
@@ -1442,6 +1467,15 @@ fn vertex_buffer(device: &wgpu::Device, label: &str, vertices: &[Vertex]) -> wgp
         contents: bytemuck::cast_slice(contents),
         usage: wgpu::BufferUsages::VERTEX,
     })
+}
+
+/// A run's trace ribbon as far as it has grown by `t_s`.
+fn draw_ribbon(pass: &mut wgpu::RenderPass<'_>, ribbon: &TraceRibbon, t_s: f64) {
+    let pieces = ribbon.piece_end_s.partition_point(|&end| end <= t_s) as u32;
+    if pieces > 0 {
+        pass.set_vertex_buffer(0, ribbon.buffer.slice(..));
+        pass.draw(0..pieces * 6, 0..1);
+    }
 }
 
 /// The `index`-th run's trace on the ground, simplified to the points that matter; each run at
