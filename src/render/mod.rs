@@ -344,8 +344,11 @@ impl MapDrawing {
             view_proj,
             m_per_px,
             grid_darkness: 1.0 - 0.1 * visible,
-            world_buffer: vertex_buffer(device, "map", &world),
             world_vertices: world.len() as u32,
+            world_buffer: {
+                reverse_triangles(&mut world);
+                vertex_buffer(device, "map", &world)
+            },
             ribbons,
         }
     }
@@ -353,15 +356,16 @@ impl MapDrawing {
 
 /// What is made once per device: the shader, the pipeline and the per-panel camera uniforms.
 struct ScenePipeline {
+    /// For what is drawn in order: a fragment passes where it is as near as what is there.
     pipeline: wgpu::RenderPipeline,
-    /// The same with back faces culled, for the world's closed, outward-wound shapes.
-    world_pipeline: wgpu::RenderPipeline,
-    /// For drawing front to back: the chase views' traces and then their world, in the
-    /// reverse of the order they stand for, a fragment passing only where it is strictly
-    /// nearer. That keeps what is seen (the nearest, and at a tie the later in the original
-    /// order), while the ground, drawn last, is not shaded where walls, mud or a trace cover it.
+    /// For drawing front to back: what is drawn in the reverse of the order it stands for,
+    /// a fragment passing only where it is strictly nearer. That keeps what is seen (the
+    /// nearest, and at a tie the later in the original order), while the ground, drawn last,
+    /// is not shaded where walls, mud, the path or a trace cover it.
     reversed_pipeline: wgpu::RenderPipeline,
-    reversed_world_pipeline: wgpu::RenderPipeline,
+    /// The same with back faces culled, for the worlds: closed, outward-wound shapes whose
+    /// triangles are stored in reverse order (see [`reverse_triangles`]).
+    world_pipeline: wgpu::RenderPipeline,
     camera_buffer: wgpu::Buffer,
     camera_bind_group: wgpu::BindGroup,
 }
@@ -439,9 +443,8 @@ impl ScenePipeline {
         };
         use wgpu::CompareFunction::{Less, LessEqual};
         let back = Some(wgpu::Face::Back);
-        let world_pipeline = pipeline(back, LessEqual);
         let reversed_pipeline = pipeline(None, Less);
-        let reversed_world_pipeline = pipeline(back, Less);
+        let world_pipeline = pipeline(back, Less);
         let pipeline = pipeline(None, LessEqual);
 
         let camera_buffer = device.create_buffer(&wgpu::BufferDescriptor {
@@ -465,9 +468,8 @@ impl ScenePipeline {
 
         ScenePipeline {
             pipeline,
-            world_pipeline,
             reversed_pipeline,
-            reversed_world_pipeline,
+            world_pipeline,
             camera_buffer,
             camera_bind_group,
         }
@@ -601,11 +603,7 @@ impl SceneDrawing {
                 world.extend(geometry::path_ribbon(waypoints));
             }
         }
-        // Triangles in reverse order: the chase views draw their world front to back.
-        world.reverse();
-        for triangle in world.chunks_exact_mut(3) {
-            triangle.reverse();
-        }
+        reverse_triangles(&mut world);
         let world_buffer = vertex_buffer(device, "world", &world);
         let mut warnings = Vec::new();
         let mut runs = Vec::new();
@@ -905,7 +903,7 @@ impl<'a> ComparisonRenderer<'a> {
                     for ribbon in ribbons.iter().rev() {
                         draw_ribbon(&mut pass, ribbon, t_s);
                     }
-                    pass.set_pipeline(&self.pipeline.reversed_world_pipeline);
+                    pass.set_pipeline(&self.pipeline.world_pipeline);
                     pass.set_vertex_buffer(0, world.slice(..));
                     pass.draw(0..world_vertices, 0..1);
                     pass.set_pipeline(&self.pipeline.pipeline);
@@ -1467,6 +1465,15 @@ fn vertex_buffer(device: &wgpu::Device, label: &str, vertices: &[Vertex]) -> wgp
         contents: bytemuck::cast_slice(contents),
         usage: wgpu::BufferUsages::VERTEX,
     })
+}
+
+/// The triangles in reverse order, each one's corners as they were: a world is drawn so,
+/// front to back, with [`ScenePipeline::world_pipeline`].
+fn reverse_triangles(vertices: &mut [Vertex]) {
+    vertices.reverse();
+    for triangle in vertices.chunks_exact_mut(3) {
+        triangle.reverse();
+    }
 }
 
 /// A run's trace ribbon as far as it has grown by `t_s`.
