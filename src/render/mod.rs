@@ -339,16 +339,14 @@ impl MapDrawing {
             vertex_buffer(device, "fixes", &b.vertices),
             dots.iter().map(|d| d.0).collect(),
         );
+        reverse_triangles(&mut world);
         MapDrawing {
             fixes,
             view_proj,
             m_per_px,
             grid_darkness: 1.0 - 0.1 * visible,
+            world_buffer: vertex_buffer(device, "map", &world),
             world_vertices: world.len() as u32,
-            world_buffer: {
-                reverse_triangles(&mut world);
-                vertex_buffer(device, "map", &world)
-            },
             ribbons,
         }
     }
