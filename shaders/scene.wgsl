@@ -7,6 +7,8 @@ struct Camera {
     light: vec4<f32>,
     // x: grid cell size (m); y: grid line width (m); z: how dark a grid line is.
     grid: vec4<f32>,
+    // xy: where the grid's lines cross (the map's lower-left corner, m).
+    grid_origin: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> camera: Camera;
@@ -45,7 +47,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         // Grid lines, anti-aliased by their screen-space footprint.
         let cell = camera.grid.x;
         let half_width = camera.grid.y * 0.5;
-        let p = in.world.xy / cell;
+        let p = (in.world.xy - camera.grid_origin.xy) / cell;
         let distance_to_line = abs(p - round(p)) * cell;
         let footprint = max(fwidth(in.world.xy), vec2<f32>(1e-4));
         let coverage = 1.0 - smoothstep(vec2<f32>(half_width), vec2<f32>(half_width) + footprint, distance_to_line);

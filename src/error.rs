@@ -29,6 +29,10 @@ pub enum Error {
         cause: std::io::Error,
     },
 
+    /// A map file (ROS YAML, its image, a MovingAI map, a PNG) that cannot be read as a map.
+    #[error("{}: {message}", path.display())]
+    Map { path: PathBuf, message: String },
+
     /// A robot description (URDF or its meshes) that cannot be turned into a robot.
     #[error("{}: {message}", path.display())]
     Robot { path: PathBuf, message: String },
@@ -115,6 +119,7 @@ impl Error {
             Error::Scenario(_)
             | Error::NoPath { .. }
             | Error::Robot { .. }
+            | Error::Map { .. }
             | Error::Usage(_)
             | Error::Image(_) => FailureKind::BadInput,
             Error::Io { .. } | Error::Simulation(_) | Error::Render(_) | Error::Panic { .. } => {

@@ -103,6 +103,7 @@ pub fn straight_check(scenario: &Scenario, distance_m: f64) -> Result<StraightCh
         },
         waypoints: vec![[2.0, 2.0], [2.0 + distance_m, 2.0]],
         cell_size_m: scenario.map.cell_size_m,
+        start_yaw_rad: None,
     };
     let model = RobotModel::for_scenario(scenario)?;
     let mut robot = HuskyRobot::new(&model, &plan, scenario, Pose2::new(2.0, 2.0, 0.0))?;

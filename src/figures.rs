@@ -248,13 +248,13 @@ fn map_chart(
     traces: &[(&Trace, RGBColor, &str)],
     title: &str,
 ) -> Result<()> {
-    let [w, h] = plan.extent_m();
+    let [x0, y0, x1, y1] = plan.bounds_m();
     let mut chart = ChartBuilder::on(area)
         .caption(title, (FONT, 20))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(48)
-        .build_cartesian_2d(0.0..w, 0.0..h)
+        .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(plot_error)?;
     chart
         .configure_mesh()
@@ -268,14 +268,9 @@ fn map_chart(
         (Cell::Mud, MUD_COLOUR, "mud"),
         (Cell::Wall, WALL_COLOUR, "wall"),
     ] {
-        let cell = plan.cell_size_m;
-        let squares = plan.grid.cells_of(kind).map(|c| {
-            let [x, y] = plan.grid.cell_centre(c, cell);
-            let corners = [
-                (x - cell / 2.0, y - cell / 2.0),
-                (x + cell / 2.0, y + cell / 2.0),
-            ];
-            Rectangle::new(corners, colour.filled())
+        let squares = plan.grid.rects_of(kind).into_iter().map(|rect| {
+            let [x0, y0, x1, y1] = plan.grid.rect_extent(rect, plan.cell_size_m);
+            Rectangle::new([(x0, y0), (x1, y1)], colour.filled())
         });
         chart
             .draw_series(squares)

@@ -21,11 +21,14 @@ use crate::trace::{Metrics, Sample, SegmentEnd, Trace};
 pub fn load_scenario(path: Option<&Path>, overrides: &[String]) -> Result<Scenario> {
     let scenario = Scenario::load(path, overrides)?;
     let origin = path.map_or("scenario".to_string(), |p| p.display().to_string());
-    Grid::from_map(&scenario.map).map_err(|e| in_origin(&origin, e))?;
+    Grid::from_map(&scenario.map, &scenario.base_dir).map_err(|e| in_origin(&origin, e))?;
     for spec in &scenario.runs {
         let run = spec.scenario(&scenario)?;
-        Grid::from_map(&run.map)
-            .map_err(|e| in_origin(&format!("{origin}: [[runs]] `{}`", spec.label), e))?;
+        // A run that keeps the scenario's map was checked above (a map file is read once).
+        if run.map != scenario.map {
+            Grid::from_map(&run.map, &run.base_dir)
+                .map_err(|e| in_origin(&format!("{origin}: [[runs]] `{}`", spec.label), e))?;
+        }
     }
     Ok(scenario)
 }

@@ -80,7 +80,7 @@ pub const MAX_SIM_S: f64 = 86_400.0;
 /// The most physics steps one run may take: a day at 240 Hz.
 pub const MAX_PHYSICS_STEPS: f64 = 86_400.0 * 240.0;
 /// The most rows, and the most columns, a map may have.
-pub const MAX_MAP_SIDE: usize = 1000;
+pub const MAX_MAP_SIDE: usize = 4096;
 
 /// The embedded default scenario, as TOML text.
 pub const ARTICLE_TOML: &str = include_str!("../assets/scenarios/article.toml");
@@ -133,22 +133,129 @@ macro_rules! section {
 }
 
 section! {
-    /// `[map]`: the grid as ASCII art and its scale.
+    /// `[map]`: the grid, as ASCII art or read from a map file, and its scale.
     MapParams, MapPatch, "map" {
         /// One string per row, top row first: `.` free, `#` wall, `~` mud, `S` start, `G` goal.
+        /// Empty when the map is read from `file`.
         rows: Vec<String>,
-        /// Side of one square cell (m). Default 1.5.
+        /// Side of one square cell (m). Default 1.5. A ROS map's YAML sets its own resolution.
         cell_size_m: f64,
         /// Cost multiplier for entering a mud cell. Default 3.0.
         mud_weight: f64,
+        /// What a file map's unknown cells are: `wall` (the default) or `free`.
+        unknown: UnknownCells,
+        /// An image map: a pixel darker than this (0–255) is a wall. Default 128.
+        wall_below: f64,
+    } optional {
+        /// A map file, relative to the scenario file: a ROS map_server YAML, a MovingAI `.map`
+        /// or a PNG image. Absent (the default): the map is `rows`.
+        file: String,
+        /// The file's format; absent: from its extension (`.yaml`/`.yml`, `.map`, `.png`).
+        format: MapFormat,
+        /// Where the runs start, in the map frame (m): overrides the `S` cell.
+        start: [f64; 2],
+        /// The heading the runs start with (degrees, counter-clockwise from +x); absent:
+        /// facing the first waypoint.
+        start_yaw_deg: f64,
+        /// The goal, in the map frame (m): overrides the `G` cell.
+        goal: [f64; 2],
     }
 }
 
+/// The format of a map file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MapFormat {
+    /// A ROS map_server YAML beside its PGM or PNG image.
+    Ros,
+    /// A MovingAI benchmark `.map` (`type octile`).
+    Movingai,
+    /// A PNG: dark pixels are walls.
+    Image,
+}
+
+impl MapFormat {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            MapFormat::Ros => "ros",
+            MapFormat::Movingai => "movingai",
+            MapFormat::Image => "image",
+        }
+    }
+}
+
+/// What a file map's unknown cells (neither free nor occupied) become.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum UnknownCells {
+    Wall,
+    Free,
+}
+
 section! {
-    /// `[planner]`: A* options.
+    /// `[planner]`: A* options, clearance from walls and smoothing.
     PlannerParams, PlannerPatch, "planner" {
         /// Allow diagonal moves past a wall corner. Default false.
         cut_corners: bool,
+        /// How fast the cost near walls decays with distance, as Nav2's `cost_scaling_factor`
+        /// (1/m). Default 3.0.
+        cost_scaling: f64,
+        /// The extra cost factor of a cell at the forbidden zone's edge: its weight is
+        /// multiplied by 1 + cost_weight·e^(−cost_scaling·(d − inflation_radius_m)). Default 4.0.
+        cost_weight: f64,
+    } optional {
+        /// Cells nearer a wall than this (m, centre to centre) are forbidden. Absent: 0 for
+        /// `map.rows`, [`FILE_MAP_INFLATION_M`] for a map file.
+        inflation_radius_m: f64,
+        /// Within this distance of a wall (m) the cost of a cell rises toward the wall. Absent:
+        /// 0 for `map.rows`, [`FILE_MAP_COST_RADIUS_M`] for a map file.
+        cost_radius_m: f64,
+        /// `none` (every cell where the direction changes is a waypoint) or `line_of_sight`
+        /// (the cell path shortcut wherever a straight segment stays clear). Absent: `none` for
+        /// `map.rows`, `line_of_sight` for a map file.
+        smoothing: Smoothing,
+    }
+}
+
+/// A file map's default forbidden zone (m): the Husky's half width (0.345 m) and 0.105 m to
+/// spare.
+pub const FILE_MAP_INFLATION_M: f64 = 0.45;
+/// A file map's default reach of the wall cost (m): far enough to keep to an aisle's middle.
+pub const FILE_MAP_COST_RADIUS_M: f64 = 1.5;
+
+/// How the cell path becomes waypoints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Smoothing {
+    None,
+    LineOfSight,
+}
+
+impl PlannerParams {
+    /// The clearance and smoothing in force: the keys given, else the defaults for the kind of
+    /// map (`from_file`): the article's ASCII map keeps every number of the article.
+    pub fn effective(&self, from_file: bool) -> (f64, f64, Smoothing) {
+        let (inflation, cost, smoothing) = if from_file {
+            (
+                FILE_MAP_INFLATION_M,
+                FILE_MAP_COST_RADIUS_M,
+                Smoothing::LineOfSight,
+            )
+        } else {
+            (0.0, 0.0, Smoothing::None)
+        };
+        (
+            self.inflation_radius_m.unwrap_or(inflation),
+            self.cost_radius_m.unwrap_or(cost),
+            self.smoothing.unwrap_or(smoothing),
+        )
+    }
+}
+
+impl MapParams {
+    /// The map file, resolved against `base_dir` (None for an ASCII map).
+    pub fn file_path(&self, base_dir: &Path) -> Option<PathBuf> {
+        self.file.as_ref().map(|f| base_dir.join(f))
     }
 }
 
@@ -243,6 +350,33 @@ section! {
         settle_s: f64,
         /// Velocity-solver iterations per physics step. Default 4.
         solver_iterations: usize,
+    } optional {
+        /// `cells` (one box per wall cell, the article's world) or `merged` (one box per
+        /// rectangle of wall cells). Absent: `cells` for `map.rows`, `merged` for a map file.
+        walls: WallBoxes,
+    }
+}
+
+/// How the walls become rigid boxes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum WallBoxes {
+    /// One box per wall cell: a robot scraping a wall catches on the seams between boxes, as
+    /// in the article's PyBullet world.
+    Cells,
+    /// One box per rectangle of wall cells: thousands of cells become a few boxes, and a wall
+    /// has no seams.
+    Merged,
+}
+
+impl PhysicsParams {
+    /// The wall boxes in force: the key, else by the kind of map.
+    pub fn effective_walls(&self, from_file: bool) -> WallBoxes {
+        self.walls.unwrap_or(if from_file {
+            WallBoxes::Merged
+        } else {
+            WallBoxes::Cells
+        })
     }
 }
 
@@ -471,12 +605,31 @@ struct ScenarioPatch {
 
 impl ScenarioPatch {
     fn parse(origin: &str, text: &str) -> Result<Self> {
-        toml::from_str(text).map_err(|e| ScenarioError::new(origin, e.to_string().trim_end()))
+        let patch: Self = toml::from_str(text)
+            .map_err(|e| ScenarioError::new(origin, e.to_string().trim_end()))?;
+        if let Some(map) = &patch.map
+            && map.file.is_some()
+            && map.rows.as_ref().is_some_and(|rows| !rows.is_empty())
+        {
+            return Err(ScenarioError::new(
+                origin,
+                "`map.rows` and `map.file` are both given: a map is drawn in `rows` or read from \
+                 `file`, not both; remove one",
+            ));
+        }
+        Ok(patch)
     }
 
     fn apply(self, to: &mut Scenario) {
         if let Some(p) = self.map {
+            // A map is either drawn in `rows` or read from `file`: giving one replaces the other.
+            let (file_given, rows_given) = (p.file.is_some(), p.rows.is_some());
             p.apply(&mut to.map);
+            if file_given {
+                to.map.rows.clear();
+            } else if rows_given {
+                to.map.file = None;
+            }
         }
         if let Some(p) = self.planner {
             p.apply(&mut to.planner);
@@ -627,7 +780,7 @@ impl Scenario {
         // infinities fail every range.
         let c = &self.control;
         let sensing = &self.sensing;
-        let ranges: [(&str, f64, f64, f64, bool); 36] = [
+        let ranges: [(&str, f64, f64, f64, bool); 40] = [
             (
                 "sensing.fix_rate_hz",
                 sensing.fix_rate_hz,
@@ -770,18 +923,40 @@ impl Scenario {
                 100.0,
                 false,
             ),
+            ("map.wall_below", self.map.wall_below, 0.0, 255.0, true),
             (
-                "map rows",
-                self.map.rows.len() as f64,
-                1.0,
-                MAX_MAP_SIDE as f64,
+                "planner.cost_scaling",
+                self.planner.cost_scaling,
+                0.0,
+                1000.0,
                 true,
             ),
             (
-                "map columns",
-                self.map.rows.first().map_or(0, |r| r.chars().count()) as f64,
-                1.0,
-                MAX_MAP_SIDE as f64,
+                "planner.cost_weight",
+                self.planner.cost_weight,
+                0.0,
+                1000.0,
+                true,
+            ),
+            (
+                "planner.inflation_radius_m",
+                self.planner.inflation_radius_m.unwrap_or(0.0),
+                0.0,
+                100.0,
+                true,
+            ),
+            (
+                "planner.cost_radius_m",
+                self.planner.cost_radius_m.unwrap_or(0.0),
+                0.0,
+                100.0,
+                true,
+            ),
+            (
+                "map.start_yaw_deg",
+                self.map.start_yaw_deg.unwrap_or(0.0),
+                -360.0,
+                360.0,
                 true,
             ),
         ];
@@ -807,9 +982,29 @@ impl Scenario {
                 ),
             ));
         }
+        for (key, point) in [("map.start", self.map.start), ("map.goal", self.map.goal)] {
+            if let Some(p) = point
+                && !p.iter().all(|v| v.is_finite())
+            {
+                return Err(ScenarioError::new(
+                    origin,
+                    format!("`{key}` = {p:?}: must be two finite numbers [x, y] in metres"),
+                ));
+            }
+        }
         let cols = self.map.rows.first().map_or(0, |r| r.chars().count());
+        if self.map.file.is_none() {
+            for (what, n) in [("rows", self.map.rows.len()), ("columns", cols)] {
+                if !(1..=MAX_MAP_SIDE).contains(&n) {
+                    return Err(ScenarioError::new(
+                        origin,
+                        format!("`map.rows`: the map has {n} {what}: it needs 1 to {MAX_MAP_SIDE}"),
+                    ));
+                }
+            }
+        }
         let extent_m = self.map.rows.len().max(cols) as f64 * self.map.cell_size_m;
-        if self.control.lookahead_m > extent_m {
+        if self.map.file.is_none() && self.control.lookahead_m > extent_m {
             return err(
                 "control.lookahead_m",
                 self.control.lookahead_m,

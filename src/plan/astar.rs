@@ -4,7 +4,8 @@ use std::cmp::{Ordering, Reverse};
 use std::collections::BinaryHeap;
 use std::f64::consts::SQRT_2;
 
-use super::grid::{Cell, CellIndex, Grid};
+use super::costmap::Costmap;
+use super::grid::{CellIndex, Grid};
 use crate::error::{Error, Result};
 
 /// Neighbour order; it decides which of two equal-cost paths is found.
@@ -37,12 +38,12 @@ pub fn octile(a: CellIndex, b: CellIndex) -> f64 {
     SQRT_2 * dr.min(dc) + (dr - dc).abs()
 }
 
-/// An open-list entry, ordered by (f, g, row, col).
+/// An open-list entry, ordered by (f, g, row, col): a row-major index orders as (row, col).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Entry {
     f: f64,
     g: f64,
-    cell: CellIndex,
+    index: u32,
 }
 
 impl Eq for Entry {}
@@ -52,7 +53,7 @@ impl Ord for Entry {
         self.f
             .total_cmp(&other.f)
             .then(self.g.total_cmp(&other.g))
-            .then(self.cell.cmp(&other.cell))
+            .then(self.index.cmp(&other.index))
     }
 }
 
@@ -62,14 +63,31 @@ impl PartialOrd for Entry {
     }
 }
 
-/// Plans from the grid's start to its goal. `cut_corners = false` forbids a diagonal step when
-/// either orthogonal cell it passes is a wall.
-pub fn astar(grid: &Grid, cut_corners: bool) -> Result<Path> {
+/// Plans from the grid's start to its goal on `costmap`. `cut_corners = false` forbids a
+/// diagonal step when either orthogonal cell it passes is impassable (a wall, or a cell the
+/// clearance forbids).
+pub fn astar(grid: &Grid, costmap: &Costmap, cut_corners: bool) -> Result<Path> {
     let (start, goal) = (grid.start, grid.goal);
-    let index = |(r, c): CellIndex| r * grid.cols() + c;
-    let n = grid.rows() * grid.cols();
+    search(costmap, start, goal, cut_corners).ok_or(Error::NoPath { start, goal })
+}
+
+/// A* between any two cells of `costmap`; `None` when no path joins them. The cost of a step is
+/// its length (1 straight, √2 diagonal) times the weight of the cell it enters.
+pub fn search(
+    costmap: &Costmap,
+    start: CellIndex,
+    goal: CellIndex,
+    cut_corners: bool,
+) -> Option<Path> {
+    let (rows, cols) = (costmap.rows, costmap.cols);
+    let weights = &costmap.weights;
+    let index = |(r, c): CellIndex| r * cols + c;
+    let n = rows * cols;
+    if start.0 >= rows || start.1 >= cols || goal.0 >= rows || goal.1 >= cols {
+        return None;
+    }
     let mut best_g = vec![f64::INFINITY; n];
-    let mut parent: Vec<Option<CellIndex>> = vec![None; n];
+    let mut parent = vec![u32::MAX; n];
     let mut closed = vec![false; n];
     let mut open = BinaryHeap::new();
     let mut expanded = 0;
@@ -78,63 +96,66 @@ pub fn astar(grid: &Grid, cut_corners: bool) -> Result<Path> {
     open.push(Reverse(Entry {
         f: octile(start, goal),
         g: 0.0,
-        cell: start,
+        index: index(start) as u32,
     }));
 
-    while let Some(Reverse(Entry { g, cell, .. })) = open.pop() {
-        if closed[index(cell)] {
+    while let Some(Reverse(Entry { g, index: i, .. })) = open.pop() {
+        let i = i as usize;
+        if closed[i] {
             continue;
         }
-        closed[index(cell)] = true;
+        closed[i] = true;
         expanded += 1;
+        let cell = (i / cols, i % cols);
         if cell == goal {
-            return Ok(Path {
-                cells: walk_back(&parent, cell, index),
+            return Some(Path {
+                cells: walk_back(&parent, i, cols),
                 cost: g,
                 expanded,
             });
         }
         let (r, c) = (cell.0 as isize, cell.1 as isize);
         for (dr, dc) in NEIGHBOURS {
-            let Some(entered) = grid.get(r + dr, c + dc) else {
+            let (nr, nc) = (r + dr, c + dc);
+            if nr < 0 || nc < 0 || nr as usize >= rows || nc as usize >= cols {
                 continue;
-            };
-            if entered == Cell::Wall {
+            }
+            let next = (nr as usize, nc as usize);
+            let j = index(next);
+            let weight = weights[j];
+            if weight == f64::INFINITY {
                 continue;
             }
             let diagonal = dr != 0 && dc != 0;
             if diagonal
                 && !cut_corners
-                && (grid.get(r + dr, c) == Some(Cell::Wall)
-                    || grid.get(r, c + dc) == Some(Cell::Wall))
+                && (weights[index((nr as usize, cell.1))] == f64::INFINITY
+                    || weights[index((cell.0, nc as usize))] == f64::INFINITY)
             {
                 continue;
             }
-            let next = ((r + dr) as usize, (c + dc) as usize);
             let step = if diagonal { SQRT_2 } else { 1.0 };
-            let next_g = g + step * grid.weight(entered);
-            if next_g < best_g[index(next)] {
-                best_g[index(next)] = next_g;
-                parent[index(next)] = Some(cell);
+            let next_g = g + step * weight;
+            if next_g < best_g[j] {
+                best_g[j] = next_g;
+                parent[j] = i as u32;
                 open.push(Reverse(Entry {
                     f: next_g + octile(next, goal),
                     g: next_g,
-                    cell: next,
+                    index: j as u32,
                 }));
             }
         }
     }
-    Err(Error::NoPath { start, goal })
+    None
 }
 
-fn walk_back(
-    parent: &[Option<CellIndex>],
-    goal: CellIndex,
-    index: impl Fn(CellIndex) -> usize,
-) -> Vec<CellIndex> {
-    let mut cells = vec![goal];
-    while let Some(previous) = parent[index(*cells.last().unwrap_or(&goal))] {
-        cells.push(previous);
+fn walk_back(parent: &[u32], goal: usize, cols: usize) -> Vec<CellIndex> {
+    let mut cells = vec![(goal / cols, goal % cols)];
+    let mut at = goal;
+    while parent[at] != u32::MAX {
+        at = parent[at] as usize;
+        cells.push((at / cols, at % cols));
     }
     cells.reverse();
     cells
@@ -143,10 +164,21 @@ fn walk_back(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::plan::Cell;
+    use crate::plan::costmap::Clearance;
     use crate::scenario::Scenario;
 
     fn article_grid() -> Grid {
-        Grid::from_map(&Scenario::article().unwrap().map).unwrap()
+        let scenario = Scenario::article().unwrap();
+        Grid::from_map(&scenario.map, &scenario.base_dir).unwrap().0
+    }
+
+    fn astar(grid: &Grid, cut_corners: bool) -> Result<Path> {
+        super::astar(
+            grid,
+            &Costmap::new(grid, 1.5, &Clearance::NONE),
+            cut_corners,
+        )
     }
 
     #[test]

@@ -1,6 +1,11 @@
 //! The grid map: cells, their costs and where they stand in the world.
 
+use std::path::Path;
+use std::sync::Arc;
+
+use super::map_file;
 use crate::error::{Error, Result};
+use crate::planar::Point;
 use crate::scenario::MapParams;
 
 /// What a grid cell holds.
@@ -14,27 +19,173 @@ pub enum Cell {
 /// A grid cell's (row, column); row 0 is the top row.
 pub type CellIndex = (usize, usize);
 
-/// The parsed map: cells row-major, plus the start and goal markers.
+/// The parsed map: cells row-major, plus the start and goal cells. Clones share the cells.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grid {
     rows: usize,
     cols: usize,
-    cells: Vec<Cell>,
+    cells: Arc<Vec<Cell>>,
     mud_weight: f64,
+    /// The map frame position of the lower-left corner of the map (m): a ROS map's origin.
+    origin_m: [f64; 2],
     pub start: CellIndex,
     pub goal: CellIndex,
 }
 
+/// Start and goal candidates found while parsing ASCII rows.
+type Markers = (Vec<CellIndex>, Vec<CellIndex>);
+
 impl Grid {
-    /// The grid of a scenario's `[map]`; the error names the key and the cell at fault.
-    pub fn from_map(map: &MapParams) -> Result<Self> {
-        Self::parse(&map.rows, map.mud_weight)
-            .map_err(|message| Error::scenario("`map.rows`", message))
+    /// The grid of a scenario's `[map]` (its file resolved against `base_dir`) and its cell size;
+    /// the error names the key, the file or the cell at fault.
+    pub fn from_map(map: &MapParams, base_dir: &Path) -> Result<(Self, f64)> {
+        let (mut grid, markers, cell_size_m) = match map.file_path(base_dir) {
+            Some(path) => {
+                let file = map_file::load(map, &path)?;
+                let grid = Grid {
+                    rows: file.rows,
+                    cols: file.cols,
+                    cells: Arc::new(file.cells),
+                    mud_weight: map.mud_weight,
+                    origin_m: file.origin_m,
+                    start: (0, 0),
+                    goal: (0, 0),
+                };
+                (grid, None, file.cell_size_m)
+            }
+            None => {
+                let (grid, markers) = Self::parse_rows(&map.rows, map.mud_weight)
+                    .map_err(|message| Error::scenario("`map.rows`", message))?;
+                (grid, Some(markers), map.cell_size_m)
+            }
+        };
+        let (starts, goals) = match markers {
+            Some((starts, goals)) => (Some(starts), Some(goals)),
+            None => (None, None),
+        };
+        grid.start = grid.endpoint("map.start", map.start, starts, 'S', cell_size_m)?;
+        grid.goal = grid.endpoint("map.goal", map.goal, goals, 'G', cell_size_m)?;
+        Ok((grid, cell_size_m))
+    }
+
+    /// The start or goal cell: the one at `metres` when given, else the one marker of the ASCII
+    /// rows (`markers` is `None` for a map file, which has none).
+    fn endpoint(
+        &self,
+        key: &str,
+        metres: Option<Point>,
+        markers: Option<Vec<CellIndex>>,
+        letter: char,
+        cell_size_m: f64,
+    ) -> Result<CellIndex> {
+        let Some(p) = metres else {
+            let what = if letter == 'S' { "start" } else { "goal" };
+            return match markers {
+                Some(markers) => one(markers, what, letter).map_err(|message| {
+                    Error::scenario(
+                        "`map.rows`",
+                        format!("{message}, or give `{key} = [x, y]` in metres"),
+                    )
+                }),
+                None => Err(Error::scenario(
+                    format!("`{key}`"),
+                    format!(
+                        "a map file marks no {what}: give it in metres in the map frame, \
+                         e.g. {key} = [2.0, 2.0]"
+                    ),
+                )),
+            };
+        };
+        let inside = self.cell_at(p, cell_size_m);
+        let blocked = |why: &str, cell: Option<CellIndex>| {
+            let nearest = self.nearest(p, cell_size_m, |c| self.cell(c) != Cell::Wall);
+            Error::scenario(
+                format!("`{key}`"),
+                self.describe_point(p, cell, why, nearest, cell_size_m),
+            )
+        };
+        match inside {
+            None => Err(blocked("is off the map", None)),
+            Some(cell) if self.cell(cell) == Cell::Wall => {
+                Err(blocked("is inside a wall", Some(cell)))
+            }
+            Some(cell) => Ok(cell),
+        }
+    }
+
+    /// `[x, y] (cell row r, col c) why; the nearest free cell is …`: the message for a start or
+    /// goal that cannot be used.
+    pub fn describe_point(
+        &self,
+        p: Point,
+        cell: Option<CellIndex>,
+        why: &str,
+        nearest: Option<CellIndex>,
+        cell_size_m: f64,
+    ) -> String {
+        let at = cell.map_or(String::new(), |(r, c)| format!(" (cell row {r}, col {c})"));
+        let hint = match nearest {
+            Some(n) => {
+                let [x, y] = self.cell_centre(n, cell_size_m);
+                format!(
+                    "; the nearest cell that can be used is row {}, col {}, centred at [{x:.3}, {y:.3}]",
+                    n.0, n.1
+                )
+            }
+            None => "; no cell of the map can be used".into(),
+        };
+        let [x0, y0, x1, y1] = self.bounds_m(cell_size_m);
+        format!(
+            "[{}, {}]{at} {why} (the map spans x {x0} to {x1}, y {y0} to {y1}){hint}",
+            p[0], p[1]
+        )
+    }
+
+    /// The cell whose square holds `p` (map frame, m); `None` off the map.
+    pub fn cell_at(&self, p: Point, cell_size_m: f64) -> Option<CellIndex> {
+        let col = ((p[0] - self.origin_m[0]) / cell_size_m).floor();
+        let from_bottom = ((p[1] - self.origin_m[1]) / cell_size_m).floor();
+        if !(col >= 0.0 && from_bottom >= 0.0) {
+            return None;
+        }
+        let (col, from_bottom) = (col as usize, from_bottom as usize);
+        (col < self.cols && from_bottom < self.rows).then(|| (self.rows - 1 - from_bottom, col))
+    }
+
+    /// The cell nearest `p` (centre to point) for which `usable` holds.
+    pub fn nearest(
+        &self,
+        p: Point,
+        cell_size_m: f64,
+        usable: impl Fn(CellIndex) -> bool,
+    ) -> Option<CellIndex> {
+        let mut best: Option<(f64, CellIndex)> = None;
+        for r in 0..self.rows {
+            for c in 0..self.cols {
+                if !usable((r, c)) {
+                    continue;
+                }
+                let [x, y] = self.cell_centre((r, c), cell_size_m);
+                let d = (x - p[0]).powi(2) + (y - p[1]).powi(2);
+                if best.is_none_or(|(bd, _)| d < bd) {
+                    best = Some((d, (r, c)));
+                }
+            }
+        }
+        best.map(|(_, cell)| cell)
     }
 
     /// Parses ASCII-art rows (`.` free, `#` wall, `~` mud, `S` start, `G` goal; S and G are free).
     /// The error message names the row and column of the problem.
     pub fn parse(rows: &[String], mud_weight: f64) -> Result<Self, String> {
+        let (mut grid, (starts, goals)) = Self::parse_rows(rows, mud_weight)?;
+        grid.start = one(starts, "start", 'S')?;
+        grid.goal = one(goals, "goal", 'G')?;
+        Ok(grid)
+    }
+
+    /// The cells of ASCII-art rows, and the S and G cells found (any number of each).
+    fn parse_rows(rows: &[String], mud_weight: f64) -> Result<(Self, Markers), String> {
         let Some(first) = rows.first() else {
             return Err("the map has no rows".into());
         };
@@ -73,26 +224,32 @@ impl Grid {
                 });
             }
         }
-        let one = |found: Vec<CellIndex>, what: &str, letter: char| match found.as_slice() {
-            [cell] => Ok(*cell),
-            [] => Err(format!("no {what}: mark one cell with {letter}")),
-            many => Err(format!(
-                "{} {what} cells ({}): mark exactly one with {letter}",
-                many.len(),
-                many.iter()
-                    .map(|(r, c)| format!("row {r} col {c}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )),
-        };
-        Ok(Grid {
+        let grid = Grid {
             rows: rows.len(),
             cols,
-            cells,
+            cells: Arc::new(cells),
             mud_weight,
-            start: one(starts, "start", 'S')?,
-            goal: one(goals, "goal", 'G')?,
-        })
+            origin_m: [0.0, 0.0],
+            start: (0, 0),
+            goal: (0, 0),
+        };
+        Ok((grid, (starts, goals)))
+    }
+
+    /// The map frame position of the map's lower-left corner (m).
+    pub fn origin_m(&self) -> [f64; 2] {
+        self.origin_m
+    }
+
+    /// The map's rectangle in the map frame: min x, min y, max x, max y (m).
+    pub fn bounds_m(&self, cell_size_m: f64) -> [f64; 4] {
+        let [ox, oy] = self.origin_m;
+        [
+            ox,
+            oy,
+            ox + self.cols as f64 * cell_size_m,
+            oy + self.rows as f64 * cell_size_m,
+        ]
     }
 
     pub fn rows(&self) -> usize {
@@ -117,7 +274,12 @@ impl Grid {
 
     /// Changes one cell (a wall added for a what-if, say).
     pub fn set(&mut self, (row, col): CellIndex, cell: Cell) {
-        self.cells[row * self.cols + col] = cell;
+        Arc::make_mut(&mut self.cells)[row * self.cols + col] = cell;
+    }
+
+    /// Every cell, row-major from the top row.
+    pub fn cells(&self) -> &[Cell] {
+        &self.cells
     }
 
     /// The cost multiplier for entering `cell`: 1.0 free, the mud weight for mud.
@@ -172,20 +334,39 @@ impl Grid {
 
     /// The world rectangle (min x, min y, max x, max y) of rows `r0..=r1`, columns `c0..=c1`.
     pub fn rect_extent(&self, [r0, r1, c0, c1]: [usize; 4], cell_size_m: f64) -> [f64; 4] {
+        let [ox, oy] = self.origin_m;
         [
-            c0 as f64 * cell_size_m,
-            (self.rows - 1 - r1) as f64 * cell_size_m,
-            (c1 + 1) as f64 * cell_size_m,
-            (self.rows - r0) as f64 * cell_size_m,
+            ox + c0 as f64 * cell_size_m,
+            oy + (self.rows - 1 - r1) as f64 * cell_size_m,
+            ox + (c1 + 1) as f64 * cell_size_m,
+            oy + (self.rows - r0) as f64 * cell_size_m,
         ]
     }
 
-    /// The centre of a cell in world metres: +x right, +y up, row 0 at the top.
+    /// The centre of a cell in the map frame (m): +x right, +y up, row 0 at the top, the map's
+    /// lower-left corner at its origin.
     pub fn cell_centre(&self, (row, col): CellIndex, cell_size_m: f64) -> [f64; 2] {
+        let [ox, oy] = self.origin_m;
         [
-            (col as f64 + 0.5) * cell_size_m,
-            ((self.rows - 1 - row) as f64 + 0.5) * cell_size_m,
+            ox + (col as f64 + 0.5) * cell_size_m,
+            oy + ((self.rows - 1 - row) as f64 + 0.5) * cell_size_m,
         ]
+    }
+}
+
+/// The one marker cell of a kind, or a message saying how many there were.
+fn one(found: Vec<CellIndex>, what: &str, letter: char) -> Result<CellIndex, String> {
+    match found.as_slice() {
+        [cell] => Ok(*cell),
+        [] => Err(format!("no {what}: mark one cell with {letter}")),
+        many => Err(format!(
+            "{} {what} cells ({}): mark exactly one with {letter}",
+            many.len(),
+            many.iter()
+                .map(|(r, c)| format!("row {r} col {c}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )),
     }
 }
 
@@ -219,7 +400,9 @@ mod tests {
 
     #[test]
     fn wall_cells_merge_into_few_rectangles_covering_exactly_them() {
-        let g = Grid::from_map(&crate::Scenario::article().unwrap().map).unwrap();
+        let g = Grid::from_map(&crate::Scenario::article().unwrap().map, Path::new("."))
+            .unwrap()
+            .0;
         let walls = g.rects_of(Cell::Wall);
         assert_eq!(
             walls,

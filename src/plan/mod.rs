@@ -1,53 +1,105 @@
 //! Grid map, A* and waypoints: pure arithmetic, no physics and no rendering.
 //!
-//! Owns the map text → [`Grid`] conversion (the scenario loader calls it to check a map), the
-//! search, the waypoints and where every run starts ([`Plan::start_pose`]).
+//! Owns the map → [`Grid`] conversion (ASCII rows, or a map file through [`map_file`]; the
+//! scenario loader calls it to check a map), the clearance from walls ([`Costmap`]), the search,
+//! the waypoints and where every run starts ([`Plan::start_pose`]).
 
 mod astar;
+mod costmap;
 mod grid;
+pub mod map_file;
 
-pub use astar::{Path, astar, octile};
+use std::path::Path as FsPath;
+
+pub use astar::{Path, astar, octile, search};
+pub use costmap::{Clearance, Costmap, line_of_sight, supercover};
 pub use grid::{Cell, CellIndex, Grid};
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 pub use crate::planar::Point;
 use crate::planar::{Pose2, distance_to_polyline, heading};
-use crate::scenario::{MapParams, PlannerParams, Scenario};
+use crate::scenario::{MapParams, PlannerParams, Scenario, Smoothing};
 
 /// The plan every run follows: the grid, the A* path and the waypoints derived from it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
     pub grid: Grid,
     pub path: Path,
-    /// Path cell centres where the direction of travel changes, plus the first and the last.
+    /// Path cell centres where the direction of travel changes (or the corners of the
+    /// shortcut path), plus the first and the last: the start and goal themselves where they
+    /// are given in metres.
     pub waypoints: Vec<Point>,
     pub cell_size_m: f64,
+    /// The heading runs start with (rad); `None`: facing waypoint 1.
+    pub start_yaw_rad: Option<f64>,
 }
 
 impl Plan {
-    /// Parses the map and plans on it with the planner's options.
-    pub fn new(map: &MapParams, planner: &PlannerParams) -> Result<Self> {
-        let grid = Grid::from_map(map)?;
-        let path = astar(&grid, planner.cut_corners)?;
-        let waypoints = waypoints(&grid, &path.cells, map.cell_size_m);
+    /// Reads the map (a file relative to `base_dir`) and plans on it with the planner's options.
+    pub fn new(map: &MapParams, planner: &PlannerParams, base_dir: &FsPath) -> Result<Self> {
+        let (grid, cell_size_m) = Grid::from_map(map, base_dir)?;
+        let (inflation_radius_m, cost_radius_m, smoothing) = planner.effective(map.file.is_some());
+        let clearance = Clearance {
+            inflation_radius_m,
+            cost_radius_m,
+            cost_scaling: planner.cost_scaling,
+            cost_weight: planner.cost_weight,
+        };
+        let costmap = Costmap::new(&grid, cell_size_m, &clearance);
+        for (key, cell, given) in [
+            ("map.start", grid.start, map.start),
+            ("map.goal", grid.goal, map.goal),
+        ] {
+            if !costmap.passable(cell) {
+                let p = given.unwrap_or_else(|| grid.cell_centre(cell, cell_size_m));
+                let nearest = grid.nearest(p, cell_size_m, |c| costmap.passable(c));
+                let why = format!(
+                    "is within {inflation_radius_m} m of a wall, where                      `planner.inflation_radius_m` forbids the robot to stand"
+                );
+                return Err(Error::scenario(
+                    format!("`{key}`"),
+                    grid.describe_point(p, Some(cell), &why, nearest, cell_size_m),
+                ));
+            }
+        }
+        let path = astar(&grid, &costmap, planner.cut_corners)?;
+        let mut waypoints = match smoothing {
+            Smoothing::None => waypoints(&grid, &path.cells, cell_size_m),
+            Smoothing::LineOfSight => line_of_sight(&path.cells, &costmap)
+                .into_iter()
+                .map(|cell| grid.cell_centre(cell, cell_size_m))
+                .collect(),
+        };
+        if let Some(start) = map.start {
+            waypoints[0] = start;
+        }
+        if let Some(goal) = map.goal {
+            let last = waypoints.len() - 1;
+            if last == 0 {
+                waypoints.push(goal);
+            } else {
+                waypoints[last] = goal;
+            }
+        }
         Ok(Plan {
             grid,
             path,
             waypoints,
-            cell_size_m: map.cell_size_m,
+            cell_size_m,
+            start_yaw_rad: map.start_yaw_deg.map(f64::to_radians),
         })
     }
 
     /// [`Plan::new`] on a scenario's map and planner.
     pub fn from_scenario(scenario: &Scenario) -> Result<Self> {
-        Self::new(&scenario.map, &scenario.planner)
+        Self::new(&scenario.map, &scenario.planner, &scenario.base_dir)
     }
 
-    /// Where every run starts: on waypoint 0, facing waypoint 1.
+    /// Where every run starts: on waypoint 0, facing waypoint 1 (or `map.start_yaw_deg`).
     pub fn start_pose(&self) -> Pose2 {
         let w = &self.waypoints;
-        let yaw = w.get(1).map_or(0.0, |next| heading(w[0], *next));
-        Pose2::new(w[0][0], w[0][1], yaw)
+        let facing = w.get(1).map_or(0.0, |next| heading(w[0], *next));
+        Pose2::new(w[0][0], w[0][1], self.start_yaw_rad.unwrap_or(facing))
     }
 
     /// The goal: the last waypoint.
@@ -61,6 +113,11 @@ impl Plan {
             self.grid.cols() as f64 * self.cell_size_m,
             self.grid.rows() as f64 * self.cell_size_m,
         ]
+    }
+
+    /// The map's rectangle in the map frame: min x, min y, max x, max y (m).
+    pub fn bounds_m(&self) -> [f64; 4] {
+        self.grid.bounds_m(self.cell_size_m)
     }
 
     /// Distance from `p` to the waypoint polyline.

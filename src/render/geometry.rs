@@ -240,15 +240,15 @@ pub fn path_ribbon(waypoints: &[Point]) -> Vec<Vertex> {
 /// start and goal markers, and a flag over the goal.
 pub fn static_world(plan: &Plan, wall_height_m: f32) -> Vec<Vertex> {
     let mut b = MeshBuilder::default();
-    let [w, h] = plan.extent_m().map(|v| v as f32);
+    let [x0, y0, x1, y1] = plan.bounds_m().map(|v| v as f32);
     let margin = 60.0;
     b.ground_rect(
-        [-margin, -margin],
-        [w + margin, h + margin],
+        [x0 - margin, y0 - margin],
+        [x1 + margin, y1 + margin],
         0.0,
         tagged(palette::GROUND, GROUND),
     );
-    cells(&mut b, plan, wall_height_m);
+    cells(&mut b, plan, wall_height_m, 0.0);
     b.vertices.extend(path_ribbon(&plan.waypoints));
     markers(&mut b, plan, 0.6, 1.0, 0.0);
     // A pole with a flag over the goal, so the chase cameras see it from afar.
@@ -260,15 +260,21 @@ pub fn static_world(plan: &Plan, wall_height_m: f32) -> Vec<Vertex> {
     b.vertices
 }
 
-/// Walls as boxes and mud as patches, adjacent cells merged.
-fn cells(b: &mut MeshBuilder, plan: &Plan, wall_height_m: f32) {
+/// Walls as boxes and mud as patches, adjacent cells merged; every wall at least `min_side_m`
+/// wide and deep (on the map panel, a pixel: so one-cell walls of a fine map stay visible).
+fn cells(b: &mut MeshBuilder, plan: &Plan, wall_height_m: f32, min_side_m: f32) {
     let extent = |rect| {
         plan.grid
             .rect_extent(rect, plan.cell_size_m)
             .map(|v| v as f32)
     };
+    let widen = |low: f32, high: f32| {
+        let grow = ((min_side_m - (high - low)) / 2.0).max(0.0);
+        (low - grow, high + grow)
+    };
     for rect in plan.grid.rects_of(Cell::Wall) {
         let [x0, y0, x1, y1] = extent(rect);
+        let ((x0, x1), (y0, y1)) = (widen(x0, x1), widen(y0, y1));
         let centre = Vector::new((x0 + x1) / 2.0, (y0 + y1) / 2.0, wall_height_m / 2.0);
         b.cuboid(
             &Pose::from_translation(centre),
@@ -309,15 +315,15 @@ pub fn map_lift(wall_height_m: f32) -> f32 {
 /// [`MAP_MARKER_PX`], both above the walls, the map's boundary outlined, and no flag.
 pub fn map_world(plan: &Plan, wall_height_m: f32, m_per_px: f32) -> Vec<Vertex> {
     let mut b = MeshBuilder::default();
-    let [w, h] = plan.extent_m().map(|v| v as f32);
-    let margin = w.max(h);
+    let [x0, y0, x1, y1] = plan.bounds_m().map(|v| v as f32);
+    let margin = (x1 - x0).max(y1 - y0);
     b.ground_rect(
-        [-margin, -margin],
-        [w + margin, h + margin],
+        [x0 - margin, y0 - margin],
+        [x1 + margin, y1 + margin],
         0.0,
         tagged(palette::GROUND, GROUND),
     );
-    cells(&mut b, plan, wall_height_m);
+    cells(&mut b, plan, wall_height_m, m_per_px);
     let lift = map_lift(wall_height_m);
     let line = MAP_LINE_PX * m_per_px;
     b.ribbon(
@@ -333,7 +339,13 @@ pub fn map_world(plan: &Plan, wall_height_m: f32, m_per_px: f32) -> Vec<Vertex> 
     // The boundary, drawn just outside the map so it covers none of it.
     let edge = (2.0 * m_per_px).max(0.05);
     let d = edge / 2.0;
-    let outline = [[-d, -d], [w + d, -d], [w + d, h + d], [-d, h + d], [-d, -d]];
+    let outline = [
+        [x0 - d, y0 - d],
+        [x1 + d, y0 - d],
+        [x1 + d, y1 + d],
+        [x0 - d, y1 + d],
+        [x0 - d, y0 - d],
+    ];
     let outline: Vec<Point> = outline
         .iter()
         .map(|p| [f64::from(p[0]), f64::from(p[1])])

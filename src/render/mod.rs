@@ -274,13 +274,16 @@ struct MapDrawing {
 
 impl MapDrawing {
     fn new(device: &wgpu::Device, comparison: &Comparison, [w, h]: [u32; 2]) -> Self {
-        let [map_w, map_h] = comparison.plan.extent_m().map(|v| v as f32);
+        let [x0, y0, x1, y1] = comparison.plan.bounds_m().map(|v| v as f32);
         let aspect = w as f32 / h as f32;
-        let margin = 0.4_f32.max(map_w.max(map_h) * 0.015);
-        let (view_proj, half_h) =
-            camera::top_down_scaled([-margin, -margin], [map_w + margin, map_h + margin], aspect);
+        let margin = 0.4_f32.max((x1 - x0).max(y1 - y0) * 0.015);
+        let (view_proj, half_h) = camera::top_down_scaled(
+            [x0 - margin, y0 - margin],
+            [x1 + margin, y1 + margin],
+            aspect,
+        );
         let m_per_px = 2.0 * half_h / h as f32;
-        let cell_px = comparison.plan.cell_size_m as f32 / m_per_px;
+        let cell_px = grid_spacing_m(comparison.plan.cell_size_m) / m_per_px;
         // Grid lines fade out between 8 and 4 pixels a cell.
         let visible = ((cell_px - 4.0) / 4.0).clamp(0.0, 1.0);
         let mut world = geometry::map_world(&comparison.plan, WALL_HEIGHT_M, m_per_px);
@@ -1101,7 +1104,8 @@ impl<'a> ComparisonRenderer<'a> {
         let mut maps = self.maps.iter();
         for (i, &(kind, [_, _, w, h])) in self.panels.iter().enumerate() {
             let aspect = w as f32 / h as f32;
-            let cell = self.comparison.plan.cell_size_m as f32;
+            let cell = grid_spacing_m(self.comparison.plan.cell_size_m);
+            let [ox, oy] = self.comparison.plan.grid.origin_m().map(|v| v as f32);
             let (view_proj, ambient, grid) = match kind {
                 PanelKind::Chase(run) => (
                     self.scene.runs[run].chase.view_proj(t_s, aspect),
@@ -1120,6 +1124,7 @@ impl<'a> ComparisonRenderer<'a> {
                 view_proj: view_proj.to_cols_array_2d(),
                 light: [light.x, light.y, light.z, ambient],
                 grid,
+                grid_origin: [ox, oy, 0.0, 0.0],
             };
             let offset = i * UNIFORM_STRIDE as usize;
             uniforms[offset..offset + std::mem::size_of::<CameraUniform>()]
@@ -1445,6 +1450,18 @@ struct CameraUniform {
     view_proj: [[f32; 4]; 4],
     light: [f32; 4],
     grid: [f32; 4],
+    /// xy: where the ground grid's lines cross (the map's lower-left corner, m).
+    grid_origin: [f32; 4],
+}
+
+/// The ground grid's spacing (m): the cell, or on a fine map the whole number of cells nearest
+/// above a metre, so that the grid stays a grid of cells without turning the ground grey.
+fn grid_spacing_m(cell_size_m: f64) -> f32 {
+    if cell_size_m >= 0.5 {
+        cell_size_m as f32
+    } else {
+        (cell_size_m * (1.0 / cell_size_m).ceil()) as f32
+    }
 }
 
 fn vertex_buffer(device: &wgpu::Device, label: &str, vertices: &[Vertex]) -> wgpu::Buffer {

@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::model::{Geometry, JointKind, RobotModel};
 use crate::plan::{Cell, Plan};
 use crate::planar::{LinkPose, Pose2, WheelSpeeds, wrap};
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, WallBoxes};
 
 /// Friction of the ground and of the robot's collision shapes.
 const FRICTION: f32 = 1.0;
@@ -63,17 +63,35 @@ impl HuskyRobot {
             Some(ground),
         );
 
-        // ── Walls: one fixed box per wall cell ───────────────────
+        // ── Walls: one fixed box per wall cell, or per rectangle of them ──
         let walls = world.insert_body(RigidBodyBuilder::fixed());
-        let half = (plan.cell_size_m / 2.0) as f32;
-        for cell in plan.grid.cells_of(Cell::Wall) {
-            let [x, y] = plan.grid.cell_centre(cell, plan.cell_size_m);
+        // Each box as its centre and half sides (m).
+        let boxes: Vec<([f64; 2], [f64; 2])> =
+            match physics.effective_walls(scenario.map.file.is_some()) {
+                WallBoxes::Cells => {
+                    let half = plan.cell_size_m / 2.0;
+                    plan.grid
+                        .cells_of(Cell::Wall)
+                        .map(|cell| (plan.grid.cell_centre(cell, plan.cell_size_m), [half, half]))
+                        .collect()
+                }
+                WallBoxes::Merged => plan
+                    .grid
+                    .rects_of(Cell::Wall)
+                    .into_iter()
+                    .map(|rect| {
+                        let [x0, y0, x1, y1] = plan.grid.rect_extent(rect, plan.cell_size_m);
+                        (
+                            [(x0 + x1) / 2.0, (y0 + y1) / 2.0],
+                            [(x1 - x0) / 2.0, (y1 - y0) / 2.0],
+                        )
+                    })
+                    .collect(),
+            };
+        for ([x, y], [hx, hy]) in boxes {
             world.insert_collider(
-                ColliderBuilder::cuboid(half, half, WALL_HEIGHT_M / 2.0).translation(Vector::new(
-                    x as f32,
-                    y as f32,
-                    WALL_HEIGHT_M / 2.0,
-                )),
+                ColliderBuilder::cuboid(hx as f32, hy as f32, WALL_HEIGHT_M / 2.0)
+                    .translation(Vector::new(x as f32, y as f32, WALL_HEIGHT_M / 2.0)),
                 Some(walls),
             );
         }
