@@ -1,19 +1,20 @@
 //! A short run of the fuzz harness (`cargo run --release --example fuzz` runs long ones): mutated
-//! scenarios, `--set` strings, URDFs and meshes must give errors, never panics or hangs.
+//! scenarios, `--set` strings, URDFs, meshes and map files must give errors, never panics or
+//! hangs.
 
 #[path = "../examples/fuzz/harness.rs"]
 mod harness;
 
 #[test]
-fn two_thousand_mutated_inputs_neither_panic_nor_hang() {
+fn three_thousand_mutated_inputs_neither_panic_nor_hang() {
     let out = tempfile::tempdir().unwrap();
     let findings = harness::run(
-        2000,
+        3000,
         20261214,
         std::time::Duration::from_secs(20),
         out.path(),
     );
-    assert_eq!(findings.cases, 2000);
+    assert_eq!(findings.cases, 3000);
     assert!(
         findings.accepted > 100,
         "mutations too wild: only {} inputs got past the loaders",
@@ -32,6 +33,12 @@ fn two_thousand_mutated_inputs_neither_panic_nor_hang() {
             ))
             .collect::<Vec<_>>()
     );
+}
+
+#[test]
+fn the_map_seeds_plan_before_they_are_mutated() {
+    let dir = tempfile::tempdir().unwrap();
+    assert_eq!(harness::map_seeds_plan(dir.path()), [true; 5]);
 }
 
 /// Inputs the harness once found to panic, kept as they were found: each must now be a clean

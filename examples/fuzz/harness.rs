@@ -1,6 +1,6 @@
 //! A structure-aware fuzz harness on stable Rust: mutated scenario TOML, `--set` strings, URDF
-//! XML and mesh files (OBJ, binary and ASCII STL) fed to pathreel's entry points, each case with
-//! a time limit. Shared by `cargo run --release --example fuzz` and the test suite.
+//! XML, mesh files (OBJ, binary and ASCII STL) and map files (ROS YAML, PGM, MovingAI `.map`)
+//! fed to pathreel's entry points, each case with a time limit. Shared by `cargo run --release --example fuzz` and the test suite.
 
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
@@ -34,15 +34,21 @@ enum Kind {
     Obj,
     StlBinary,
     StlAscii,
+    RosYaml,
+    Pgm,
+    MovingAi,
 }
 
-const KINDS: [Kind; 6] = [
+const KINDS: [Kind; 9] = [
     Kind::Scenario,
     Kind::Set,
     Kind::Urdf,
     Kind::Obj,
     Kind::StlBinary,
     Kind::StlAscii,
+    Kind::RosYaml,
+    Kind::Pgm,
+    Kind::MovingAi,
 ];
 
 /// One input: its kind and bytes.
@@ -117,6 +123,9 @@ fn save(out: &Path, index: usize, case: &Case, why: &str) -> Option<PathBuf> {
         Kind::Urdf => "urdf",
         Kind::Obj => "obj",
         Kind::StlBinary | Kind::StlAscii => "stl",
+        Kind::RosYaml => "yaml",
+        Kind::Pgm => "pgm",
+        Kind::MovingAi => "map",
     };
     let path = out.join(format!("case_{index:06}.{extension}"));
     std::fs::write(&path, &case.bytes).ok()?;
@@ -187,8 +196,87 @@ fn feed(kind: Kind, bytes: &[u8], dir: &Path, index: usize) -> bool {
             let _ = std::fs::remove_file(&path);
             accepted
         }
+        Kind::RosYaml | Kind::Pgm => {
+            // A folder per case: the YAML and the image it names side by side.
+            let case_dir = dir.join(format!("map_{index}"));
+            let (yaml, pgm) = match kind {
+                Kind::RosYaml => (bytes.to_vec(), seed_pgm(index.is_multiple_of(2))),
+                _ => (SEED_YAML.as_bytes().to_vec(), bytes.to_vec()),
+            };
+            let written = std::fs::create_dir_all(&case_dir).is_ok()
+                && std::fs::write(case_dir.join("map.yaml"), yaml).is_ok()
+                && std::fs::write(case_dir.join("map.pgm"), pgm).is_ok();
+            let accepted = written && plan_on_map_file(&case_dir.join("map.yaml"));
+            let _ = std::fs::remove_dir_all(&case_dir);
+            accepted
+        }
+        Kind::MovingAi => {
+            let path = dir.join(format!("grid_{index}.map"));
+            let accepted = std::fs::write(&path, bytes).is_ok() && plan_on_map_file(&path);
+            let _ = std::fs::remove_file(&path);
+            accepted
+        }
     }
 }
+
+/// Plans on a map file: the file as written, the article's other keys, a start and goal in
+/// metres that are free on the seed maps, no forbidden zone and a little wall cost (the seeds
+/// are small); true when it planned.
+fn plan_on_map_file(path: &Path) -> bool {
+    let mut scenario = Scenario::article().expect("the default scenario loads");
+    scenario.map.file = Some(path.display().to_string());
+    scenario.map.rows.clear();
+    scenario.map.start = Some([0.05, 0.05]);
+    scenario.map.goal = Some([1.45, 0.65]);
+    scenario.map.cell_size_m = 0.1;
+    scenario.planner.inflation_radius_m = Some(0.0);
+    scenario.planner.cost_radius_m = Some(0.3);
+    match Plan::from_scenario(&scenario) {
+        Ok(plan) => {
+            let _ = plan.start_pose();
+            true
+        }
+        Err(_) => false,
+    }
+}
+
+/// A small valid PGM, P5 or P2: a free floor with a wall across it.
+fn seed_pgm(ascii: bool) -> Vec<u8> {
+    let (w, h) = (24, 16);
+    let value = |r: usize, c: usize| if c == 12 && r > 3 { 0u8 } else { 254 };
+    if ascii {
+        let mut text = format!("P2\n# a comment\n{w} {h}\n255\n");
+        for r in 0..h {
+            let row: Vec<String> = (0..w).map(|c| value(r, c).to_string()).collect();
+            text.push_str(&row.join(" "));
+            text.push('\n');
+        }
+        text.into_bytes()
+    } else {
+        let mut bytes = format!("P5\n{w} {h}\n255\n").into_bytes();
+        bytes.extend((0..h).flat_map(|r| (0..w).map(move |c| value(r, c))));
+        bytes
+    }
+}
+
+/// Whether each unmutated map seed plans (a YAML beside a P2 and a P5 image, each image under
+/// the seed YAML, the MovingAI map): the mutations start from inputs that get through.
+pub fn map_seeds_plan(dir: &Path) -> Vec<bool> {
+    vec![
+        feed(Kind::RosYaml, SEED_YAML.as_bytes(), dir, 0),
+        feed(Kind::RosYaml, SEED_YAML.as_bytes(), dir, 1),
+        feed(Kind::Pgm, &seed_pgm(false), dir, 2),
+        feed(Kind::Pgm, &seed_pgm(true), dir, 3),
+        feed(Kind::MovingAi, SEED_MOVINGAI.as_bytes(), dir, 4),
+    ]
+}
+
+const SEED_YAML: &str = "image: map.pgm\nmode: trinary\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\n\
+    negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
+
+const SEED_MOVINGAI: &str = "type octile\nheight 8\nwidth 16\nmap\n\
+    ................\n........@@......\n..T.....@@......\n........@@..S...\n\
+    ....W...........\n.......G........\nOOOO............\n................\n";
 
 /// What a loaded scenario leads to: its plan, each run's scenario, and a short drive of the
 /// ideal robot (open and closed loop, bounded to a few thousand control ticks).
@@ -281,6 +369,9 @@ impl Seeds {
             Kind::Obj => mutate_text(pick::<String>(&self.objs, rng), rng, OBJ_TOKENS).into_bytes(),
             Kind::StlBinary => binary_stl(rng),
             Kind::StlAscii => ascii_stl(rng).into_bytes(),
+            Kind::RosYaml => mutate_text(SEED_YAML, rng, YAML_TOKENS).into_bytes(),
+            Kind::Pgm => mutate_bytes(&seed_pgm(rng.random_range(0..2) == 0), rng),
+            Kind::MovingAi => mutate_text(SEED_MOVINGAI, rng, MOVINGAI_TOKENS).into_bytes(),
         }
     }
 
@@ -414,6 +505,89 @@ const OBJ_TOKENS: &[&str] = &[
     "usemtl x",
     "\n",
 ];
+
+const YAML_TOKENS: &[&str] = &[
+    "image: missing.pgm\n",
+    "image: map.yaml\n",
+    "image: /dev/null\n",
+    "image:\n",
+    "resolution: 0\n",
+    "resolution: -0.05\n",
+    "origin: [1, 2]\n",
+    "origin: [0, 0, 1.57]\n",
+    "origin: [nan, 0, 0]\n",
+    "negate: 1\n",
+    "negate: true\n",
+    "negate: maybe\n",
+    "mode: scale\n",
+    "mode: raw\n",
+    "mode: other\n",
+    "occupied_thresh: 2\n",
+    "free_thresh: 0.9\n",
+    ":",
+    "- ",
+    "[",
+    "]",
+    "{",
+    "&a",
+    "*a",
+    "\n",
+    "\"",
+];
+const MOVINGAI_TOKENS: &[&str] = &[
+    "type octile\n",
+    "type hex\n",
+    "height 0\n",
+    "height 99999\n",
+    "width 3\n",
+    "map\n",
+    "@",
+    "T",
+    "S",
+    "W",
+    "G",
+    ".",
+    "?",
+    "\n",
+    "\r\n",
+];
+
+/// Bytes flipped, cut, repeated or overwritten with header-like text: broken images.
+fn mutate_bytes(seed: &[u8], rng: &mut ChaCha8Rng) -> Vec<u8> {
+    let mut bytes = seed.to_vec();
+    for _ in 0..rng.random_range(1..6) {
+        if bytes.is_empty() {
+            bytes.extend_from_slice(b"P5\n");
+        }
+        let at = rng.random_range(0..bytes.len());
+        match rng.random_range(0..6) {
+            0 => bytes[at] = rng.random(),
+            1 => bytes.truncate(at),
+            2 => {
+                let tail = bytes[at..].to_vec();
+                bytes.extend_from_slice(&tail);
+            }
+            3 => {
+                let text: &[u8] = [
+                    b"P5\n".as_slice(),
+                    b"P2\n",
+                    b"P6\n",
+                    b"65535\n",
+                    b"99999 99999\n",
+                    b"0 0\n",
+                    b"-1\n",
+                    b"# c\n",
+                ][rng.random_range(0..8)];
+                bytes.splice(at..at, text.iter().copied());
+            }
+            4 => bytes
+                .drain(at..(at + rng.random_range(1..16)).min(bytes.len()))
+                .for_each(drop),
+            _ => bytes.insert(at, b' '),
+        }
+    }
+    bytes
+}
 
 fn random_value(rng: &mut ChaCha8Rng) -> String {
     match rng.random_range(0..8) {

@@ -32,6 +32,12 @@ fn main() -> std::process::ExitCode {
             return std::process::ExitCode::from(2);
         }
     }
+    if let Ok(scratch) = tempfile::tempdir() {
+        let seeds = harness::map_seeds_plan(scratch.path());
+        if seeds.contains(&false) {
+            eprintln!("warning: some map seeds do not plan unmutated: {seeds:?}");
+        }
+    }
     let (findings, took) =
         harness::timed(|| harness::run(cases, seed, Duration::from_millis(limit_ms), &out));
     println!(

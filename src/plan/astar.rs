@@ -1,6 +1,6 @@
 //! A* on the 8-connected grid, with the exact expansion order of the specification.
 
-use std::cmp::{Ordering, Reverse};
+use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::f64::consts::SQRT_2;
 
@@ -9,7 +9,7 @@ use super::grid::{CellIndex, Grid};
 use crate::error::{Error, Result};
 
 /// Neighbour order; it decides which of two equal-cost paths is found.
-const NEIGHBOURS: [(isize, isize); 8] = [
+pub(super) const NEIGHBOURS: [(isize, isize); 8] = [
     (-1, 0),
     (1, 0),
     (0, -1),
@@ -38,30 +38,30 @@ pub fn octile(a: CellIndex, b: CellIndex) -> f64 {
     SQRT_2 * dr.min(dc) + (dr - dc).abs()
 }
 
-/// An open-list entry, ordered by (f, g, row, col): a row-major index orders as (row, col).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// An open-list entry, ordered by (f, g, row, col): a row-major index orders as (row, col), and
+/// for the non-negative costs of a search a float's bits order as the float does (as
+/// `f64::total_cmp` orders them), so the derived order is the specification's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 struct Entry {
-    f: f64,
-    g: f64,
+    f_bits: u64,
+    g_bits: u64,
     index: u32,
 }
 
-impl Eq for Entry {}
-
-impl Ord for Entry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        self.f
-            .total_cmp(&other.f)
-            .then(self.g.total_cmp(&other.g))
-            .then(self.index.cmp(&other.index))
+impl Entry {
+    fn new(f: f64, g: f64, index: usize) -> Self {
+        Entry {
+            f_bits: f.to_bits(),
+            g_bits: g.to_bits(),
+            index: index as u32,
+        }
     }
 }
 
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
+/// The top bit of a cell's parent word: the cell is closed.
+const CLOSED: u32 = 1 << 31;
+/// A parent word with no parent.
+const NO_PARENT: u32 = CLOSED - 1;
 
 /// Plans from the grid's start to its goal on `costmap`. `cut_corners = false` forbids a
 /// diagonal step when either orthogonal cell it passes is impassable (a wall, or a cell the
@@ -87,25 +87,22 @@ pub fn search(
         return None;
     }
     let mut best_g = vec![f64::INFINITY; n];
-    let mut parent = vec![u32::MAX; n];
-    let mut closed = vec![false; n];
+    // Each cell's parent index, with the CLOSED bit once it is expanded (16.7 M cells fit).
+    let mut parent = vec![NO_PARENT; n];
     let mut open = BinaryHeap::new();
     let mut expanded = 0;
 
     best_g[index(start)] = 0.0;
-    open.push(Reverse(Entry {
-        f: octile(start, goal),
-        g: 0.0,
-        index: index(start) as u32,
-    }));
+    open.push(Reverse(Entry::new(octile(start, goal), 0.0, index(start))));
 
-    while let Some(Reverse(Entry { g, index: i, .. })) = open.pop() {
-        let i = i as usize;
-        if closed[i] {
+    while let Some(Reverse(entry)) = open.pop() {
+        let i = entry.index as usize;
+        if parent[i] & CLOSED != 0 {
             continue;
         }
-        closed[i] = true;
+        parent[i] |= CLOSED;
         expanded += 1;
+        let g = f64::from_bits(entry.g_bits);
         let cell = (i / cols, i % cols);
         if cell == goal {
             return Some(Path {
@@ -138,12 +135,8 @@ pub fn search(
             let next_g = g + step * weight;
             if next_g < best_g[j] {
                 best_g[j] = next_g;
-                parent[j] = i as u32;
-                open.push(Reverse(Entry {
-                    f: next_g + octile(next, goal),
-                    g: next_g,
-                    index: j as u32,
-                }));
+                parent[j] = (parent[j] & CLOSED) | i as u32;
+                open.push(Reverse(Entry::new(next_g + octile(next, goal), next_g, j)));
             }
         }
     }
@@ -153,8 +146,8 @@ pub fn search(
 fn walk_back(parent: &[u32], goal: usize, cols: usize) -> Vec<CellIndex> {
     let mut cells = vec![(goal / cols, goal % cols)];
     let mut at = goal;
-    while parent[at] != u32::MAX {
-        at = parent[at] as usize;
+    while parent[at] & NO_PARENT != NO_PARENT {
+        at = (parent[at] & NO_PARENT) as usize;
         cells.push((at / cols, at % cols));
     }
     cells.reverse();

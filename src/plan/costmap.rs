@@ -226,16 +226,58 @@ pub fn supercover(a: CellIndex, b: CellIndex, mut visit: impl FnMut(CellIndex) -
     true
 }
 
+/// The cost of the straight segment between two cell centres: each cell's weight times the
+/// length of the segment inside it (m in cells). A cell it only touches at a corner adds
+/// nothing; the caller checks passability with [`supercover`].
+fn segment_cost(a: CellIndex, b: CellIndex, costmap: &Costmap) -> f64 {
+    let (dr, dc) = (b.0 as f64 - a.0 as f64, b.1 as f64 - a.1 as f64);
+    let length = dr.hypot(dc);
+    if length == 0.0 {
+        return 0.0;
+    }
+    let (sr, sc) = (dr.signum() as isize, dc.signum() as isize);
+    // The segment's parameter where it crosses its k-th row or column line: (k + ½) / |d|.
+    let crossing = |k: usize, d: f64| {
+        if d == 0.0 {
+            f64::INFINITY
+        } else {
+            (k as f64 + 0.5) / d.abs()
+        }
+    };
+    let (mut kr, mut kc) = (0, 0);
+    let (mut r, mut c) = (a.0 as isize, a.1 as isize);
+    let (mut t, mut sum) = (0.0, 0.0);
+    loop {
+        let (next_r, next_c) = (crossing(kr, dr), crossing(kc, dc));
+        let exit = next_r.min(next_c).min(1.0);
+        sum += costmap.weight((r as usize, c as usize)) * (exit - t);
+        if exit >= 1.0 {
+            break;
+        }
+        if next_r <= next_c {
+            r += sr;
+            kr += 1;
+        }
+        if next_c <= next_r {
+            c += sc;
+            kc += 1;
+        }
+        t = exit;
+    }
+    sum * length
+}
+
 /// Shortcuts a cell path: from each kept cell, the furthest later cell of the path that a
-/// straight segment reaches crossing no impassable cell and costing no more than the stretch of
-/// path it replaces (its length times the mean weight of the cells it crosses), so that a
-/// shortcut neither enters mud nor hugs a wall that the path kept away from. Returns the kept
-/// cells, first and last included.
+/// straight segment reaches crossing no impassable cell (corners included) and costing no more
+/// than the stretch of path it replaces, both measured as weight times length through each
+/// cell. A shortcut therefore neither enters mud nor hugs a wall that the path kept away from.
+/// Returns the kept cells, first and last included.
 pub fn line_of_sight(cells: &[CellIndex], costmap: &Costmap) -> Vec<CellIndex> {
     let Some(&first) = cells.first() else {
         return Vec::new();
     };
-    // The path's cost up to each cell, as A* counts it.
+    // The path's cost up to each cell, on the same measure as a shortcut: half of each step
+    // in the cell it leaves, half in the cell it enters.
     let mut cost_to = Vec::with_capacity(cells.len());
     let mut total = 0.0;
     cost_to.push(0.0);
@@ -246,21 +288,14 @@ pub fn line_of_sight(cells: &[CellIndex], costmap: &Costmap) -> Vec<CellIndex> {
         } else {
             1.0
         };
-        total += step * costmap.weight(pair[1]);
+        total += step * (costmap.weight(pair[0]) + costmap.weight(pair[1])) / 2.0;
         cost_to.push(total);
     }
     let shortcut_fits = |from: usize, to: usize| {
-        let (mut sum, mut count) = (0.0, 0usize);
-        let clear = supercover(cells[from], cells[to], |cell| {
-            let w = costmap.weight(cell);
-            sum += w;
-            count += 1;
-            w.is_finite()
-        });
-        let (a, b) = (cells[from], cells[to]);
-        let length = ((a.0.abs_diff(b.0).pow(2) + a.1.abs_diff(b.1).pow(2)) as f64).sqrt();
-        // A little slack so that a float's last digit never splits a straight run.
-        clear && length * sum / count as f64 <= (cost_to[to] - cost_to[from]) * (1.0 + 1e-9)
+        supercover(cells[from], cells[to], |cell| costmap.passable(cell))
+            // A little slack so that a float's last digit never splits a straight run.
+            && segment_cost(cells[from], cells[to], costmap)
+                <= (cost_to[to] - cost_to[from]) * (1.0 + 1e-9)
     };
     let mut kept = vec![first];
     let last = cells.len() - 1;
@@ -380,6 +415,22 @@ mod tests {
         }
         // The wall at (2, 2) blocks the straight line from the start to the goal.
         assert!(!supercover((0, 0), (3, 5), |c| map.passable(c)));
+    }
+
+    #[test]
+    fn segment_cost_weighs_the_length_in_each_cell() {
+        let rows: Vec<String> = ["S...", ".~~.", "...G"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let g = Grid::parse(&rows, 3.0).unwrap();
+        let map = Costmap::new(&g, 1.0, &Clearance::NONE);
+        assert_eq!(segment_cost((0, 0), (0, 3), &map), 3.0);
+        // Half of the diagonal from (0, 0) to (2, 2) lies in the mud cell (1, 1); the cells it
+        // passes at a corner add nothing.
+        assert_eq!(segment_cost((0, 0), (2, 2), &map), 8.0_f64.sqrt() * 2.0);
+        // Half a cell in each end cell, a whole one in each mud cell.
+        assert_eq!(segment_cost((1, 0), (1, 3), &map), 0.5 + 3.0 + 3.0 + 0.5);
     }
 
     #[test]

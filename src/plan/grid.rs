@@ -175,6 +175,20 @@ impl Grid {
         best.map(|(_, cell)| cell)
     }
 
+    /// A grid of `cells` (row-major, top row first), its start and goal both at (0, 0) until set.
+    pub fn from_cells(rows: usize, cols: usize, cells: Vec<Cell>, origin_m: [f64; 2]) -> Self {
+        assert_eq!(cells.len(), rows * cols, "a grid has rows × cols cells");
+        Grid {
+            rows,
+            cols,
+            cells: Arc::new(cells),
+            mud_weight: 1.0,
+            origin_m,
+            start: (0, 0),
+            goal: (0, 0),
+        }
+    }
+
     /// Parses ASCII-art rows (`.` free, `#` wall, `~` mud, `S` start, `G` goal; S and G are free).
     /// The error message names the row and column of the problem.
     pub fn parse(rows: &[String], mud_weight: f64) -> Result<Self, String> {

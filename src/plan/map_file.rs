@@ -111,7 +111,25 @@ fn unknown(as_: UnknownCells) -> Cell {
     }
 }
 
+/// The largest map text read (bytes): a 4096 × 4096 MovingAI map is 16.8 MB.
+const MAX_TEXT_BYTES: u64 = 64 << 20;
+
 fn read_text(path: &Path) -> Result<String> {
+    if let Ok(meta) = std::fs::metadata(path) {
+        if !meta.is_file() {
+            return Err(bad(path, "not a regular file: name a map file"));
+        }
+        if meta.len() > MAX_TEXT_BYTES {
+            return Err(bad(
+                path,
+                format!(
+                    "{} bytes: larger than any map of at most {MAX_MAP_SIDE} × {MAX_MAP_SIDE} \
+                     cells ({MAX_TEXT_BYTES} bytes at most)",
+                    meta.len()
+                ),
+            ));
+        }
+    }
     let bytes = std::fs::read(path).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => bad(path, "no such file"),
         _ => bad(path, format!("cannot read it: {e}")),
@@ -300,6 +318,9 @@ struct GreyPixels {
 fn read_image(path: &Path) -> Result<GreyPixels> {
     let not_image =
         |e: &dyn std::fmt::Display| bad(path, format!("not a readable PGM or PNG image: {e}"));
+    if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+        return Err(bad(path, "not a regular file: name the map's image"));
+    }
     let reader = ImageReader::open(path)
         .map_err(|e| match e.kind() {
             std::io::ErrorKind::NotFound => bad(path, "no such image file"),
@@ -501,6 +522,77 @@ pub fn parse_scen(text: &str) -> Result<Vec<(String, ScenProblem)>, String> {
         ));
     }
     Ok(problems)
+}
+
+/// How a MovingAI `.scen` file's problems came out.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct ScenCheck {
+    pub maps: Vec<String>,
+    pub problems: usize,
+    /// Problems whose cost is within 1e-4 of the published optimal length.
+    pub matched: usize,
+    /// The largest |cost − optimal length|.
+    pub worst_difference: f64,
+    /// The problems that did not match: (line's map, start, goal, cost or None, optimal).
+    pub mismatches: Vec<(String, CellIndexXY, CellIndexXY, Option<f64>, f64)>,
+}
+
+/// A MovingAI position: (x = column, y = row from the top).
+pub type CellIndexXY = (usize, usize);
+
+/// Plans every problem of the `.scen` at `path` on the map its lines name (beside the `.scen`,
+/// by its path or its file name) with no clearance, and compares each cost with the published
+/// optimal length.
+pub fn check_scen(path: &Path, cut_corners: bool) -> Result<ScenCheck> {
+    use super::costmap::{Clearance, Costmap};
+    use super::grid::Grid;
+    let text = read_text(path)?;
+    let problems = parse_scen(&text).map_err(|m| bad(path, m))?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mut check = ScenCheck::default();
+    let mut loaded: Option<(String, Costmap)> = None;
+    for (map, problem) in problems {
+        if loaded.as_ref().is_none_or(|(name, _)| *name != map) {
+            let direct = dir.join(&map);
+            let beside = dir.join(Path::new(&map).file_name().unwrap_or_default());
+            let map_path = if direct.is_file() { direct } else { beside };
+            let text = read_text(&map_path)?;
+            let (rows, cols, cells) = parse_movingai(&text).map_err(|m| bad(&map_path, m))?;
+            let grid = Grid::from_cells(rows, cols, cells, [0.0, 0.0]);
+            check.maps.push(map.clone());
+            loaded = Some((map.clone(), Costmap::new(&grid, 1.0, &Clearance::NONE)));
+        }
+        let Some((_, costmap)) = &loaded else {
+            continue;
+        };
+        let ((sx, sy), (gx, gy)) = (problem.start, problem.goal);
+        let inside = |x: usize, y: usize| x < costmap.cols && y < costmap.rows;
+        if !inside(sx, sy) || !inside(gx, gy) {
+            return Err(bad(
+                path,
+                format!(
+                    "a problem from ({sx}, {sy}) to ({gx}, {gy}) lies off its {} × {} map {map}",
+                    costmap.cols, costmap.rows
+                ),
+            ));
+        }
+        let cost = super::astar::search(costmap, (sy, sx), (gy, gx), cut_corners).map(|p| p.cost);
+        check.problems += 1;
+        let difference = cost.map_or(f64::INFINITY, |c| (c - problem.optimal_length).abs());
+        check.worst_difference = check.worst_difference.max(difference);
+        if difference <= 1e-4 {
+            check.matched += 1;
+        } else {
+            check.mismatches.push((
+                map.clone(),
+                problem.start,
+                problem.goal,
+                cost,
+                problem.optimal_length,
+            ));
+        }
+    }
+    Ok(check)
 }
 
 #[cfg(test)]

@@ -5,6 +5,7 @@
 //! the waypoints and where every run starts ([`Plan::start_pose`]).
 
 mod astar;
+pub mod bench;
 mod costmap;
 mod grid;
 pub mod map_file;

@@ -11,7 +11,6 @@ use pathreel::render::{
     AdapterChoice, Antialias, Comparison, ComparisonRenderer, Layout, RenderOptions,
 };
 use pathreel::run::run_all;
-use pathreel::sim::build_robot;
 use pathreel::video::{ClipOptions, Mp4};
 use pathreel::{Mode, Plan, RobotKind, RunSpec, Scenario, Trace};
 
@@ -77,6 +76,8 @@ value_enum!(ModeArg => Mode {
     /// The follower fed a pose dead-reckoned from its own commands.
     Odometry,
 });
+
+mod bench;
 
 value_enum!(AntialiasArg => Antialias {
     /// FXAA on the read-back frame (fast on a CPU adapter).
@@ -163,6 +164,12 @@ enum Command {
         /// Print JSON: cells, cost, expanded, path ([row, col]), waypoints ([x, y] m).
         #[arg(long)]
         json: bool,
+        /// Instead: check A* against a MovingAI benchmark's problems. Plans each line of the
+        /// `.scen` on the map it names (beside the file) with the scenario's
+        /// `planner.cut_corners` and no clearance, and compares the costs with the published
+        /// optimal lengths; exit 1 when any differs by more than 1e-4.
+        #[arg(long, value_name = "FILE.scen")]
+        scen: Option<PathBuf>,
     },
     /// Drive one robot along the plan and print the run's metrics.
     Run(RunArgs),
@@ -256,7 +263,8 @@ enum Command {
         adapter: AdapterArg,
     },
     /// Measure performance: `physics` times the Husky closed-loop run, `render` a comparison frame
-    /// (split into its stages) and the whole default clip.
+    /// (split into its stages) and the whole default clip, `plan` A* against the `pathfinding`
+    /// crate and the warehouse world against the article's.
     Bench {
         #[arg(value_enum)]
         what: BenchTarget,
@@ -269,6 +277,10 @@ enum Command {
         /// render: skip timing the whole clip.
         #[arg(long)]
         frames_only: bool,
+        /// plan: print JSON (per map: cells, expanded, pathreel_ms, reference_ms, ratio,
+        /// same_cost; per world: physics steps/s and frame ms).
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -511,6 +523,9 @@ enum BenchTarget {
     /// One comparison frame split into render, readback, labels and PNG encode; then the whole
     /// default clip.
     Render,
+    /// A* against the `pathfinding` crate on a 2048² random map and a ROS map; the warehouse
+    /// world's physics and frame cost against the article's.
+    Plan,
 }
 
 #[derive(Args)]
@@ -539,7 +554,11 @@ pub fn main() -> Result<ExitCode> {
     let cli = Cli::parse();
     let scenario = cli.scenario.load()?;
     match cli.command {
-        Command::Plan { json } => plan(&scenario, json)?,
+        Command::Plan {
+            json,
+            scen: Some(scen),
+        } => return check_scen(&scen, scenario.planner.cut_corners, json),
+        Command::Plan { json, scen: None } => plan(&scenario, json)?,
         Command::Run(args) => run(&scenario, &args)?,
         Command::Scenario => out!("{}", scenario.to_toml()),
         Command::Experiments { json } => experiments(&scenario, json)?,
@@ -599,14 +618,46 @@ pub fn main() -> Result<ExitCode> {
             repeat,
             antialias,
             frames_only,
+            json,
         } => match what {
-            BenchTarget::Physics => bench_physics(&scenario, repeat.max(1))?,
+            BenchTarget::Physics => bench::bench_physics(&scenario, repeat.max(1))?,
             BenchTarget::Render => {
-                bench_render(&scenario, repeat.max(1), antialias.into(), frames_only)?
+                bench::bench_render(&scenario, repeat.max(1), antialias.into(), frames_only)?
             }
+            BenchTarget::Plan => bench::bench_plan(repeat.max(1), json)?,
         },
     }
     Ok(ExitCode::SUCCESS)
+}
+
+fn check_scen(scen: &std::path::Path, cut_corners: bool, json: bool) -> Result<ExitCode> {
+    let check = pathreel::plan::map_file::check_scen(scen, cut_corners)?;
+    if json {
+        outln!("{}", serde_json::to_string_pretty(&check)?);
+    } else {
+        outln!(
+            "{}: {} problems on {}, cut_corners = {cut_corners}",
+            scen.display(),
+            check.problems,
+            check.maps.join(", ")
+        );
+        outln!(
+            "cost equals the published optimal length (within 1e-4): {} of {}; largest \
+             difference {:.2e}",
+            check.matched,
+            check.problems,
+            check.worst_difference
+        );
+        for (map, start, goal, cost, optimal) in check.mismatches.iter().take(10) {
+            let cost = cost.map_or("no path".to_string(), |c| format!("{c:.8}"));
+            outln!("  differs: {map} {start:?} → {goal:?}: {cost}, published {optimal:.8}");
+        }
+    }
+    Ok(if check.matched == check.problems {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }
 
 fn plan(scenario: &Scenario, json: bool) -> Result<()> {
@@ -731,38 +782,6 @@ fn experiments(scenario: &Scenario, json: bool) -> Result<()> {
     } else {
         out!("{}", report.to_text());
     }
-    Ok(())
-}
-
-fn bench_physics(scenario: &Scenario, repeat: usize) -> Result<()> {
-    use std::time::Instant;
-    let plan = Plan::from_scenario(scenario)?;
-    let mut timings = Vec::with_capacity(repeat);
-    let husky = RobotKind::Husky;
-    let mut steps = 0;
-    for _ in 0..repeat + 1 {
-        let started = Instant::now();
-        let mut robot = build_robot(husky, scenario, &plan)?;
-        let trace = pathreel::run(robot.as_mut(), &plan, &scenario.control, Mode::Closed);
-        timings.push(started.elapsed().as_secs_f64());
-        let physics_s = scenario.physics.settle_s + trace.metrics.time_s;
-        steps = (physics_s * scenario.physics.rate_hz).round() as usize;
-    }
-    // The first run warms caches and the allocator; it is not counted.
-    timings.remove(0);
-    timings.sort_by(f64::total_cmp);
-    let median = timings[timings.len() / 2];
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    outln!("husky closed-loop run, contact check every step ({cores} cores visible, 1 used)");
-    outln!("physics steps:  {steps} (settling included)");
-    outln!(
-        "wall time:      {:.1} ms median of {repeat} (min {:.1}, max {:.1})",
-        median * 1e3,
-        timings[0] * 1e3,
-        timings[timings.len() - 1] * 1e3
-    );
-    outln!("steps/second:   {:.0}", steps as f64 / median);
-    outln!("µs/step:        {:.1}", median / steps as f64 * 1e6);
     Ok(())
 }
 
@@ -989,171 +1008,6 @@ fn doctor(choice: AdapterChoice) -> Result<()> {
         }
         Err(e) => Err(e.into()),
     }
-}
-
-fn bench_render(
-    scenario: &Scenario,
-    repeat: usize,
-    antialias: Antialias,
-    frames_only: bool,
-) -> Result<()> {
-    use std::time::{Duration, Instant};
-    let comparison = Comparison::new(run_all(scenario, &scenario.runs)?)?;
-    let (width, height) = comparison.default_size(&pathreel::render::Layout::Auto);
-    let options = RenderOptions {
-        width,
-        height,
-        antialias,
-        ..Default::default()
-    };
-    // Warmed up: the first frames compile shaders and fill caches.
-    let warmed = |options: RenderOptions| -> Result<ComparisonRenderer<'_>> {
-        let mut renderer = ComparisonRenderer::new(&comparison, options)?;
-        for t in [0.0, 10.0, 20.0] {
-            renderer.render(t)?;
-        }
-        Ok(renderer)
-    };
-    let mut renderer = warmed(options.clone())?;
-    let frames = 30 * repeat;
-    let duration = comparison.duration_s();
-    let mut render = Vec::new();
-    let mut readback = Vec::new();
-    let mut finish = Vec::new();
-    let mut encode = Vec::new();
-    let mut yuv = Vec::new();
-    let mut total = Vec::new();
-    let mut planes = pathreel::video::Yuv420::new(width, height);
-    // Where frames start from the backdrop, the same frames drawn from scratch too, one after
-    // each: what the backdrop saves, measured in the same go.
-    let mut scratch = None;
-    if renderer.uses_backdrop() {
-        let without = RenderOptions {
-            backdrop: false,
-            ..options.clone()
-        };
-        scratch = Some((warmed(without)?, Vec::new()));
-    }
-    for k in 0..frames {
-        let t = duration * k as f64 / frames as f64;
-        let started = Instant::now();
-        let (frame, timing) = renderer.render_timed(t)?;
-        let encode_started = Instant::now();
-        let png = pathreel::video::encode_png(&frame)?;
-        encode.push(encode_started.elapsed());
-        total.push(started.elapsed());
-        std::hint::black_box(png);
-        let yuv_started = Instant::now();
-        std::hint::black_box(planes.convert(&frame)?);
-        yuv.push(yuv_started.elapsed());
-        if let Some((r, times)) = &mut scratch {
-            times.push(r.render_timed(t)?.1.render);
-        }
-        render.push(timing.render);
-        readback.push(timing.readback);
-        finish.push(timing.finish);
-    }
-    let median = |v: &mut Vec<Duration>| {
-        v.sort();
-        v[v.len() / 2].as_secs_f64() * 1e3
-    };
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    outln!(
-        "adapter: {}, antialias {antialias:?} ({} samples), {}x{} frame, {cores} cores",
-        pathreel::render::gpu::describe(renderer.adapter_info()),
-        renderer.sample_count(),
-        options.width,
-        options.height
-    );
-    outln!("median of {frames} frames (ms):");
-    outln!("  render    {:7.2}", median(&mut render));
-    outln!("  readback  {:7.2}", median(&mut readback));
-    outln!("  fxaa+text {:7.2}", median(&mut finish));
-    outln!("  png       {:7.2}", median(&mut encode));
-    outln!(
-        "  frame     {:7.2}  (sequential sum; the clip overlaps encoding with rendering)",
-        median(&mut total)
-    );
-    outln!(
-        "  yuv420    {:7.2}  (the MP4's frame conversion, in its writer thread)",
-        median(&mut yuv)
-    );
-    if let Some(scratch) = &mut scratch {
-        outln!(
-            "  render    {:7.2}  without the backdrop (each frame draws the map's world)",
-            median(&mut scratch.1)
-        );
-    }
-    drop(renderer);
-    if frames_only {
-        return Ok(());
-    }
-    let dir = std::env::temp_dir().join(format!("pathreel-bench-{}", std::process::id()));
-    // The whole clip as `render` makes it: without the MP4, then with it where ffmpeg is found.
-    let mut without_mp4 = None;
-    for mp4 in [Mp4::Off, Mp4::Auto] {
-        let clip = ClipOptions {
-            out_dir: dir.clone(),
-            mp4,
-            ..Default::default()
-        };
-        let cpu_before = cpu_seconds();
-        let summary = pathreel::video::render_clip(&comparison, options.clone(), &clip, |_, _| {});
-        let _ = std::fs::remove_dir_all(&dir);
-        let summary = summary?;
-        let cpu = cpu_before.zip(cpu_seconds()).map(|(a, b)| b - a);
-        if mp4 == Mp4::Auto && summary.mp4.is_none() {
-            outln!("whole clip with MP4: not measured (ffmpeg is not on the PATH)");
-            break;
-        }
-        let (playing, holding) = clip.frame_counts(duration);
-        let plays_s = (playing + holding) as f64 / clip.fps;
-        let what = if mp4 == Mp4::Off {
-            "PNG + GIF"
-        } else {
-            "PNG + GIF + MP4"
-        };
-        out!(
-            "whole clip, {what}: {} frames in {:.2} s = {:.1} ms/frame; the clip plays {:.2} s ({:.2}x real time)",
-            summary.frames,
-            summary.seconds,
-            summary.seconds * 1e3 / summary.frames as f64,
-            plays_s,
-            plays_s / summary.seconds
-        );
-        match without_mp4 {
-            Some(off) => out!(
-                "; the MP4 adds {:.0} %",
-                (summary.seconds / off - 1.0) * 100.0
-            ),
-            None => without_mp4 = Some(summary.seconds),
-        }
-        match cpu {
-            Some(cpu) => outln!(
-                "; cores busy {:.2} of {cores} (CPU {:.2} s, ffmpeg's included)",
-                cpu / summary.seconds,
-                cpu
-            ),
-            None => outln!(""),
-        }
-    }
-    Ok(())
-}
-
-/// CPU seconds this process and its waited-for children (ffmpeg) have used, where the system
-/// says (Linux's /proc/self/stat, in its usual 100 ticks a second); None elsewhere.
-fn cpu_seconds() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
-    // The fields after the command name in parentheses: utime, stime, cutime and cstime are
-    // the 12th to 15th of them.
-    let after = stat.rsplit_once(')')?.1;
-    let ticks: Vec<f64> = after
-        .split_whitespace()
-        .skip(11)
-        .take(4)
-        .map(|field| field.parse().ok())
-        .collect::<Option<_>>()?;
-    (ticks.len() == 4).then(|| ticks.iter().sum::<f64>() / 100.0)
 }
 
 fn compare(

@@ -1,0 +1,408 @@
+//! `pathreel bench`: the physics step, the render pipeline and the planner, each timed against
+//! a baseline measured in the same go.
+
+use anyhow::Result;
+
+use super::write_out;
+use pathreel::plan::bench::{PlanTiming, random_grid, time_plan, wall_share};
+use pathreel::plan::{Clearance, Costmap};
+use pathreel::render::{Antialias, Comparison, ComparisonRenderer, RenderOptions};
+use pathreel::run::run_all;
+use pathreel::sim::build_robot;
+use pathreel::video::{ClipOptions, Mp4};
+use pathreel::{Mode, Plan, RobotKind, Scenario};
+
+/// The warehouse scenario and its ROS map, compiled in so that the bench runs anywhere.
+const WAREHOUSE_TOML: &str = include_str!("../../assets/scenarios/warehouse.toml");
+const WAREHOUSE_YAML: &str = include_str!("../../assets/maps/warehouse.yaml");
+const WAREHOUSE_PGM: &[u8] = include_bytes!("../../assets/maps/warehouse.pgm");
+
+pub(super) fn bench_physics(scenario: &Scenario, repeat: usize) -> Result<()> {
+    use std::time::Instant;
+    let plan = Plan::from_scenario(scenario)?;
+    let mut timings = Vec::with_capacity(repeat);
+    let husky = RobotKind::Husky;
+    let mut steps = 0;
+    for _ in 0..repeat + 1 {
+        let started = Instant::now();
+        let mut robot = build_robot(husky, scenario, &plan)?;
+        let trace = pathreel::run(robot.as_mut(), &plan, &scenario.control, Mode::Closed);
+        timings.push(started.elapsed().as_secs_f64());
+        let physics_s = scenario.physics.settle_s + trace.metrics.time_s;
+        steps = (physics_s * scenario.physics.rate_hz).round() as usize;
+    }
+    // The first run warms caches and the allocator; it is not counted.
+    timings.remove(0);
+    timings.sort_by(f64::total_cmp);
+    let median = timings[timings.len() / 2];
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    outln!("husky closed-loop run, contact check every step ({cores} cores visible, 1 used)");
+    outln!("physics steps:  {steps} (settling included)");
+    outln!(
+        "wall time:      {:.1} ms median of {repeat} (min {:.1}, max {:.1})",
+        median * 1e3,
+        timings[0] * 1e3,
+        timings[timings.len() - 1] * 1e3
+    );
+    outln!("steps/second:   {:.0}", steps as f64 / median);
+    outln!("µs/step:        {:.1}", median / steps as f64 * 1e6);
+    Ok(())
+}
+
+pub(super) fn bench_render(
+    scenario: &Scenario,
+    repeat: usize,
+    antialias: Antialias,
+    frames_only: bool,
+) -> Result<()> {
+    use std::time::{Duration, Instant};
+    let comparison = Comparison::new(run_all(scenario, &scenario.runs)?)?;
+    let (width, height) = comparison.default_size(&pathreel::render::Layout::Auto);
+    let options = RenderOptions {
+        width,
+        height,
+        antialias,
+        ..Default::default()
+    };
+    // Warmed up: the first frames compile shaders and fill caches.
+    let warmed = |options: RenderOptions| -> Result<ComparisonRenderer<'_>> {
+        let mut renderer = ComparisonRenderer::new(&comparison, options)?;
+        for t in [0.0, 10.0, 20.0] {
+            renderer.render(t)?;
+        }
+        Ok(renderer)
+    };
+    let mut renderer = warmed(options.clone())?;
+    let frames = 30 * repeat;
+    let duration = comparison.duration_s();
+    let mut render = Vec::new();
+    let mut readback = Vec::new();
+    let mut finish = Vec::new();
+    let mut encode = Vec::new();
+    let mut yuv = Vec::new();
+    let mut total = Vec::new();
+    let mut planes = pathreel::video::Yuv420::new(width, height);
+    // Where frames start from the backdrop, the same frames drawn from scratch too, one after
+    // each: what the backdrop saves, measured in the same go.
+    let mut scratch = None;
+    if renderer.uses_backdrop() {
+        let without = RenderOptions {
+            backdrop: false,
+            ..options.clone()
+        };
+        scratch = Some((warmed(without)?, Vec::new()));
+    }
+    for k in 0..frames {
+        let t = duration * k as f64 / frames as f64;
+        let started = Instant::now();
+        let (frame, timing) = renderer.render_timed(t)?;
+        let encode_started = Instant::now();
+        let png = pathreel::video::encode_png(&frame)?;
+        encode.push(encode_started.elapsed());
+        total.push(started.elapsed());
+        std::hint::black_box(png);
+        let yuv_started = Instant::now();
+        std::hint::black_box(planes.convert(&frame)?);
+        yuv.push(yuv_started.elapsed());
+        if let Some((r, times)) = &mut scratch {
+            times.push(r.render_timed(t)?.1.render);
+        }
+        render.push(timing.render);
+        readback.push(timing.readback);
+        finish.push(timing.finish);
+    }
+    let median = |v: &mut Vec<Duration>| {
+        v.sort();
+        v[v.len() / 2].as_secs_f64() * 1e3
+    };
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    outln!(
+        "adapter: {}, antialias {antialias:?} ({} samples), {}x{} frame, {cores} cores",
+        pathreel::render::gpu::describe(renderer.adapter_info()),
+        renderer.sample_count(),
+        options.width,
+        options.height
+    );
+    outln!("median of {frames} frames (ms):");
+    outln!("  render    {:7.2}", median(&mut render));
+    outln!("  readback  {:7.2}", median(&mut readback));
+    outln!("  fxaa+text {:7.2}", median(&mut finish));
+    outln!("  png       {:7.2}", median(&mut encode));
+    outln!(
+        "  frame     {:7.2}  (sequential sum; the clip overlaps encoding with rendering)",
+        median(&mut total)
+    );
+    outln!(
+        "  yuv420    {:7.2}  (the MP4's frame conversion, in its writer thread)",
+        median(&mut yuv)
+    );
+    if let Some(scratch) = &mut scratch {
+        outln!(
+            "  render    {:7.2}  without the backdrop (each frame draws the map's world)",
+            median(&mut scratch.1)
+        );
+    }
+    drop(renderer);
+    if frames_only {
+        return Ok(());
+    }
+    let dir = std::env::temp_dir().join(format!("pathreel-bench-{}", std::process::id()));
+    // The whole clip as `render` makes it: without the MP4, then with it where ffmpeg is found.
+    let mut without_mp4 = None;
+    for mp4 in [Mp4::Off, Mp4::Auto] {
+        let clip = ClipOptions {
+            out_dir: dir.clone(),
+            mp4,
+            ..Default::default()
+        };
+        let cpu_before = cpu_seconds();
+        let summary = pathreel::video::render_clip(&comparison, options.clone(), &clip, |_, _| {});
+        let _ = std::fs::remove_dir_all(&dir);
+        let summary = summary?;
+        let cpu = cpu_before.zip(cpu_seconds()).map(|(a, b)| b - a);
+        if mp4 == Mp4::Auto && summary.mp4.is_none() {
+            outln!("whole clip with MP4: not measured (ffmpeg is not on the PATH)");
+            break;
+        }
+        let (playing, holding) = clip.frame_counts(duration);
+        let plays_s = (playing + holding) as f64 / clip.fps;
+        let what = if mp4 == Mp4::Off {
+            "PNG + GIF"
+        } else {
+            "PNG + GIF + MP4"
+        };
+        out!(
+            "whole clip, {what}: {} frames in {:.2} s = {:.1} ms/frame; the clip plays {:.2} s ({:.2}x real time)",
+            summary.frames,
+            summary.seconds,
+            summary.seconds * 1e3 / summary.frames as f64,
+            plays_s,
+            plays_s / summary.seconds
+        );
+        match without_mp4 {
+            Some(off) => out!(
+                "; the MP4 adds {:.0} %",
+                (summary.seconds / off - 1.0) * 100.0
+            ),
+            None => without_mp4 = Some(summary.seconds),
+        }
+        match cpu {
+            Some(cpu) => outln!(
+                "; cores busy {:.2} of {cores} (CPU {:.2} s, ffmpeg's included)",
+                cpu / summary.seconds,
+                cpu
+            ),
+            None => outln!(""),
+        }
+    }
+    Ok(())
+}
+
+/// A world's cost at scale: physics steps a second on one core and the frame's render time.
+#[derive(serde::Serialize)]
+struct WorldCost {
+    world: String,
+    cells: usize,
+    wall_boxes: usize,
+    physics_steps_per_s: f64,
+    frame_ms: f64,
+}
+
+/// `bench plan`: A* against the `pathfinding` crate on a seeded 2048² random map and on our
+/// ROS warehouse map (with the clearance costs a file map plans with), then the article's world
+/// against the warehouse's in physics steps a second and frame time.
+pub(super) fn bench_plan(repeat: usize, json: bool) -> Result<()> {
+    let dir = tempfile_dir()?;
+    let warehouse = warehouse_scenario(&dir);
+    let result = warehouse.and_then(|warehouse| bench_plan_on(&warehouse, repeat, json));
+    let _ = std::fs::remove_dir_all(&dir);
+    result
+}
+
+fn bench_plan_on(warehouse: &Scenario, repeat: usize, json: bool) -> Result<()> {
+    if !json {
+        outln!("A*: pathreel against the `pathfinding` crate's astar, same grid, same costs");
+        outln!("(best of {repeat} runs each, interleaved; 1 core)");
+    }
+    let mut timings: Vec<PlanTiming> = Vec::new();
+    let random = random_grid(2048, 0.2, 1);
+    let random_costs = Costmap::new(&random, 1.0, &Clearance::NONE);
+    let cut = warehouse.planner.cut_corners;
+    timings.extend(time_plan(
+        &format!(
+            "random 2048 × 2048, {:.1} % walls (seed 1)",
+            wall_share(&random) * 100.0
+        ),
+        &random_costs,
+        random.start,
+        random.goal,
+        cut,
+        repeat,
+    ));
+    let plan = Plan::from_scenario(warehouse)?;
+    let (inflation, cost_radius, _) = warehouse.planner.effective(true);
+    let clearance = Clearance {
+        inflation_radius_m: inflation,
+        cost_radius_m: cost_radius,
+        cost_scaling: warehouse.planner.cost_scaling,
+        cost_weight: warehouse.planner.cost_weight,
+    };
+    let costs = Costmap::new(&plan.grid, plan.cell_size_m, &clearance);
+    timings.extend(time_plan(
+        &format!(
+            "ROS warehouse {} × {} at {} m, clearance costs",
+            plan.grid.cols(),
+            plan.grid.rows(),
+            plan.cell_size_m
+        ),
+        &costs,
+        plan.grid.start,
+        plan.grid.goal,
+        cut,
+        repeat,
+    ));
+    if !json {
+        for t in &timings {
+            outln!("{}", t.map);
+            outln!(
+                "  cells {}, path {} cells, cost {:.4}, expanded {}",
+                t.cells,
+                t.path_cells,
+                t.cost,
+                t.expanded
+            );
+            match (t.reference_ms, t.ratio, t.same_cost) {
+                (Some(r), Some(ratio), Some(same)) => outln!(
+                    "  pathreel {:.1} ms, pathfinding {:.1} ms: {ratio:.2}× ; same cost: {}",
+                    t.pathreel_ms,
+                    r,
+                    if same { "yes" } else { "NO" }
+                ),
+                _ => outln!(
+                    "  pathreel {:.1} ms; no reference: built without the `reference-planner` feature",
+                    t.pathreel_ms
+                ),
+            }
+        }
+        outln!("");
+        outln!("the article's world against the warehouse's (closed loop, the Husky):");
+    }
+    let article = Scenario::article()?;
+    let worlds = [
+        world_cost("article", &article, repeat)?,
+        world_cost("warehouse", warehouse, repeat)?,
+    ];
+    let frame_ratio = worlds[1].frame_ms / worlds[0].frame_ms;
+    let physics_ratio = worlds[1].physics_steps_per_s / worlds[0].physics_steps_per_s;
+    if json {
+        let value = serde_json::json!({
+            "maps": timings,
+            "worlds": worlds,
+            "frame_ratio": frame_ratio,
+            "physics_ratio": physics_ratio,
+        });
+        outln!("{}", serde_json::to_string_pretty(&value)?);
+        return Ok(());
+    }
+    for w in &worlds {
+        outln!(
+            "  {:<10} {:>9} cells {:>5} wall boxes  {:>8.0} physics steps/s  frame {:.1} ms",
+            w.world,
+            w.cells,
+            w.wall_boxes,
+            w.physics_steps_per_s,
+            w.frame_ms
+        );
+    }
+    outln!(
+        "  warehouse / article: frame time {frame_ratio:.2}×, physics steps/s {physics_ratio:.2}×"
+    );
+    Ok(())
+}
+
+/// Physics steps a second of the closed-loop Husky run (median of `repeat`) and the median
+/// render time of 30 frames of the scenario's comparison at its default size.
+fn world_cost(name: &str, scenario: &Scenario, repeat: usize) -> Result<WorldCost> {
+    use std::time::Instant;
+    let plan = Plan::from_scenario(scenario)?;
+    let mut rates = Vec::new();
+    for _ in 0..repeat.max(1) {
+        let started = Instant::now();
+        let mut robot = build_robot(RobotKind::Husky, scenario, &plan)?;
+        let trace = pathreel::run(robot.as_mut(), &plan, &scenario.control, Mode::Closed);
+        let seconds = started.elapsed().as_secs_f64();
+        let steps = (scenario.physics.settle_s + trace.metrics.time_s) * scenario.physics.rate_hz;
+        rates.push(steps / seconds);
+    }
+    rates.sort_by(f64::total_cmp);
+    let comparison = Comparison::new(run_all(scenario, &scenario.runs)?)?;
+    let (width, height) = comparison.default_size(&pathreel::render::Layout::Auto);
+    let options = RenderOptions {
+        width,
+        height,
+        ..Default::default()
+    };
+    let mut renderer = ComparisonRenderer::new(&comparison, options)?;
+    for t in [0.0, 10.0, 20.0] {
+        renderer.render(t)?;
+    }
+    let duration = comparison.duration_s();
+    let mut frames = Vec::new();
+    for k in 0..30 {
+        let started = Instant::now();
+        std::hint::black_box(renderer.render(duration * k as f64 / 30.0)?);
+        frames.push(started.elapsed().as_secs_f64() * 1e3);
+    }
+    frames.sort_by(f64::total_cmp);
+    let boxes = match scenario
+        .physics
+        .effective_walls(scenario.map.file.is_some())
+    {
+        pathreel::scenario::WallBoxes::Cells => {
+            plan.grid.cells_of(pathreel::plan::Cell::Wall).count()
+        }
+        pathreel::scenario::WallBoxes::Merged => {
+            plan.grid.rects_of(pathreel::plan::Cell::Wall).len()
+        }
+    };
+    Ok(WorldCost {
+        world: name.to_string(),
+        cells: plan.grid.rows() * plan.grid.cols(),
+        wall_boxes: boxes,
+        physics_steps_per_s: rates[rates.len() / 2],
+        frame_ms: frames[frames.len() / 2],
+    })
+}
+
+/// A fresh folder of our own under the system's temporary one.
+fn tempfile_dir() -> Result<std::path::PathBuf> {
+    let dir = std::env::temp_dir().join(format!("pathreel-bench-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("scenarios"))?;
+    std::fs::create_dir_all(dir.join("maps"))?;
+    Ok(dir)
+}
+
+/// The compiled-in warehouse, written where its scenario finds its map, and loaded.
+fn warehouse_scenario(dir: &std::path::Path) -> Result<Scenario> {
+    std::fs::write(dir.join("maps/warehouse.yaml"), WAREHOUSE_YAML)?;
+    std::fs::write(dir.join("maps/warehouse.pgm"), WAREHOUSE_PGM)?;
+    let path = dir.join("scenarios/warehouse.toml");
+    std::fs::write(&path, WAREHOUSE_TOML)?;
+    Ok(pathreel::run::load_scenario(Some(&path), &[])?)
+}
+
+/// CPU seconds this process and its waited-for children (ffmpeg) have used, where the system
+/// says (Linux's /proc/self/stat, in its usual 100 ticks a second); None elsewhere.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // The fields after the command name in parentheses: utime, stime, cutime and cstime are
+    // the 12th to 15th of them.
+    let after = stat.rsplit_once(')')?.1;
+    let ticks: Vec<f64> = after
+        .split_whitespace()
+        .skip(11)
+        .take(4)
+        .map(|field| field.parse().ok())
+        .collect::<Option<_>>()?;
+    (ticks.len() == 4).then(|| ticks.iter().sum::<f64>() / 100.0)
+}
