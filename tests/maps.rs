@@ -406,6 +406,18 @@ fn bad_map_files_are_input_errors_naming_the_file_or_key() {
         "start = [0.25, 0.5]",
         "inflation_radius_m",
     );
+    // A wall across the whole map: no path, named in metres with the clearance.
+    let across: Vec<(usize, usize)> = (0..10).map(|r| (10, r)).collect();
+    write_pgm_p5(&d.join("cut.pgm"), 30, 10, &pixels(30, 10, &across, &[]));
+    let e = expect(
+        "image: cut.pgm\nresolution: 0.1\n",
+        "start = [0.5, 0.5]\n[planner]\ninflation_radius_m = 0.2",
+        "no path from [0.5, 0.5]",
+    );
+    assert!(
+        e.contains("inflation_radius_m") && e.contains("[1.5, 0.5]"),
+        "{e}"
+    );
     // A MovingAI map with a bad character names its line and column.
     std::fs::write(
         d.join("g.map"),

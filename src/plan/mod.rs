@@ -63,7 +63,34 @@ impl Plan {
                 ));
             }
         }
-        let path = astar(&grid, &costmap, planner.cut_corners)?;
+        let path = astar(&grid, &costmap, planner.cut_corners).map_err(|e| {
+            // Where the ends were given in metres, or clearance narrows the map, say so in the
+            // user's terms.
+            if map.start.is_none() && map.goal.is_none() && inflation_radius_m == 0.0 {
+                return e;
+            }
+            let end = |p: Option<Point>, cell: CellIndex| {
+                let [x, y] = p.unwrap_or_else(|| grid.cell_centre(cell, cell_size_m));
+                format!("[{x}, {y}] (cell row {}, col {})", cell.0, cell.1)
+            };
+            Error::scenario(
+                "`map.start` and `map.goal`",
+                format!(
+                    "no path from {} to {}: walls{} separate them; move one of them or lower \
+                     the clearance",
+                    end(map.start, grid.start),
+                    end(map.goal, grid.goal),
+                    if inflation_radius_m > 0.0 {
+                        format!(
+                            ", or the {inflation_radius_m} m that `planner.inflation_radius_m` \
+                             keeps from them,"
+                        )
+                    } else {
+                        String::new()
+                    }
+                ),
+            )
+        })?;
         let mut waypoints = match smoothing {
             Smoothing::None => waypoints(&grid, &path.cells, cell_size_m),
             Smoothing::LineOfSight => line_of_sight(&path.cells, &costmap)
