@@ -55,7 +55,8 @@ impl Plan {
                 let p = given.unwrap_or_else(|| grid.cell_centre(cell, cell_size_m));
                 let nearest = grid.nearest(p, cell_size_m, |c| costmap.passable(c));
                 let why = format!(
-                    "is within {inflation_radius_m} m of a wall, where                      `planner.inflation_radius_m` forbids the robot to stand"
+                    "is within {inflation_radius_m} m of a wall, where \
+                     `planner.inflation_radius_m` forbids the robot to stand"
                 );
                 return Err(Error::scenario(
                     format!("`{key}`"),
