@@ -174,16 +174,6 @@ pub enum MapFormat {
     Image,
 }
 
-impl MapFormat {
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            MapFormat::Ros => "ros",
-            MapFormat::Movingai => "movingai",
-            MapFormat::Image => "image",
-        }
-    }
-}
-
 /// What a file map's unknown cells (neither free nor occupied) become.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]

@@ -1,14 +1,8 @@
 //! The command line, end to end: exact numbers, JSON fields and error paths with exit code 2.
 
-use std::process::{Command, Output};
+mod common;
 
-fn pathreel(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pathreel"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the pathreel binary runs")
-}
+use common::{input_error, pathreel};
 
 fn stdout(args: &[&str]) -> String {
     let out = pathreel(args);
@@ -22,15 +16,6 @@ fn stdout(args: &[&str]) -> String {
 
 fn json(args: &[&str]) -> serde_json::Value {
     serde_json::from_str(&stdout(args)).expect("valid JSON")
-}
-
-/// Runs a command that must fail with exit code 2 and returns its error message.
-fn input_error(args: &[&str]) -> String {
-    let out = pathreel(args);
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert_eq!(out.status.code(), Some(2), "pathreel {args:?}: {stderr}");
-    assert!(!stderr.contains("panicked"), "{stderr}");
-    stderr
 }
 
 fn scenario_file(dir: &tempfile::TempDir, name: &str, text: &str) -> String {

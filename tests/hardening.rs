@@ -1,26 +1,12 @@
 //! Inputs a hurried user gives: every one bounded, every failure clean (exit 2 for bad input,
 //! 1 for a failure while working, never a panic), nothing half-written, messages that say where.
 
+mod common;
+
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 
-fn pathreel(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pathreel"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .env("NODEVICE_SELECT", "1")
-        .output()
-        .expect("the pathreel binary runs")
-}
-
-/// Runs a command that must fail with `code`; returns its stderr.
-fn fails(code: i32, args: &[&str]) -> String {
-    let out = pathreel(args);
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert_eq!(out.status.code(), Some(code), "pathreel {args:?}: {stderr}");
-    assert!(!stderr.contains("panicked"), "{stderr}");
-    stderr
-}
+use common::{fails, pathreel};
 
 #[test]
 fn runaway_numbers_are_refused_before_any_work() {

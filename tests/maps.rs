@@ -3,27 +3,12 @@
 //! input as an exit-2 error that names the file or key.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+
+use common::{input_error, pathreel};
 
 use pathreel::plan::{Cell, Clearance, Costmap, Grid};
 use pathreel::{Plan, RobotKind, Scenario};
-
-fn pathreel(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pathreel"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the pathreel binary runs")
-}
-
-/// Runs a command that must fail with exit code 2 and returns its error message.
-fn input_error(args: &[&str]) -> String {
-    let out = pathreel(args);
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert_eq!(out.status.code(), Some(2), "pathreel {args:?}: {stderr}");
-    assert!(!stderr.contains("panicked"), "{stderr}");
-    stderr
-}
 
 /// A `w` × `h` grey image: a free floor (254) with `walls` (col, row from the top) black and
 /// `unknown` cells grey (205).
@@ -255,7 +240,7 @@ fn movingai_problems_cost_their_optimal_length() {
         rows.join("\n")
     );
     let (r, c, cells) = pathreel::plan::map_file::parse_movingai(&text).unwrap();
-    let grid = Grid::from_cells(r, c, cells, [0.0, 0.0]);
+    let grid = Grid::from_cells(r, c, cells, 1.0, [0.0, 0.0]);
     let mut problems = Vec::new();
     while problems.len() < 60 {
         let (sx, sy, gx, gy) = (next() % w, next() % h, next() % w, next() % h);
@@ -390,9 +375,13 @@ fn bad_map_files_are_input_errors_naming_the_file_or_key() {
     std::fs::write(d.join("huge.pgm"), "P5\n5000 10\n255\n").unwrap();
     let e = expect("image: huge.pgm\nresolution: 0.1\n", "", "5000");
     assert!(e.contains("4096"), "{e}");
+    // A 30 × 10 image with a wall down the whole of column `col`.
+    let wall_down = |name: &str, col: usize| {
+        let walls: Vec<(usize, usize)> = (0..10).map(|r| (col, r)).collect();
+        write_pgm_p5(&d.join(name), 30, 10, &pixels(30, 10, &walls, &[]));
+    };
     // A start inside a wall names the point, its cell and the nearest usable cell.
-    let walls: Vec<(usize, usize)> = (0..10).map(|r| (5, r)).collect();
-    write_pgm_p5(&d.join("wall.pgm"), 30, 10, &pixels(30, 10, &walls, &[]));
+    wall_down("wall.pgm", 5);
     let e = expect(
         "image: wall.pgm\nresolution: 0.1\n",
         "start = [0.55, 0.5]\n[planner]\ninflation_radius_m = 0.0",
@@ -407,8 +396,7 @@ fn bad_map_files_are_input_errors_naming_the_file_or_key() {
         "inflation_radius_m",
     );
     // A wall across the whole map: no path, named in metres with the clearance.
-    let across: Vec<(usize, usize)> = (0..10).map(|r| (10, r)).collect();
-    write_pgm_p5(&d.join("cut.pgm"), 30, 10, &pixels(30, 10, &across, &[]));
+    wall_down("cut.pgm", 10);
     let e = expect(
         "image: cut.pgm\nresolution: 0.1\n",
         "start = [0.5, 0.5]\n[planner]\ninflation_radius_m = 0.2",

@@ -1,16 +1,9 @@
 //! Sweeps: the reference rows, shards that merge into exactly the unsharded result, files
 //! written, and bad input refused.
 
-use std::process::{Command, Output};
+mod common;
 
-fn pathreel(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pathreel"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .env("NODEVICE_SELECT", "1")
-        .output()
-        .expect("the pathreel binary runs")
-}
+use common::pathreel;
 
 fn stdout(args: &[&str]) -> String {
     let out = pathreel(args);

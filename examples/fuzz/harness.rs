@@ -1,6 +1,7 @@
 //! A structure-aware fuzz harness on stable Rust: mutated scenario TOML, `--set` strings, URDF
 //! XML, mesh files (OBJ, binary and ASCII STL) and map files (ROS YAML, PGM, MovingAI `.map`)
-//! fed to pathreel's entry points, each case with a time limit. Shared by `cargo run --release --example fuzz` and the test suite.
+//! fed to pathreel's entry points, each case with a time limit. Shared by `cargo run --release
+//! --example fuzz` and the test suite.
 
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;

@@ -5,7 +5,7 @@ use anyhow::Result;
 
 use super::write_out;
 use pathreel::plan::bench::{PlanTiming, random_grid, time_plan, wall_share};
-use pathreel::plan::{Clearance, Costmap};
+use pathreel::plan::{Clearance, Costmap, Grid};
 use pathreel::render::{Antialias, Comparison, ComparisonRenderer, RenderOptions};
 use pathreel::run::run_all;
 use pathreel::sim::build_robot;
@@ -17,19 +17,40 @@ const WAREHOUSE_TOML: &str = include_str!("../../assets/scenarios/warehouse.toml
 const WAREHOUSE_YAML: &str = include_str!("../../assets/maps/warehouse.yaml");
 const WAREHOUSE_PGM: &[u8] = include_bytes!("../../assets/maps/warehouse.pgm");
 
+/// The Husky's closed-loop run on `plan`, timed: wall seconds (robot built and run) and the
+/// physics steps it took, settling included.
+fn timed_closed_run(scenario: &Scenario, plan: &Plan) -> Result<(f64, usize)> {
+    let started = std::time::Instant::now();
+    let mut robot = build_robot(RobotKind::Husky, scenario, plan)?;
+    let trace = pathreel::run(robot.as_mut(), plan, &scenario.control, Mode::Closed);
+    let seconds = started.elapsed().as_secs_f64();
+    let physics_s = scenario.physics.settle_s + trace.metrics.time_s;
+    Ok((
+        seconds,
+        (physics_s * scenario.physics.rate_hz).round() as usize,
+    ))
+}
+
+/// A renderer for `comparison`, warmed up: the first frames compile shaders and fill caches.
+fn warmed_renderer<'a>(
+    comparison: &'a Comparison,
+    options: RenderOptions,
+) -> Result<ComparisonRenderer<'a>> {
+    let mut renderer = ComparisonRenderer::new(comparison, options)?;
+    for t in [0.0, 10.0, 20.0] {
+        renderer.render(t)?;
+    }
+    Ok(renderer)
+}
+
 pub(super) fn bench_physics(scenario: &Scenario, repeat: usize) -> Result<()> {
-    use std::time::Instant;
     let plan = Plan::from_scenario(scenario)?;
     let mut timings = Vec::with_capacity(repeat);
-    let husky = RobotKind::Husky;
     let mut steps = 0;
     for _ in 0..repeat + 1 {
-        let started = Instant::now();
-        let mut robot = build_robot(husky, scenario, &plan)?;
-        let trace = pathreel::run(robot.as_mut(), &plan, &scenario.control, Mode::Closed);
-        timings.push(started.elapsed().as_secs_f64());
-        let physics_s = scenario.physics.settle_s + trace.metrics.time_s;
-        steps = (physics_s * scenario.physics.rate_hz).round() as usize;
+        let (seconds, run_steps) = timed_closed_run(scenario, &plan)?;
+        timings.push(seconds);
+        steps = run_steps;
     }
     // The first run warms caches and the allocator; it is not counted.
     timings.remove(0);
@@ -64,14 +85,7 @@ pub(super) fn bench_render(
         antialias,
         ..Default::default()
     };
-    // Warmed up: the first frames compile shaders and fill caches.
-    let warmed = |options: RenderOptions| -> Result<ComparisonRenderer<'_>> {
-        let mut renderer = ComparisonRenderer::new(&comparison, options)?;
-        for t in [0.0, 10.0, 20.0] {
-            renderer.render(t)?;
-        }
-        Ok(renderer)
-    };
+    let warmed = |options: RenderOptions| warmed_renderer(&comparison, options);
     let mut renderer = warmed(options.clone())?;
     let frames = 30 * repeat;
     let duration = comparison.duration_s();
@@ -239,25 +253,18 @@ fn bench_plan_on(warehouse: &Scenario, repeat: usize, json: bool) -> Result<()> 
         cut,
         repeat,
     ));
-    let plan = Plan::from_scenario(warehouse)?;
-    let (inflation, cost_radius, _) = warehouse.planner.effective(true);
-    let clearance = Clearance {
-        inflation_radius_m: inflation,
-        cost_radius_m: cost_radius,
-        cost_scaling: warehouse.planner.cost_scaling,
-        cost_weight: warehouse.planner.cost_weight,
-    };
-    let costs = Costmap::new(&plan.grid, plan.cell_size_m, &clearance);
+    let (grid, cell_size_m) = Grid::from_map(&warehouse.map, &warehouse.base_dir)?;
+    let (clearance, _) = Clearance::of(&warehouse.planner, true);
+    let costs = Costmap::new(&grid, cell_size_m, &clearance);
     timings.extend(time_plan(
         &format!(
-            "ROS warehouse {} × {} at {} m, clearance costs",
-            plan.grid.cols(),
-            plan.grid.rows(),
-            plan.cell_size_m
+            "ROS warehouse {} × {} at {cell_size_m} m, clearance costs",
+            grid.cols(),
+            grid.rows(),
         ),
         &costs,
-        plan.grid.start,
-        plan.grid.goal,
+        grid.start,
+        grid.goal,
         cut,
         repeat,
     ));
@@ -327,12 +334,8 @@ fn world_cost(name: &str, scenario: &Scenario, repeat: usize) -> Result<WorldCos
     let plan = Plan::from_scenario(scenario)?;
     let mut rates = Vec::new();
     for _ in 0..repeat.max(1) {
-        let started = Instant::now();
-        let mut robot = build_robot(RobotKind::Husky, scenario, &plan)?;
-        let trace = pathreel::run(robot.as_mut(), &plan, &scenario.control, Mode::Closed);
-        let seconds = started.elapsed().as_secs_f64();
-        let steps = (scenario.physics.settle_s + trace.metrics.time_s) * scenario.physics.rate_hz;
-        rates.push(steps / seconds);
+        let (seconds, steps) = timed_closed_run(scenario, &plan)?;
+        rates.push(steps as f64 / seconds);
     }
     rates.sort_by(f64::total_cmp);
     let comparison = Comparison::new(run_all(scenario, &scenario.runs)?)?;
@@ -342,10 +345,7 @@ fn world_cost(name: &str, scenario: &Scenario, repeat: usize) -> Result<WorldCos
         height,
         ..Default::default()
     };
-    let mut renderer = ComparisonRenderer::new(&comparison, options)?;
-    for t in [0.0, 10.0, 20.0] {
-        renderer.render(t)?;
-    }
+    let mut renderer = warmed_renderer(&comparison, options)?;
     let duration = comparison.duration_s();
     let mut frames = Vec::new();
     for k in 0..30 {
@@ -354,21 +354,10 @@ fn world_cost(name: &str, scenario: &Scenario, repeat: usize) -> Result<WorldCos
         frames.push(started.elapsed().as_secs_f64() * 1e3);
     }
     frames.sort_by(f64::total_cmp);
-    let boxes = match scenario
-        .physics
-        .effective_walls(scenario.map.file.is_some())
-    {
-        pathreel::scenario::WallBoxes::Cells => {
-            plan.grid.cells_of(pathreel::plan::Cell::Wall).count()
-        }
-        pathreel::scenario::WallBoxes::Merged => {
-            plan.grid.rects_of(pathreel::plan::Cell::Wall).len()
-        }
-    };
     Ok(WorldCost {
         world: name.to_string(),
         cells: plan.grid.rows() * plan.grid.cols(),
-        wall_boxes: boxes,
+        wall_boxes: pathreel::sim::wall_boxes(&plan, scenario).len(),
         physics_steps_per_s: rates[rates.len() / 2],
         frame_ms: frames[frames.len() / 2],
     })

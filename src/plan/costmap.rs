@@ -4,6 +4,7 @@
 //! aisle.
 
 use super::grid::{Cell, CellIndex, Grid};
+use crate::scenario::{PlannerParams, Smoothing};
 
 /// The clearance a plan keeps from walls.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -26,6 +27,19 @@ impl Clearance {
         cost_scaling: 0.0,
         cost_weight: 0.0,
     };
+
+    /// The clearance and smoothing `planner` plans with, on a map file (`from_file`) or on
+    /// ASCII rows (see [`PlannerParams::effective`]).
+    pub fn of(planner: &PlannerParams, from_file: bool) -> (Clearance, Smoothing) {
+        let (inflation_radius_m, cost_radius_m, smoothing) = planner.effective(from_file);
+        let clearance = Clearance {
+            inflation_radius_m,
+            cost_radius_m,
+            cost_scaling: planner.cost_scaling,
+            cost_weight: planner.cost_weight,
+        };
+        (clearance, smoothing)
+    }
 
     fn is_none(&self) -> bool {
         self.inflation_radius_m <= 0.0 && self.cost_radius_m <= 0.0
@@ -93,9 +107,8 @@ impl Costmap {
 /// and Huttenlocher's two passes of the lower envelope of parabolas.
 fn squared_distance_to_walls(grid: &Grid, cap: u64) -> Vec<u64> {
     let (rows, cols) = (grid.rows(), grid.cols());
-    let far = cap;
     // Pass 1, down each column: squared distance to the nearest wall in that column.
-    let mut columns = vec![far; rows * cols];
+    let mut columns = vec![cap; rows * cols];
     let mut f = vec![0u64; rows.max(cols)];
     let mut out = vec![0u64; rows.max(cols)];
     let mut scratch = Envelope::new(rows.max(cols));
@@ -105,23 +118,23 @@ fn squared_distance_to_walls(grid: &Grid, cap: u64) -> Vec<u64> {
             *value = if cells[r * cols + c] == Cell::Wall {
                 0
             } else {
-                far
+                cap
             };
         }
         scratch.transform(&f[..rows], &mut out[..rows]);
         for (r, &d) in out[..rows].iter().enumerate() {
-            columns[r * cols + c] = d.min(far);
+            columns[r * cols + c] = d.min(cap);
         }
     }
     // Pass 2, along each row over the column distances.
-    let mut result = vec![far; rows * cols];
+    let mut result = vec![cap; rows * cols];
     for (row, distances) in columns
         .chunks_exact(cols)
         .zip(result.chunks_exact_mut(cols))
     {
         scratch.transform(row, &mut out[..cols]);
         for (d, &o) in distances.iter_mut().zip(&out[..cols]) {
-            *d = o.min(far);
+            *d = o.min(cap);
         }
     }
     result
@@ -419,11 +432,7 @@ mod tests {
 
     #[test]
     fn segment_cost_weighs_the_length_in_each_cell() {
-        let rows: Vec<String> = ["S...", ".~~.", "...G"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
-        let g = Grid::parse(&rows, 3.0).unwrap();
+        let g = grid(&["S...", ".~~.", "...G"]);
         let map = Costmap::new(&g, 1.0, &Clearance::NONE);
         assert_eq!(segment_cost((0, 0), (0, 3), &map), 3.0);
         // Half of the diagonal from (0, 0) to (2, 2) lies in the mud cell (1, 1); the cells it
@@ -435,11 +444,7 @@ mod tests {
 
     #[test]
     fn line_of_sight_does_not_shortcut_through_mud() {
-        let rows: Vec<String> = ["S...", ".~~.", "...G"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
-        let g = Grid::parse(&rows, 3.0).unwrap();
+        let g = grid(&["S...", ".~~.", "...G"]);
         let map = Costmap::new(&g, 1.0, &Clearance::NONE);
         let path = [(0, 0), (0, 1), (0, 2), (0, 3), (1, 3), (2, 3)];
         let kept = line_of_sight(&path, &map);

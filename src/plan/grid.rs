@@ -41,17 +41,8 @@ impl Grid {
     pub fn from_map(map: &MapParams, base_dir: &Path) -> Result<(Self, f64)> {
         let (mut grid, markers, cell_size_m) = match map.file_path(base_dir) {
             Some(path) => {
-                let file = map_file::load(map, &path)?;
-                let grid = Grid {
-                    rows: file.rows,
-                    cols: file.cols,
-                    cells: Arc::new(file.cells),
-                    mud_weight: map.mud_weight,
-                    origin_m: file.origin_m,
-                    start: (0, 0),
-                    goal: (0, 0),
-                };
-                (grid, None, file.cell_size_m)
+                let (grid, cell_size_m) = map_file::load(map, &path)?;
+                (grid, None, cell_size_m)
             }
             None => {
                 let (grid, markers) = Self::parse_rows(&map.rows, map.mud_weight)
@@ -59,10 +50,7 @@ impl Grid {
                 (grid, Some(markers), map.cell_size_m)
             }
         };
-        let (starts, goals) = match markers {
-            Some((starts, goals)) => (Some(starts), Some(goals)),
-            None => (None, None),
-        };
+        let (starts, goals) = markers.unzip();
         grid.start = grid.endpoint("map.start", map.start, starts, 'S', cell_size_m)?;
         grid.goal = grid.endpoint("map.goal", map.goal, goals, 'G', cell_size_m)?;
         Ok((grid, cell_size_m))
@@ -175,14 +163,21 @@ impl Grid {
         best.map(|(_, cell)| cell)
     }
 
-    /// A grid of `cells` (row-major, top row first), its start and goal both at (0, 0) until set.
-    pub fn from_cells(rows: usize, cols: usize, cells: Vec<Cell>, origin_m: [f64; 2]) -> Self {
+    /// A grid of `cells` (row-major, top row first) with its lower-left corner at `origin_m`, its
+    /// start and goal both at (0, 0) until set.
+    pub fn from_cells(
+        rows: usize,
+        cols: usize,
+        cells: Vec<Cell>,
+        mud_weight: f64,
+        origin_m: [f64; 2],
+    ) -> Self {
         assert_eq!(cells.len(), rows * cols, "a grid has rows × cols cells");
         Grid {
             rows,
             cols,
             cells: Arc::new(cells),
-            mud_weight: 1.0,
+            mud_weight,
             origin_m,
             start: (0, 0),
             goal: (0, 0),
@@ -238,15 +233,7 @@ impl Grid {
                 });
             }
         }
-        let grid = Grid {
-            rows: rows.len(),
-            cols,
-            cells: Arc::new(cells),
-            mud_weight,
-            origin_m: [0.0, 0.0],
-            start: (0, 0),
-            goal: (0, 0),
-        };
+        let grid = Grid::from_cells(rows.len(), cols, cells, mud_weight, [0.0, 0.0]);
         Ok((grid, (starts, goals)))
     }
 

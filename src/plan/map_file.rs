@@ -20,62 +20,34 @@
 
 use std::path::{Path, PathBuf};
 
-use image::{DynamicImage, ImageReader};
+use image::{DynamicImage, ImageDecoder, ImageReader};
 use serde::Deserialize;
 
-use super::grid::Cell;
+use super::grid::{Cell, Grid};
 use crate::error::{Error, Result};
 use crate::scenario::{MAX_MAP_SIDE, MapFormat, MapParams, UnknownCells};
 
-/// A map read from a file: cells row-major, top row first, in the map frame.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MapFile {
-    pub rows: usize,
-    pub cols: usize,
-    pub cells: Vec<Cell>,
-    pub cell_size_m: f64,
-    /// The map frame position of the lower-left corner of the lower-left cell (m).
-    pub origin_m: [f64; 2],
-}
-
-/// Reads the map file `map.file` names (resolved against `base_dir`) in its format.
-pub fn load(map: &MapParams, path: &Path) -> Result<MapFile> {
+/// Reads the map file `map.file` names (resolved against `base_dir`) in its format: its grid
+/// (start and goal not yet set) and its cell size.
+pub fn load(map: &MapParams, path: &Path) -> Result<(Grid, f64)> {
     let format = match map.format {
         Some(format) => format,
         None => format_of(path)?,
     };
     match format {
-        MapFormat::Ros => load_ros(path, map.unknown),
+        MapFormat::Ros => load_ros(map, path),
         MapFormat::Movingai => {
             let text = read_text(path)?;
             let (rows, cols, cells) = parse_movingai(&text).map_err(|m| bad(path, m))?;
-            Ok(MapFile {
-                rows,
-                cols,
-                cells,
-                cell_size_m: map.cell_size_m,
-                origin_m: [0.0, 0.0],
-            })
+            let grid = Grid::from_cells(rows, cols, cells, map.mud_weight, [0.0, 0.0]);
+            Ok((grid, map.cell_size_m))
         }
         MapFormat::Image => {
-            let pixels = read_image(path)?;
             let threshold = map.wall_below;
-            let cells = pixels
-                .values
-                .iter()
-                .map(|&(v, alpha)| match (alpha, f64::from(v) < threshold) {
-                    (false, _) => unknown(map.unknown),
-                    (true, true) => Cell::Wall,
-                    (true, false) => Cell::Free,
-                })
-                .collect();
-            Ok(MapFile {
-                rows: pixels.height,
-                cols: pixels.width,
-                cells,
-                cell_size_m: map.cell_size_m,
-                origin_m: [0.0, 0.0],
-            })
+            let grid = read_image(path)?.into_grid(map, [0.0, 0.0], |v, opaque| {
+                opaque.then_some(f64::from(v) < threshold)
+            });
+            Ok((grid, map.cell_size_m))
         }
     }
 }
@@ -101,13 +73,6 @@ fn bad(path: &Path, message: impl Into<String>) -> Error {
     Error::Map {
         path: path.to_path_buf(),
         message: message.into(),
-    }
-}
-
-fn unknown(as_: UnknownCells) -> Cell {
-    match as_ {
-        UnknownCells::Wall => Cell::Wall,
-        UnknownCells::Free => Cell::Free,
     }
 }
 
@@ -285,27 +250,14 @@ fn ros_occupancy(meta: &RosMeta, value: u8, opaque: bool) -> Option<bool> {
     }
 }
 
-fn load_ros(path: &Path, unknown_as: UnknownCells) -> Result<MapFile> {
+fn load_ros(map: &MapParams, path: &Path) -> Result<(Grid, f64)> {
     let text = read_text(path)?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let meta = parse_ros_yaml(&text, dir).map_err(|m| bad(path, m))?;
-    let pixels = read_image(&meta.image)?;
-    let cells = pixels
-        .values
-        .iter()
-        .map(|&(v, opaque)| match ros_occupancy(&meta, v, opaque) {
-            Some(true) => Cell::Wall,
-            Some(false) => Cell::Free,
-            None => unknown(unknown_as),
-        })
-        .collect();
-    Ok(MapFile {
-        rows: pixels.height,
-        cols: pixels.width,
-        cells,
-        cell_size_m: meta.resolution,
-        origin_m: meta.origin,
-    })
+    let grid = read_image(&meta.image)?.into_grid(map, meta.origin, |v, opaque| {
+        ros_occupancy(&meta, v, opaque)
+    });
+    Ok((grid, meta.resolution))
 }
 
 /// An image's pixels as 8-bit grey values with whether each is fully opaque, top row first.
@@ -313,6 +265,32 @@ struct GreyPixels {
     width: usize,
     height: usize,
     values: Vec<(u8, bool)>,
+}
+
+impl GreyPixels {
+    /// One cell a pixel: a wall where `occupied` says `Some(true)`, free for `Some(false)`, and
+    /// for `None` (unknown) what `map.unknown` says.
+    fn into_grid(
+        self,
+        map: &MapParams,
+        origin_m: [f64; 2],
+        occupied: impl Fn(u8, bool) -> Option<bool>,
+    ) -> Grid {
+        let unknown = match map.unknown {
+            UnknownCells::Wall => Cell::Wall,
+            UnknownCells::Free => Cell::Free,
+        };
+        let cells = self
+            .values
+            .iter()
+            .map(|&(v, opaque)| match occupied(v, opaque) {
+                Some(true) => Cell::Wall,
+                Some(false) => Cell::Free,
+                None => unknown,
+            })
+            .collect();
+        Grid::from_cells(self.height, self.width, cells, map.mud_weight, origin_m)
+    }
 }
 
 fn read_image(path: &Path) -> Result<GreyPixels> {
@@ -336,11 +314,8 @@ fn read_image(path: &Path) -> Result<GreyPixels> {
     }
     // The size first, from the header alone: a map over the limit is refused before its pixels
     // are allocated.
-    let (width, height) = ImageReader::open(path)
-        .and_then(|r| r.with_guessed_format())
-        .map_err(|e| bad(path, format!("cannot read it: {e}")))?
-        .into_dimensions()
-        .map_err(|e| not_image(&e))?;
+    let decoder = reader.into_decoder().map_err(|e| not_image(&e))?;
+    let (width, height) = decoder.dimensions();
     let (width, height) = (width as usize, height as usize);
     if width == 0 || height == 0 || width > MAX_MAP_SIDE || height > MAX_MAP_SIDE {
         return Err(bad(
@@ -351,12 +326,7 @@ fn read_image(path: &Path) -> Result<GreyPixels> {
             ),
         ));
     }
-    let mut reader = reader;
-    let mut limits = image::Limits::default();
-    limits.max_image_width = Some(MAX_MAP_SIDE as u32);
-    limits.max_image_height = Some(MAX_MAP_SIDE as u32);
-    reader.limits(limits);
-    let image = reader.decode().map_err(|e| not_image(&e))?;
+    let image = DynamicImage::from_decoder(decoder).map_err(|e| not_image(&e))?;
     let values = match image {
         DynamicImage::ImageLuma8(img) => img.into_raw().into_iter().map(|v| (v, true)).collect(),
         DynamicImage::ImageLumaA8(img) => img
@@ -545,7 +515,6 @@ pub type CellIndexXY = (usize, usize);
 /// optimal length.
 pub fn check_scen(path: &Path, cut_corners: bool) -> Result<ScenCheck> {
     use super::costmap::{Clearance, Costmap};
-    use super::grid::Grid;
     let text = read_text(path)?;
     let problems = parse_scen(&text).map_err(|m| bad(path, m))?;
     let dir = path.parent().unwrap_or(Path::new("."));
@@ -558,7 +527,7 @@ pub fn check_scen(path: &Path, cut_corners: bool) -> Result<ScenCheck> {
             let map_path = if direct.is_file() { direct } else { beside };
             let text = read_text(&map_path)?;
             let (rows, cols, cells) = parse_movingai(&text).map_err(|m| bad(&map_path, m))?;
-            let grid = Grid::from_cells(rows, cols, cells, [0.0, 0.0]);
+            let grid = Grid::from_cells(rows, cols, cells, 1.0, [0.0, 0.0]);
             check.maps.push(map.clone());
             loaded = Some((map.clone(), Costmap::new(&grid, 1.0, &Clearance::NONE)));
         }

@@ -39,13 +39,8 @@ impl Plan {
     /// Reads the map (a file relative to `base_dir`) and plans on it with the planner's options.
     pub fn new(map: &MapParams, planner: &PlannerParams, base_dir: &FsPath) -> Result<Self> {
         let (grid, cell_size_m) = Grid::from_map(map, base_dir)?;
-        let (inflation_radius_m, cost_radius_m, smoothing) = planner.effective(map.file.is_some());
-        let clearance = Clearance {
-            inflation_radius_m,
-            cost_radius_m,
-            cost_scaling: planner.cost_scaling,
-            cost_weight: planner.cost_weight,
-        };
+        let (clearance, smoothing) = Clearance::of(planner, map.file.is_some());
+        let inflation_radius_m = clearance.inflation_radius_m;
         let costmap = Costmap::new(&grid, cell_size_m, &clearance);
         for (key, cell, given) in [
             ("map.start", grid.start, map.start),

@@ -25,6 +25,35 @@ const SPAWN_HEIGHT_M: f32 = 0.1;
 /// Wall boxes are this tall (m).
 const WALL_HEIGHT_M: f32 = 0.5;
 
+/// The walls' boxes as their centres and half sides (m): one per wall cell, or one per
+/// rectangle of wall cells, as `physics.walls` says.
+pub fn wall_boxes(plan: &Plan, scenario: &Scenario) -> Vec<([f64; 2], [f64; 2])> {
+    match scenario
+        .physics
+        .effective_walls(scenario.map.file.is_some())
+    {
+        WallBoxes::Cells => {
+            let half = plan.cell_size_m / 2.0;
+            plan.grid
+                .cells_of(Cell::Wall)
+                .map(|cell| (plan.grid.cell_centre(cell, plan.cell_size_m), [half, half]))
+                .collect()
+        }
+        WallBoxes::Merged => plan
+            .grid
+            .rects_of(Cell::Wall)
+            .into_iter()
+            .map(|rect| {
+                let [x0, y0, x1, y1] = plan.grid.rect_extent(rect, plan.cell_size_m);
+                (
+                    [(x0 + x1) / 2.0, (y0 + y1) / 2.0],
+                    [(x1 - x0) / 2.0, (y1 - y0) / 2.0],
+                )
+            })
+            .collect(),
+    }
+}
+
 /// The simulated robot in its own world.
 pub struct HuskyRobot {
     world: PhysicsWorld,
@@ -65,29 +94,7 @@ impl HuskyRobot {
 
         // ── Walls: one fixed box per wall cell, or per rectangle of them ──
         let walls = world.insert_body(RigidBodyBuilder::fixed());
-        // Each box as its centre and half sides (m).
-        let boxes: Vec<([f64; 2], [f64; 2])> =
-            match physics.effective_walls(scenario.map.file.is_some()) {
-                WallBoxes::Cells => {
-                    let half = plan.cell_size_m / 2.0;
-                    plan.grid
-                        .cells_of(Cell::Wall)
-                        .map(|cell| (plan.grid.cell_centre(cell, plan.cell_size_m), [half, half]))
-                        .collect()
-                }
-                WallBoxes::Merged => plan
-                    .grid
-                    .rects_of(Cell::Wall)
-                    .into_iter()
-                    .map(|rect| {
-                        let [x0, y0, x1, y1] = plan.grid.rect_extent(rect, plan.cell_size_m);
-                        (
-                            [(x0 + x1) / 2.0, (y0 + y1) / 2.0],
-                            [(x1 - x0) / 2.0, (y1 - y0) / 2.0],
-                        )
-                    })
-                    .collect(),
-            };
+        let boxes = wall_boxes(plan, scenario);
         for ([x, y], [hx, hy]) in boxes {
             world.insert_collider(
                 ColliderBuilder::cuboid(hx as f32, hy as f32, WALL_HEIGHT_M / 2.0)

@@ -6,7 +6,7 @@
 mod husky;
 mod ideal;
 
-pub use husky::HuskyRobot;
+pub use husky::{HuskyRobot, wall_boxes};
 pub use ideal::IdealRobot;
 
 use crate::error::Result;
