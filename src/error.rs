@@ -33,6 +33,10 @@ pub enum Error {
     #[error("{}: {message}", path.display())]
     Map { path: PathBuf, message: String },
 
+    /// A robot's log (CSV or ROS 2 bag) that cannot be read as poses: the file, and where in it.
+    #[error("{}: {message}", path.display())]
+    Log { path: PathBuf, message: String },
+
     /// A robot description (URDF or its meshes) that cannot be turned into a robot.
     #[error("{}: {message}", path.display())]
     Robot { path: PathBuf, message: String },
@@ -120,6 +124,7 @@ impl Error {
             | Error::NoPath { .. }
             | Error::Robot { .. }
             | Error::Map { .. }
+            | Error::Log { .. }
             | Error::Usage(_)
             | Error::Image(_) => FailureKind::BadInput,
             Error::Io { .. } | Error::Simulation(_) | Error::Render(_) | Error::Panic { .. } => {
@@ -145,6 +150,10 @@ mod tests {
             Error::NoPath {
                 start: (0, 0),
                 goal: (1, 1),
+            },
+            Error::Log {
+                path: "run.mcap".into(),
+                message: "truncated".into(),
             },
         ];
         for e in input {

@@ -10,8 +10,10 @@
 //!                       (truth, odometry, encoders, noisy fixes, an EKF fusing them)
 //!   → model → sim       URDF robots; the ideal robot and the rapier Husky
 //!   → trace             what a run produced, and the metrics computed from it
+//!   → logs              a real robot's poses (CSV, ROS 2 bags) replayed as a trace
 //!   → run               the one run loop, run records, the scenario loader
 //!   → experiments | sweep | figures | render → video     tables, sweeps, plots, clips
+//!   → export            every run out as MCAP (ROS 2 messages) for Foxglove
 //!   → report            the HTML page of all of it
 //! ```
 //!
@@ -33,7 +35,9 @@
 pub mod control;
 mod error;
 pub mod experiments;
+pub mod export;
 pub mod figures;
+pub mod logs;
 pub mod model;
 pub mod output;
 pub mod plan;

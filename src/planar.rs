@@ -32,6 +32,16 @@ impl Pose2 {
     }
 
     /// The pose a fraction `f` of the way to `other`, turning the shorter way.
+    /// `local` (a pose in this pose's frame) in the frame this pose is in.
+    pub fn compose(&self, local: Pose2) -> Pose2 {
+        let (sin, cos) = self.yaw.sin_cos();
+        Pose2::new(
+            self.x + cos * local.x - sin * local.y,
+            self.y + sin * local.x + cos * local.y,
+            wrap(self.yaw + local.yaw),
+        )
+    }
+
     pub fn lerp(&self, other: Pose2, f: f64) -> Pose2 {
         Pose2 {
             x: self.x + (other.x - self.x) * f,

@@ -206,6 +206,7 @@ impl Recorder {
                 link_names: robot.link_names(),
                 samples: Vec::new(),
                 segment_ends: Vec::new(),
+                breaks: Vec::new(),
                 metrics: Metrics::default(),
             },
             contact_steps: 0,
@@ -270,8 +271,14 @@ impl Record {
 pub fn execute(spec: &RunSpec, base: &Scenario) -> Result<Record> {
     let scenario = spec.scenario(base)?;
     let plan = Plan::from_scenario(&scenario)?;
-    let mut robot = build_robot(spec.robot, &scenario, &plan)?;
-    let trace = run_scenario(robot.as_mut(), &plan, &scenario, spec.mode);
+    let trace = if spec.mode == Mode::Log {
+        crate::logs::replay(spec, &scenario, &plan)?
+    } else {
+        let mut robot = build_robot(spec.robot, &scenario, &plan)?;
+        let mut trace = run_scenario(robot.as_mut(), &plan, &scenario, spec.mode);
+        trace.measure_footprint_contact(&scenario, &plan);
+        trace
+    };
     Ok(Record {
         colour: base.colour_of(spec)?,
         spec: spec.clone(),

@@ -63,6 +63,8 @@ pub enum Mode {
     Closed,
     /// The follower fed a pose dead-reckoned from its own commands.
     Odometry,
+    /// Not simulated: the poses a real robot logged (a CSV or a ROS 2 bag, `log = "PATH"`).
+    Log,
 }
 
 impl Mode {
@@ -71,6 +73,7 @@ impl Mode {
             Mode::Open => "open",
             Mode::Closed => "closed",
             Mode::Odometry => "odometry",
+            Mode::Log => "log",
         }
     }
 }
@@ -459,6 +462,102 @@ pub struct RunSpec {
     /// `[[runs]]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub colour: Option<String>,
+    /// The log: a CSV, a ROS 2 bag folder (with `metadata.yaml`), or one `.mcap` or `.db3`
+    /// file; relative to the scenario file.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub log: Option<String>,
+    /// The bag topic to read; absent: the bag's one topic of a pose type.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub topic: Option<String>,
+    /// For `/tf`: the frame the poses are in (default `map`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub log_frame: Option<String>,
+    /// For `/tf`: the robot's frame (default `base_link`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub log_child_frame: Option<String>,
+    /// Where the log's frame sits in the map's frame: `[x_m, y_m, yaw_deg]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub log_offset: Option<[f64; 3]>,
+    /// The window kept, in seconds from the log's first pose: `[start_s, end_s]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub log_time: Option<[f64; 2]>,
+    /// No pose for longer than this is a gap (s, default 0.5).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub log_gap_s: Option<f64>,
+}
+
+/// The default `log_gap_s`.
+pub const DEFAULT_LOG_GAP_S: f64 = 0.5;
+
+impl RunSpec {
+    /// The names of the log keys given, for messages.
+    fn log_keys_given(&self) -> Vec<&'static str> {
+        let mut keys = Vec::new();
+        let mut note = |present: bool, key: &'static str| {
+            if present {
+                keys.push(key);
+            }
+        };
+        note(self.log.is_some(), "log");
+        note(self.topic.is_some(), "topic");
+        note(self.log_frame.is_some(), "log_frame");
+        note(self.log_child_frame.is_some(), "log_child_frame");
+        note(self.log_offset.is_some(), "log_offset");
+        note(self.log_time.is_some(), "log_time");
+        note(self.log_gap_s.is_some(), "log_gap_s");
+        keys
+    }
+
+    /// The gap threshold in force (s).
+    pub fn gap_s(&self) -> f64 {
+        self.log_gap_s.unwrap_or(DEFAULT_LOG_GAP_S)
+    }
+
+    fn validate_log(&self) -> std::result::Result<(), String> {
+        let (run, mode) = (&self.label, self.mode);
+        if mode != Mode::Log {
+            let given = self.log_keys_given();
+            if !given.is_empty() {
+                return Err(format!(
+                    "run `{run}` has mode {:?} but gives {}: those keys are for `mode = \"log\"`",
+                    mode.as_str(),
+                    given.join(", ")
+                ));
+            }
+            return Ok(());
+        }
+        if self.log.as_deref().is_none_or(str::is_empty) {
+            return Err(format!(
+                "run `{run}` has mode \"log\" but no `log`: name the CSV or ROS 2 bag it replays, \
+                 e.g. log = \"robot.mcap\""
+            ));
+        }
+        if let Some(gap) = self.log_gap_s
+            && !(gap > 0.0 && gap <= MAX_SIM_S)
+        {
+            return Err(format!(
+                "run `{run}`: `log_gap_s` = {gap}: a gap threshold is more than 0 and at most \
+                 {MAX_SIM_S} s"
+            ));
+        }
+        if let Some(offset) = self.log_offset
+            && offset.iter().any(|v| !v.is_finite() || v.abs() > 1e7)
+        {
+            return Err(format!(
+                "run `{run}`: `log_offset` = {offset:?}: [x_m, y_m, yaw_deg], each finite and \
+                 within ±1e7"
+            ));
+        }
+        if let Some([start, end]) = self.log_time
+            && !(start >= 0.0 && end > start && end.is_finite())
+        {
+            return Err(format!(
+                "run `{run}`: `log_time` = [{start}, {end}]: a window [start_s, end_s] in seconds \
+                 from the log's first pose, 0 ≤ start < end"
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// Colours for runs that name none: distinct for colour-blind viewers (Okabe and Ito's palette
@@ -492,6 +591,13 @@ impl RunSpec {
             mode,
             set: set.iter().map(|s| s.to_string()).collect(),
             colour: None,
+            log: None,
+            topic: None,
+            log_frame: None,
+            log_child_frame: None,
+            log_offset: None,
+            log_time: None,
+            log_gap_s: None,
         }
     }
 
@@ -1016,6 +1122,8 @@ impl Scenario {
         }
         for (i, run) in self.runs.iter().enumerate() {
             run.rgb()
+                .map_err(|e| ScenarioError::new(origin, format!("[[runs]]: {e}")))?;
+            run.validate_log()
                 .map_err(|e| ScenarioError::new(origin, format!("[[runs]]: {e}")))?;
             if let Some(first) = self.runs[..i].iter().position(|r| r.label == run.label) {
                 return Err(ScenarioError::new(

@@ -349,7 +349,8 @@ fn carried(fix: Pose2, then: Pose2, now: Pose2) -> Pose2 {
 pub fn for_run(mode: Mode, sensing: &SensingParams, control: &ControlParams) -> Box<dyn Localizer> {
     let tread = control.tread_m;
     match (mode, sensing.source) {
-        (Mode::Open, _) | (Mode::Closed, SensingSource::Truth) => Box::new(Truth),
+        // A logged run is never driven; were it, the truth is what it logged.
+        (Mode::Open | Mode::Log, _) | (Mode::Closed, SensingSource::Truth) => Box::new(Truth),
         (Mode::Odometry, _) | (Mode::Closed, SensingSource::Odometry) => {
             Box::new(DeadReckoning::new(tread))
         }
@@ -362,7 +363,7 @@ pub fn for_run(mode: Mode, sensing: &SensingParams, control: &ControlParams) -> 
 /// The pose source of `mode` alone, as the article has it: truth, or dead reckoning.
 pub fn for_mode(mode: Mode, tread_m: f64) -> Box<dyn Localizer> {
     match mode {
-        Mode::Open | Mode::Closed => Box::new(Truth),
+        Mode::Open | Mode::Closed | Mode::Log => Box::new(Truth),
         Mode::Odometry => Box::new(DeadReckoning::new(tread_m)),
     }
 }

@@ -392,7 +392,7 @@ pub fn load_traced_rows(dir: &Path, scenario: &Scenario, rows: &[usize]) -> Resu
         let plan = Plan::from_scenario(&run_scenario)?;
         let path = dir.join(trace_file_name(index));
         let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-        let trace = Trace::from_file(&text, &plan, &run_scenario.control)
+        let trace = Trace::from_file(&text, &plan, &run_scenario)
             .map_err(|e| Error::Usage(format!("{}: {e}", path.display())))?;
         records.push(Record {
             colour: crate::scenario::RUN_PALETTE[n % crate::scenario::RUN_PALETTE.len()],

@@ -6,11 +6,11 @@ use std::fmt::Write as _;
 use serde::Serialize;
 
 use crate::control::SegmentKind;
-use crate::plan::Plan;
+use crate::plan::{Footprint, Plan};
 pub use crate::planar::LinkPose;
 use crate::planar::{Pose2, WheelSpeeds, wrap};
-use crate::scenario::ControlParams;
 pub use crate::scenario::Mode;
+use crate::scenario::{ControlParams, Scenario};
 
 /// The robot at one instant.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -77,6 +77,15 @@ pub struct Metrics {
     /// Yaw change over the first in-place turn (degrees), where the run had one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub first_turn_deg: Option<f64>,
+    /// Seconds the robot's footprint box overlaps a wall cell, sampled at the physics step along
+    /// the trace's poses: the one contact measure that simulated and logged runs share.
+    pub footprint_contact_s: f64,
+    /// Logged runs: how many gaps (no pose for longer than the run's `log_gap_s`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub log_gaps: Option<usize>,
+    /// Logged runs: the longest time between two poses (s).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub log_longest_gap_s: Option<f64>,
 }
 
 /// One run: every sample at control rate (and at open-loop segment ends), plus its metrics.
@@ -95,6 +104,9 @@ pub struct Trace {
     pub link_names: Vec<String>,
     pub samples: Vec<Sample>,
     pub segment_ends: Vec<SegmentEnd>,
+    /// Logged runs: the samples that start a stretch after a gap (drawn as a break).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub breaks: Vec<usize>,
     pub metrics: Metrics,
 }
 
@@ -121,7 +133,7 @@ impl Metrics {
         let truly_there = goal_error_m < goal_tolerance_m;
         let believed = last.estimate.unwrap_or(last.pose);
         let (reached, believed_reached, believed_goal_error_m) = match (trace.mode, last.estimate) {
-            (Mode::Open, _) => (truly_there, None, None),
+            (Mode::Open | Mode::Log, _) => (truly_there, None, None),
             (_, Some(_)) => (
                 truly_there,
                 Some(trace.finished),
@@ -164,8 +176,49 @@ impl Metrics {
             estimate_error_max_m: largest,
             estimate_yaw_error_max_deg: largest_yaw.to_degrees(),
             first_turn_deg: trace.first_turn_deg(),
+            footprint_contact_s: 0.0,
+            log_gaps: (trace.mode == Mode::Log).then_some(trace.breaks.len()),
+            log_longest_gap_s: (trace.mode == Mode::Log).then(|| {
+                trace
+                    .samples
+                    .windows(2)
+                    .map(|w| w[1].t_s - w[0].t_s)
+                    .fold(0.0, f64::max)
+            }),
         }
     }
+}
+
+/// Wall contact of a footprint along a trace's poses: for each sample, the physics steps (of
+/// `step_s`) and seconds so far whose end the footprint overlaps a wall, poses interpolated
+/// between samples. A gap (a sample in `breaks`) counts nothing: there is no pose in it.
+pub fn footprint_contact(
+    samples: &[Sample],
+    breaks: &[usize],
+    footprint: &Footprint,
+    step_s: f64,
+) -> Vec<(usize, f64)> {
+    let mut totals = Vec::with_capacity(samples.len());
+    let (mut steps, mut seconds) = (0usize, 0.0);
+    for (i, sample) in samples.iter().enumerate() {
+        if i > 0 && breaks.binary_search(&i).is_err() {
+            let before = &samples[i - 1];
+            let dt = sample.t_s - before.t_s;
+            let pieces = ((dt / step_s) - 1e-9).ceil().max(1.0) as usize;
+            let piece_s = dt / pieces as f64;
+            let touching = (1..=pieces)
+                .filter(|&k| {
+                    footprint.touches_wall(before.pose.lerp(sample.pose, k as f64 / pieces as f64))
+                })
+                .count();
+            steps += touching;
+            seconds += touching as f64 * piece_s;
+        } else if i == 0 && footprint.touches_wall(sample.pose) {
+            steps += 1;
+        }
+        totals.push((steps, seconds));
+    }
+    totals
 }
 
 impl Trace {
@@ -186,6 +239,33 @@ impl Trace {
             mode: self.mode,
             metrics: &self.metrics,
         }
+    }
+
+    /// Fills in [`Metrics::footprint_contact_s`]: the scenario's footprint against `plan`'s
+    /// walls at its physics step, along the samples.
+    pub fn measure_footprint_contact(&mut self, scenario: &Scenario, plan: &Plan) {
+        let footprint = Footprint::new(scenario.robot.footprint_m, plan);
+        let step_s = 1.0 / scenario.physics.rate_hz;
+        let totals = footprint_contact(&self.samples, &self.breaks, &footprint, step_s);
+        self.metrics.footprint_contact_s = totals.last().map_or(0.0, |t| t.1);
+    }
+
+    /// The runs of samples between gaps (one, the whole trace, without gaps).
+    pub fn stretches(&self) -> Vec<std::ops::Range<usize>> {
+        let mut starts = vec![0];
+        starts.extend(self.breaks.iter().copied());
+        starts.push(self.samples.len());
+        starts
+            .windows(2)
+            .map(|w| w[0]..w[1])
+            .filter(|r| !r.is_empty())
+            .collect()
+    }
+
+    /// Whether `t_s` falls in a gap (after the last pose before a break, before the break).
+    pub fn in_gap(&self, t_s: f64) -> bool {
+        let next = self.samples.partition_point(|s| s.t_s <= t_s);
+        self.breaks.binary_search(&next).is_ok()
     }
 
     /// Duration of the run (s).
@@ -247,6 +327,10 @@ impl Trace {
         let _ = writeln!(out, "# sensing: {}", self.sensing);
         let _ = writeln!(out, "# finished: {}", self.finished);
         let _ = writeln!(out, "# links: {}", self.link_names.join(","));
+        if !self.breaks.is_empty() {
+            let breaks: Vec<String> = self.breaks.iter().map(usize::to_string).collect();
+            let _ = writeln!(out, "# breaks: {}", breaks.join(","));
+        }
         for e in &self.segment_ends {
             let kind = match e.kind {
                 SegmentKind::Turn => "turn",
@@ -289,8 +373,9 @@ impl Trace {
         out
     }
 
-    /// Reads a trace written by [`Trace::to_file`] and recomputes its metrics on `plan`.
-    pub fn from_file(text: &str, plan: &Plan, control: &ControlParams) -> Result<Trace, String> {
+    /// Reads a trace written by [`Trace::to_file`] and recomputes its metrics on `plan` with
+    /// the scenario it ran in.
+    pub fn from_file(text: &str, plan: &Plan, scenario: &Scenario) -> Result<Trace, String> {
         let mut lines = text.lines().enumerate();
         match lines.next() {
             Some((_, first)) if first == TRACE_FILE_MAGIC => {}
@@ -309,6 +394,7 @@ impl Trace {
             link_names: Vec::new(),
             samples: Vec::new(),
             segment_ends: Vec::new(),
+            breaks: Vec::new(),
             metrics: Metrics::default(),
         };
         let number = |line: usize, field: &str| -> Result<f64, String> {
@@ -326,6 +412,7 @@ impl Trace {
                             "open" => Mode::Open,
                             "closed" => Mode::Closed,
                             "odometry" => Mode::Odometry,
+                            "log" => Mode::Log,
                             other => return Err(format!("line {}: unknown mode {other:?}", n + 1)),
                         }
                     }
@@ -338,6 +425,12 @@ impl Trace {
                             .filter(|s| !s.is_empty())
                             .map(String::from)
                             .collect()
+                    }
+                    "breaks" => {
+                        trace.breaks = value
+                            .split(',')
+                            .map(|b| number(n, b).map(|b| b as usize))
+                            .collect::<Result<_, _>>()?;
                     }
                     "segment" => {
                         let f: Vec<&str> = value.split(',').collect();
@@ -414,7 +507,8 @@ impl Trace {
         if trace.samples.is_empty() {
             return Err("the trace has no samples".into());
         }
-        trace.metrics = Metrics::from_trace(&trace, plan, control);
+        trace.metrics = Metrics::from_trace(&trace, plan, &scenario.control);
+        trace.measure_footprint_contact(scenario, plan);
         Ok(trace)
     }
 }

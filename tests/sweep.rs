@@ -207,12 +207,11 @@ fn a_trace_file_reads_back_exactly() {
     ];
     for record in pathreel::run::run_all(&scenario, &specs).unwrap() {
         let text = record.trace.to_file();
-        let back =
-            pathreel::Trace::from_file(&text, &record.plan, &record.scenario.control).unwrap();
+        let back = pathreel::Trace::from_file(&text, &record.plan, &record.scenario).unwrap();
         assert_eq!(back, record.trace, "{}", record.label());
     }
     let plan = pathreel::Plan::from_scenario(&scenario).unwrap();
-    assert!(pathreel::Trace::from_file("t_s,x\n1,2\n", &plan, &scenario.control).is_err());
+    assert!(pathreel::Trace::from_file("t_s,x\n1,2\n", &plan, &scenario).is_err());
 }
 
 #[test]

@@ -206,6 +206,15 @@ enum Command {
         #[arg(long, default_value = "out/figures")]
         out: PathBuf,
     },
+    /// Write every run of the scenario's [[runs]] (simulated and logged) to one MCAP file for
+    /// Foxglove or `ros2 bag play`: /map (OccupancyGrid, latched), /plan (Path), per run
+    /// /runs/LABEL/odom (Odometry at every sample) and /runs/LABEL/path (Path), and /tf (map →
+    /// LABEL/base_link). Prints the message count of each topic.
+    Export {
+        /// The MCAP file to write (replaced whole; never left half-written).
+        #[arg(long, value_name = "FILE.mcap")]
+        mcap: PathBuf,
+    },
     /// Compare two images with the FLIP perceptual metric; exit code 1 when they differ beyond the
     /// tolerance, with EXPECTED-actual.png and EXPECTED-diff.png written beside EXPECTED.
     Compare {
@@ -608,6 +617,15 @@ pub fn main() -> Result<ExitCode> {
             };
             return compare(&expected, &actual, &tolerance);
         }
+        Command::Export { mcap } => {
+            let records = run_all(&scenario, &scenario.runs)?;
+            let counts = pathreel::export::mcap(&records, &mcap)?;
+            let total: u64 = counts.values().sum();
+            outln!("{}: {total} messages", mcap.display());
+            for (topic, n) in counts {
+                outln!("  {topic:<40} {n}");
+            }
+        }
         Command::Figures { out } => {
             for path in pathreel::figures::write_all(&scenario, &out)? {
                 outln!("{}", path.display());
@@ -716,10 +734,7 @@ fn run(scenario: &Scenario, args: &RunArgs) -> Result<()> {
 /// Which robot a run loads: its URDF's name and path, and the joints that drive it.
 fn describe_robot(scenario: &Scenario) -> Result<()> {
     let model = pathreel::model::RobotModel::for_scenario(scenario)?;
-    let named = &scenario.robot;
-    let names = (!named.left_wheels.is_empty())
-        .then_some((named.left_wheels.as_slice(), named.right_wheels.as_slice()));
-    let wheels = model.drive_wheels(names)?;
+    let wheels = model.drive_wheels_of(&scenario.robot)?;
     let joints = |js: &[usize]| -> String {
         let names: Vec<&str> = js.iter().map(|&j| model.joints[j].name.as_str()).collect();
         names.join(", ")

@@ -232,15 +232,28 @@ impl RobotModel {
 
     /// Each link's pose in the root frame with every joint at zero.
     pub fn rest_poses(&self) -> Vec<Pose> {
+        self.poses_with(&[])
+    }
+
+    /// Each link's pose in the root frame with the joints of `angles` (joint index, radians
+    /// about its axis) turned and every other joint at zero.
+    pub fn poses_with(&self, angles: &[(usize, f32)]) -> Vec<Pose> {
         let mut poses = vec![None; self.links.len()];
         poses[self.root] = Some(Pose::IDENTITY);
         // Joints may come in any order: sweep until every reachable link is placed.
         let mut changed = true;
         while changed {
             changed = false;
-            for joint in &self.joints {
+            for (j, joint) in self.joints.iter().enumerate() {
                 if let (Some(parent), None) = (poses[joint.parent], poses[joint.child]) {
-                    poses[joint.child] = Some(parent * joint.origin);
+                    let at_rest = parent * joint.origin;
+                    poses[joint.child] = Some(match angles.iter().find(|(i, _)| *i == j) {
+                        Some(&(_, angle)) => {
+                            at_rest
+                                * Pose::from_rotation(Rotation::from_axis_angle(joint.axis, angle))
+                        }
+                        None => at_rest,
+                    });
                     changed = true;
                 }
             }
@@ -249,6 +262,21 @@ impl RobotModel {
             .into_iter()
             .map(|p| p.unwrap_or(Pose::IDENTITY))
             .collect()
+    }
+
+    /// The drive wheels `robot` names (`robot.left_wheels` / `robot.right_wheels`), or, when it
+    /// names none, those found by [`RobotModel::drive_wheels`].
+    pub fn drive_wheels_of(&self, robot: &crate::scenario::RobotParams) -> Result<DriveWheels> {
+        if robot.left_wheels.is_empty() != robot.right_wheels.is_empty() {
+            return Err(Error::scenario(
+                "scenario",
+                "`robot.left_wheels` and `robot.right_wheels`: name the wheels of both sides, or \
+                 neither",
+            ));
+        }
+        let names = (!robot.left_wheels.is_empty())
+            .then_some((robot.left_wheels.as_slice(), robot.right_wheels.as_slice()));
+        self.drive_wheels(names)
     }
 
     /// The continuous joints, split into left and right by the sign of their y in the root frame;

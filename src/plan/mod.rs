@@ -7,6 +7,7 @@
 mod astar;
 pub mod bench;
 mod costmap;
+mod footprint;
 mod grid;
 pub mod map_file;
 
@@ -14,6 +15,7 @@ use std::path::Path as FsPath;
 
 pub use astar::{Path, astar, octile, search};
 pub use costmap::{Clearance, Costmap, line_of_sight, supercover};
+pub use footprint::Footprint;
 pub use grid::{Cell, CellIndex, Grid};
 
 use crate::error::{Error, Result};

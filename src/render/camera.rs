@@ -128,6 +128,7 @@ mod tests {
                 })
                 .collect(),
             segment_ends: Vec::new(),
+            breaks: Vec::new(),
             metrics: Metrics::default(),
         }
     }

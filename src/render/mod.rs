@@ -232,6 +232,9 @@ impl TraceRibbon {
     /// The piece from the last kept point at or before `t_s` to the robot's position now, which
     /// the static ribbon does not have yet.
     fn tail(&self, trace: &Trace, t_s: f64, out: &mut Vec<Vertex>) {
+        if trace.in_gap(t_s) {
+            return;
+        }
         let i = self.kept.partition_point(|&(t, _)| t <= t_s);
         if let Some(&(_, from)) = self.kept.get(i.saturating_sub(1)) {
             let mut b = geometry::MeshBuilder::default();
@@ -1510,12 +1513,26 @@ fn trace_ribbon(
     width_m: f32,
 ) -> TraceRibbon {
     let points: Vec<Point> = trace.samples.iter().map(|s| s.pose.position()).collect();
-    let kept = simplify(&points, TRACE_TOLERANCE_M);
+    // Each stretch between a logged run's gaps on its own, so both ends of a gap are kept.
+    let kept: Vec<usize> = trace
+        .stretches()
+        .into_iter()
+        .flat_map(|stretch| {
+            let start = stretch.start;
+            simplify(&points[stretch], TRACE_TOLERANCE_M)
+                .into_iter()
+                .map(move |i| i + start)
+        })
+        .collect();
     let mut builder = geometry::MeshBuilder::default();
     let mut piece_end_s = Vec::new();
     let mut piece_start = Vec::new();
     let colour = geometry::tagged(colour, geometry::UNLIT);
     for pair in kept.windows(2) {
+        if trace.breaks.binary_search(&pair[1]).is_ok() {
+            // A gap: no ribbon across it.
+            continue;
+        }
         let before = builder.vertices.len();
         builder.ribbon_piece(points[pair[0]], points[pair[1]], width_m, z, colour);
         if builder.vertices.len() > before {

@@ -21,20 +21,22 @@ pub struct PlotData {
     y_max_deg: f64,
 }
 
-/// Every run's curve of `value` (of its plan and the pose) at each of its samples.
+/// Every run's curve of `value` (of its plan and the pose) at each of its samples: one line
+/// per stretch between gaps of a logged run.
 fn curves(comparison: &Comparison, value: impl Fn(&Plan, &Pose2) -> f64) -> Vec<Series> {
     comparison
         .runs
         .iter()
-        .map(|run| {
+        .flat_map(|run| {
             let record = &run.record;
-            let points = record
-                .trace
-                .samples
-                .iter()
-                .map(|s| (s.t_s, value(&record.plan, &s.pose)))
-                .collect();
-            (record.colour, points)
+            let trace = &record.trace;
+            trace.stretches().into_iter().map(|stretch| {
+                let points = trace.samples[stretch]
+                    .iter()
+                    .map(|s| (s.t_s, value(&record.plan, &s.pose)))
+                    .collect();
+                (record.colour, points)
+            })
         })
         .collect()
 }

@@ -109,16 +109,7 @@ impl HuskyRobot {
             Rotation::from_rotation_z(start.yaw as f32),
         );
         let built = build_robot(&mut world, model, spawn)?;
-        let named = &scenario.robot;
-        if named.left_wheels.is_empty() != named.right_wheels.is_empty() {
-            return Err(Error::scenario(
-                "scenario",
-                "`robot.left_wheels` and `robot.right_wheels`: name the wheels of both sides, or neither",
-            ));
-        }
-        let names = (!named.left_wheels.is_empty())
-            .then_some((named.left_wheels.as_slice(), named.right_wheels.as_slice()));
-        let wheels = model.drive_wheels(names)?;
+        let wheels = model.drive_wheels_of(&scenario.robot)?;
         // `drive_wheels` only returns movable joints, and every movable joint got a handle.
         let joint_of = |j: usize| {
             built.joint_handles[j].ok_or_else(|| Error::Robot {
