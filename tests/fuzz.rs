@@ -1,5 +1,5 @@
 //! A short run of the fuzz harness (`cargo run --release --example fuzz` runs long ones): mutated
-//! scenarios, `--set` strings, URDFs, meshes and map files must give errors, never panics or
+//! scenarios, `--set` strings, URDFs, meshes, map files and robot logs must give errors, never panics or
 //! hangs.
 
 #[path = "../examples/fuzz/harness.rs"]
@@ -33,6 +33,12 @@ fn three_thousand_mutated_inputs_neither_panic_nor_hang() {
             ))
             .collect::<Vec<_>>()
     );
+}
+
+#[test]
+fn the_log_seeds_replay_before_they_are_mutated() {
+    let dir = tempfile::tempdir().unwrap();
+    assert_eq!(harness::log_seeds_replay(dir.path()), [true; 4]);
 }
 
 #[test]

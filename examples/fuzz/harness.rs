@@ -1,6 +1,7 @@
 //! A structure-aware fuzz harness on stable Rust: mutated scenario TOML, `--set` strings, URDF
-//! XML, mesh files (OBJ, binary and ASCII STL) and map files (ROS YAML, PGM, MovingAI `.map`)
-//! fed to pathreel's entry points, each case with a time limit. Shared by `cargo run --release
+//! XML, mesh files (OBJ, binary and ASCII STL), map files (ROS YAML, PGM, MovingAI `.map`) and
+//! robot logs (CSV, MCAP with and without compressed chunks, rosbag2 SQLite) fed to pathreel's
+//! entry points, each case with a time limit. Shared by `cargo run --release
 //! --example fuzz` and the test suite.
 
 use std::path::{Path, PathBuf};
@@ -38,9 +39,12 @@ enum Kind {
     RosYaml,
     Pgm,
     MovingAi,
+    CsvLog,
+    McapLog,
+    Db3Log,
 }
 
-const KINDS: [Kind; 9] = [
+const KINDS: [Kind; 12] = [
     Kind::Scenario,
     Kind::Set,
     Kind::Urdf,
@@ -50,6 +54,9 @@ const KINDS: [Kind; 9] = [
     Kind::RosYaml,
     Kind::Pgm,
     Kind::MovingAi,
+    Kind::CsvLog,
+    Kind::McapLog,
+    Kind::Db3Log,
 ];
 
 /// One input: its kind and bytes.
@@ -127,6 +134,9 @@ fn save(out: &Path, index: usize, case: &Case, why: &str) -> Option<PathBuf> {
         Kind::RosYaml => "yaml",
         Kind::Pgm => "pgm",
         Kind::MovingAi => "map",
+        Kind::CsvLog => "csv",
+        Kind::McapLog => "mcap",
+        Kind::Db3Log => "db3",
     };
     let path = out.join(format!("case_{index:06}.{extension}"));
     std::fs::write(&path, &case.bytes).ok()?;
@@ -216,6 +226,144 @@ fn feed(kind: Kind, bytes: &[u8], dir: &Path, index: usize) -> bool {
             let accepted = std::fs::write(&path, bytes).is_ok() && plan_on_map_file(&path);
             let _ = std::fs::remove_file(&path);
             accepted
+        }
+        Kind::CsvLog | Kind::McapLog | Kind::Db3Log => {
+            let (extension, topic) = match kind {
+                Kind::CsvLog => ("csv", None),
+                Kind::McapLog => ("mcap", Some(SEED_MCAP_TOPIC)),
+                _ => ("db3", Some("/odom")),
+            };
+            let path = dir.join(format!("log_{index}.{extension}"));
+            let accepted = std::fs::write(&path, bytes).is_ok() && replay_log(&path, topic);
+            let _ = std::fs::remove_file(&path);
+            accepted
+        }
+    }
+}
+
+/// The topic of the seed MCAP's one run.
+const SEED_MCAP_TOPIC: &str = "/runs/fuzz/odom";
+
+/// Replays a log file as a logged run on the article's map (and as a `/tf` run where it is a
+/// bag); true when it replayed.
+fn replay_log(path: &Path, topic: Option<&str>) -> bool {
+    let scenario = Scenario::article().expect("the default scenario loads");
+    let mut spec = RunSpec::new("fuzz", RobotKind::Ideal, Mode::Log, &[]);
+    spec.log = Some(path.display().to_string());
+    spec.topic = topic.map(String::from);
+    spec.log_gap_s = Some(0.2);
+    let accepted = pathreel::run::execute(&spec, &scenario).is_ok();
+    if topic.is_some() {
+        spec.topic = Some("/tf".into());
+        spec.log_child_frame = Some("fuzz/base_link".into());
+        let _ = pathreel::run::execute(&spec, &scenario);
+    }
+    accepted
+}
+
+/// A short closed-loop run of the ideal robot on the article's map, as a record labelled
+/// `fuzz`.
+fn seed_record() -> pathreel::Record {
+    let scenario = Scenario::article().expect("the default scenario loads");
+    let spec = RunSpec::new("fuzz", RobotKind::Ideal, Mode::Closed, &[]);
+    let mut record = pathreel::run::execute(&spec, &scenario).expect("the article runs");
+    record.trace.samples.truncate(30);
+    record
+}
+
+/// A CSV log: a pose a line, columns in a user's order.
+fn seed_csv(record: &pathreel::Record) -> Vec<u8> {
+    let mut text = String::from("# a robot's log\nstamp,x,y,yaw_deg,t,extra\n");
+    for s in &record.trace.samples {
+        text.push_str(&format!(
+            "{},{},{},{},{},z\n",
+            s.t_s + 1.7e9,
+            s.pose.x,
+            s.pose.y,
+            s.pose.yaw.to_degrees(),
+            s.t_s
+        ));
+    }
+    text.into_bytes()
+}
+
+/// A rosbag2 SQLite file (schema version 4) with the record's poses as Odometry on /odom and
+/// the definitions table.
+fn seed_db3(record: &pathreel::Record) -> Vec<u8> {
+    let file = tempfile::NamedTempFile::new().expect("a temporary file");
+    {
+        let db = rusqlite::Connection::open(file.path()).expect("SQLite opens a new file");
+        db.execute_batch(
+            "CREATE TABLE schema(schema_version INTEGER PRIMARY KEY, ros_distro TEXT NOT NULL);
+             INSERT INTO schema VALUES (4, 'humble');
+             CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL,
+               serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL,
+               type_description_hash TEXT NOT NULL);
+             CREATE TABLE message_definitions(id INTEGER PRIMARY KEY, topic_type TEXT NOT NULL,
+               encoding TEXT NOT NULL, encoded_message_definition TEXT NOT NULL,
+               type_description_hash TEXT NOT NULL);
+             CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL,
+               timestamp INTEGER NOT NULL, data BLOB NOT NULL);",
+        )
+        .expect("the rosbag2 tables");
+        let odometry = pathreel::logs::msgs::ODOMETRY;
+        db.execute(
+            "INSERT INTO topics VALUES (1, '/odom', ?1, 'cdr', '', '')",
+            [odometry],
+        )
+        .expect("a topic");
+        db.execute(
+            "INSERT INTO message_definitions VALUES (1, ?1, 'ros2msg', ?2, '')",
+            [odometry, &pathreel::logs::msgs::schema(odometry)],
+        )
+        .expect("a definition");
+        for s in &record.trace.samples {
+            let ns = (s.t_s * 1e9).round() as i64;
+            let data =
+                pathreel::logs::msgs::encode_odometry(ns, "odom", "base_link", s.pose, [0.0, 0.0]);
+            db.execute(
+                "INSERT INTO messages (topic_id, timestamp, data) VALUES (1, ?1, ?2)",
+                rusqlite::params![ns, data],
+            )
+            .expect("a message");
+        }
+    }
+    std::fs::read(file.path()).expect("the SQLite file reads back")
+}
+
+/// Whether each unmutated log seed replays (CSV, both MCAPs, SQLite).
+pub fn log_seeds_replay(dir: &Path) -> Vec<bool> {
+    let seeds = LogSeeds::make();
+    let mut all = vec![feed(Kind::CsvLog, &seeds.csv, dir, 0)];
+    all.extend(seeds.mcaps.iter().map(|m| feed(Kind::McapLog, m, dir, 1)));
+    all.push(feed(Kind::Db3Log, &seeds.db3, dir, 2));
+    all
+}
+
+/// The log inputs mutations start from.
+struct LogSeeds {
+    csv: Vec<u8>,
+    /// Uncompressed and zstd chunks.
+    mcaps: Vec<Vec<u8>>,
+    db3: Vec<u8>,
+}
+
+impl LogSeeds {
+    fn make() -> Self {
+        let record = seed_record();
+        let records = std::slice::from_ref(&record);
+        let mcaps = [false, true]
+            .into_iter()
+            .map(|compressed| {
+                pathreel::export::mcap_bytes(records, compressed)
+                    .expect("the seed exports")
+                    .0
+            })
+            .collect();
+        LogSeeds {
+            csv: seed_csv(&record),
+            mcaps,
+            db3: seed_db3(&record),
         }
     }
 }
@@ -308,6 +456,7 @@ struct Seeds {
     urdfs: Vec<String>,
     objs: Vec<String>,
     keys: Vec<String>,
+    logs: LogSeeds,
 }
 
 impl Seeds {
@@ -355,6 +504,7 @@ impl Seeds {
             urdfs,
             objs,
             keys,
+            logs: LogSeeds::make(),
         }
     }
 
@@ -373,6 +523,11 @@ impl Seeds {
             Kind::RosYaml => mutate_text(SEED_YAML, rng, YAML_TOKENS).into_bytes(),
             Kind::Pgm => mutate_bytes(&seed_pgm(rng.random_range(0..2) == 0), rng),
             Kind::MovingAi => mutate_text(SEED_MOVINGAI, rng, MOVINGAI_TOKENS).into_bytes(),
+            Kind::CsvLog => {
+                mutate_text(&String::from_utf8_lossy(&self.logs.csv), rng, CSV_TOKENS).into_bytes()
+            }
+            Kind::McapLog => mutate_bytes(pick::<Vec<u8>>(&self.logs.mcaps, rng), rng),
+            Kind::Db3Log => mutate_bytes(&self.logs.db3, rng),
         }
     }
 
@@ -535,6 +690,23 @@ const YAML_TOKENS: &[&str] = &[
     "\n",
     "\"",
 ];
+const CSV_TOKENS: &[&str] = &[
+    ",",
+    "\n",
+    "t,x,y,yaw\n",
+    "yaw",
+    "nan",
+    "inf",
+    "-1e308",
+    "1e309",
+    "\"",
+    "#",
+    "0",
+    "-0.5",
+    "t_s,x_m,y_m,yaw_rad\n",
+    "\r\n",
+];
+
 const MOVINGAI_TOKENS: &[&str] = &[
     "type octile\n",
     "type hex\n",

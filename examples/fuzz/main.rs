@@ -37,6 +37,10 @@ fn main() -> std::process::ExitCode {
         if seeds.contains(&false) {
             eprintln!("warning: some map seeds do not plan unmutated: {seeds:?}");
         }
+        let logs = harness::log_seeds_replay(scratch.path());
+        if logs.contains(&false) {
+            eprintln!("warning: some log seeds do not replay unmutated: {logs:?}");
+        }
     }
     let (findings, took) =
         harness::timed(|| harness::run(cases, seed, Duration::from_millis(limit_ms), &out));
