@@ -569,3 +569,43 @@ fn the_export_is_read_by_foxglove_readers() {
     assert_eq!(topics["/runs/ideal_robot/path"]["count"], 1);
     assert_eq!(topics["/tf"]["type"], "tf2_msgs/msg/TFMessage");
 }
+
+/// An MCAP file whose zstd chunk holds a record claiming 2^62 bytes, a corruption the fuzz
+/// harness once found to abort the process inside the MCAP reader: now a clean input error
+/// naming the file.
+#[test]
+fn a_chunk_record_claiming_exabytes_is_a_clean_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = Scenario::article().unwrap();
+    let spec = RunSpec::new("ideal", RobotKind::Ideal, Mode::Closed, &[]);
+    let record = execute(&spec, &scenario).unwrap();
+    let bytes = pathreel::export::mcap_bytes(&[record], true).unwrap().0;
+    let u64_at = |b: &[u8], at: usize| u64::from_le_bytes(b[at..at + 8].try_into().unwrap());
+    // Records after the 8-byte magic: opcode, u64 length, body; a chunk is opcode 6.
+    let mut at = 8;
+    while bytes[at] != 6 {
+        at += 9 + u64_at(&bytes, at + 1) as usize;
+    }
+    let body = &bytes[at + 9..at + 9 + u64_at(&bytes, at + 1) as usize];
+    // start, end, uncompressed size (8 each), CRC (4), compression (u32 length + name).
+    let name_len = u32::from_le_bytes(body[28..32].try_into().unwrap()) as usize;
+    let records_at = 32 + name_len + 8;
+    assert_eq!(&body[32..32 + name_len], b"zstd");
+    let mut records = zstd::decode_all(&body[records_at..]).unwrap();
+    records[1..9].copy_from_slice(&(1u64 << 62).to_le_bytes());
+    let packed = zstd::encode_all(&records[..], 3).unwrap();
+    let mut chunk = body[..24].to_vec();
+    chunk.extend_from_slice(&0u32.to_le_bytes());
+    chunk.extend_from_slice(&body[28..32 + name_len]);
+    chunk.extend_from_slice(&(packed.len() as u64).to_le_bytes());
+    chunk.extend_from_slice(&packed);
+    let mut corrupt = bytes[..at].to_vec();
+    corrupt.push(6);
+    corrupt.extend_from_slice(&(chunk.len() as u64).to_le_bytes());
+    corrupt.extend_from_slice(&chunk);
+    corrupt.extend_from_slice(&bytes[at + 9 + body.len()..]);
+    std::fs::write(dir.path().join("bomb.mcap"), corrupt).unwrap();
+    let path = scenario_file(dir.path(), &log_run("a", "bomb.mcap", ""));
+    let e = input_error(&["--scenario", path.to_str().unwrap(), "experiments"]);
+    assert!(e.contains("bomb.mcap: corrupt MCAP"), "{e}");
+}

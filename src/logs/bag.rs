@@ -185,12 +185,12 @@ impl Bag {
 /// What a reader calls for each message: its receive time (ns) and CDR bytes.
 type OnMessage<'a> = dyn FnMut(i64, &[u8]) -> std::result::Result<(), String> + 'a;
 
-fn mcap_stream<'a>(path: &Path, bytes: &'a [u8]) -> Result<mcap::MessageStream<'a>> {
-    mcap::MessageStream::new_with_options(bytes, mcap::read::Options::ValidateChunkCrcs.into())
-        .map_err(|e| mcap_error(path, &e, 0))
-}
+/// The longest record pathreel reads from an MCAP file, compressed chunks' records included:
+/// far above any pose message or map, low enough that a corrupt length cannot ask for more
+/// memory than a machine has.
+const MAX_RECORD_BYTES: usize = 1 << 30;
 
-fn mcap_error(path: &Path, e: &mcap::McapError, messages: usize) -> Error {
+fn mcap_error(path: &Path, e: &mcap::McapError, records: usize) -> Error {
     let what = match e {
         mcap::McapError::UnexpectedEof | mcap::McapError::BadFooter => {
             "truncated: it ends in the middle of a record (a recording cut off?)".to_string()
@@ -198,53 +198,123 @@ fn mcap_error(path: &Path, e: &mcap::McapError, messages: usize) -> Error {
         mcap::McapError::BadMagic => "not an MCAP file (its magic bytes are wrong)".to_string(),
         other => format!("corrupt MCAP: {other}"),
     };
-    log_error(path, format!("{what}, after {messages} messages"))
+    log_error(path, format!("{what}, after {records} records"))
 }
 
-fn mcap_topics(path: &Path) -> Result<Vec<Topic>> {
-    let bytes = read_input(path)?;
-    let mut topics: Vec<Topic> = Vec::new();
-    for (n, message) in mcap_stream(path, &bytes)?.enumerate() {
-        let message = message.map_err(|e| mcap_error(path, &e, n))?;
-        let channel = &message.channel;
-        match topics.iter_mut().find(|t| t.name == channel.topic) {
-            Some(topic) => topic.count += 1,
-            None => {
-                let schema = channel.schema.as_ref();
-                topics.push(Topic {
-                    name: channel.topic.clone(),
-                    type_name: schema.map_or(String::new(), |s| s.name.clone()),
-                    count: 1,
-                    schema: schema
-                        .filter(|s| s.encoding == "ros2msg")
-                        .map(|s| String::from_utf8_lossy(&s.data).into_owned()),
-                })
+/// A schema or channel of an MCAP file, as its records declared it.
+#[derive(Default)]
+struct McapTables {
+    /// id → (name, encoding, definition)
+    schemas: std::collections::HashMap<u16, (String, String, Vec<u8>)>,
+    /// id → (topic, schema id, message encoding)
+    channels: std::collections::HashMap<u16, (String, u16, String)>,
+}
+
+/// Reads an MCAP file from start to end (streamed, chunks decompressed with their CRCs
+/// checked) and calls `each` with the tables so far and every message record: channel id,
+/// log time (ns) and data.
+fn mcap_records(
+    path: &Path,
+    mut each: impl FnMut(&McapTables, u16, u64, &[u8]) -> Result<()>,
+) -> Result<()> {
+    use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
+    use std::io::Read;
+    let file = std::fs::File::open(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => log_error(
+            path,
+            "no such file: `log` is taken relative to the scenario file",
+        ),
+        _ => Error::io(path, e),
+    })?;
+    let mut file = std::io::BufReader::new(file);
+    let mut reader = LinearReader::new_with_options(
+        LinearReaderOptions::default()
+            .with_record_length_limit(MAX_RECORD_BYTES)
+            .with_validate_chunk_crcs(true),
+    );
+    let mut tables = McapTables::default();
+    let mut n = 0;
+    while let Some(event) = reader.next_event() {
+        match event.map_err(|e| mcap_error(path, &e, n))? {
+            LinearReadEvent::ReadRequest(need) => {
+                let read = file
+                    .read(reader.insert(need))
+                    .map_err(|e| Error::io(path, e))?;
+                reader.notify_read(read);
+            }
+            LinearReadEvent::Record { data, opcode } => {
+                n += 1;
+                match mcap::parse_record(opcode, data).map_err(|e| mcap_error(path, &e, n))? {
+                    mcap::records::Record::Schema { header, data } => {
+                        tables
+                            .schemas
+                            .insert(header.id, (header.name, header.encoding, data.into_owned()));
+                    }
+                    mcap::records::Record::Channel(channel) => {
+                        tables.channels.insert(
+                            channel.id,
+                            (channel.topic, channel.schema_id, channel.message_encoding),
+                        );
+                    }
+                    mcap::records::Record::Message { header, data } => {
+                        if !tables.channels.contains_key(&header.channel_id) {
+                            return Err(log_error(
+                                path,
+                                format!(
+                                    "corrupt MCAP: record {n} is a message on channel {}, which \
+                                     no channel record declared",
+                                    header.channel_id
+                                ),
+                            ));
+                        }
+                        each(&tables, header.channel_id, header.log_time, &data)?;
+                    }
+                    _ => {}
+                }
             }
         }
     }
+    Ok(())
+}
+
+fn mcap_topics(path: &Path) -> Result<Vec<Topic>> {
+    let mut topics: Vec<Topic> = Vec::new();
+    mcap_records(path, |tables, channel, _, _| {
+        let (topic, schema_id, _) = &tables.channels[&channel];
+        match topics.iter_mut().find(|t| &t.name == topic) {
+            Some(known) => known.count += 1,
+            None => {
+                let schema = tables.schemas.get(schema_id);
+                topics.push(Topic {
+                    name: topic.clone(),
+                    type_name: schema.map_or(String::new(), |s| s.0.clone()),
+                    count: 1,
+                    schema: schema
+                        .filter(|s| s.1 == "ros2msg")
+                        .map(|s| String::from_utf8_lossy(&s.2).into_owned()),
+                })
+            }
+        }
+        Ok(())
+    })?;
     Ok(topics)
 }
 
 fn mcap_messages(path: &Path, topic: &str, each: &mut OnMessage) -> Result<()> {
-    let bytes = read_input(path)?;
-    for (n, message) in mcap_stream(path, &bytes)?.enumerate() {
-        let message = message.map_err(|e| mcap_error(path, &e, n))?;
-        if message.channel.topic != topic {
-            continue;
+    mcap_records(path, |tables, channel, time, data| {
+        let (name, _, encoding) = &tables.channels[&channel];
+        if name != topic {
+            return Ok(());
         }
-        if message.channel.message_encoding != "cdr" {
+        if encoding != "cdr" {
             return Err(log_error(
                 path,
-                format!(
-                    "{topic} is encoded as {:?}: pathreel reads ROS 2's cdr",
-                    message.channel.message_encoding
-                ),
+                format!("{topic} is encoded as {encoding:?}: pathreel reads ROS 2's cdr"),
             ));
         }
-        let time = i64::try_from(message.log_time).unwrap_or(i64::MAX);
-        each(time, &message.data).map_err(|e| log_error(path, e))?;
-    }
-    Ok(())
+        let time = i64::try_from(time).unwrap_or(i64::MAX);
+        each(time, data).map_err(|e| log_error(path, e))
+    })
 }
 
 fn db3_open(path: &Path) -> Result<rusqlite::Connection> {
