@@ -142,6 +142,24 @@ fn line(
     Ok(())
 }
 
+/// [`line`] broken at a logged run's gaps: `breaks` are the indices into `points` that start a
+/// stretch after a gap (one legend entry for all of it).
+fn broken_line(
+    chart: &mut Chart<'_, '_>,
+    mut points: Vec<(f64, f64)>,
+    breaks: &[usize],
+    colour: RGBColor,
+    label: &str,
+) -> Result<()> {
+    for &start in breaks.iter().rev() {
+        let rest = points.split_off(start.min(points.len()));
+        chart
+            .draw_series(LineSeries::new(rest, colour.stroke_width(2)))
+            .map_err(plot_error)?;
+    }
+    line(chart, points, colour, label)
+}
+
 /// A chart of something over time on the whole of `root`: its title, axis ranges and axis
 /// titles, in the figures' common style.
 fn time_chart<'a, 'b>(
@@ -292,9 +310,10 @@ fn map_chart(
         )
         .map_err(plot_error)?;
     for &(trace, colour, label) in traces {
-        line(
+        broken_line(
             &mut chart,
             trace.samples.iter().map(|s| (s.pose.x, s.pose.y)).collect(),
+            &trace.breaks,
             colour,
             label,
         )?;
@@ -478,7 +497,13 @@ pub fn deviation(runs: &FigureRuns) -> Result<Vec<u8>> {
             &format!("clearance in the gap ({clearance:.3} m each side)"),
         )?;
         for (run, curve) in shown.iter().zip(curves) {
-            line(&mut chart, curve, run.colour, &run.legend[2])?;
+            broken_line(
+                &mut chart,
+                curve,
+                &run.trace.breaks,
+                run.colour,
+                &run.legend[2],
+            )?;
         }
         legend(&mut chart, SeriesLabelPosition::UpperLeft, 14)
     })
