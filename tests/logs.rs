@@ -609,3 +609,21 @@ fn a_chunk_record_claiming_exabytes_is_a_clean_error() {
     let e = input_error(&["--scenario", path.to_str().unwrap(), "experiments"]);
     assert!(e.contains("bomb.mcap: corrupt MCAP"), "{e}");
 }
+
+/// The shipped log-vs-simulation scenario: its bag reads, and it is the export of the run that
+/// `assets/logs/make_husky_log.toml` describes, to the digit.
+#[test]
+fn the_shipped_log_is_the_run_its_recipe_makes() {
+    let shipped =
+        load_scenario(Some(&root().join("assets/scenarios/log_vs_sim.toml")), &[]).unwrap();
+    let records = run_all(&shipped, &shipped.runs).unwrap();
+    assert_eq!(records[1].trace.mode, Mode::Log);
+    assert!(records[1].trace.metrics.reached);
+    let recipe = load_scenario(Some(&root().join("assets/logs/make_husky_log.toml")), &[]).unwrap();
+    let made = run_all(&recipe, &recipe.runs).unwrap();
+    let (logged, simulated) = (&records[1].trace.samples, &made[0].trace.samples);
+    assert_eq!(logged.len(), simulated.len());
+    for (a, b) in logged.iter().zip(simulated) {
+        assert!((a.pose.x - b.pose.x).abs() < 1e-9 && (a.pose.y - b.pose.y).abs() < 1e-9);
+    }
+}
