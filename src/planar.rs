@@ -31,7 +31,6 @@ impl Pose2 {
         (p[0] - self.x).hypot(p[1] - self.y)
     }
 
-    /// The pose a fraction `f` of the way to `other`, turning the shorter way.
     /// `local` (a pose in this pose's frame) in the frame this pose is in.
     pub fn compose(&self, local: Pose2) -> Pose2 {
         let (sin, cos) = self.yaw.sin_cos();
@@ -42,6 +41,7 @@ impl Pose2 {
         )
     }
 
+    /// The pose a fraction `f` of the way to `other`, turning the shorter way.
     pub fn lerp(&self, other: Pose2, f: f64) -> Pose2 {
         Pose2 {
             x: self.x + (other.x - self.x) * f,

@@ -340,13 +340,7 @@ struct ViewArgs {
 impl ViewArgs {
     /// The render options for `comparison`: the frame size follows the layout unless given.
     fn options(&self, comparison: &Comparison) -> RenderOptions {
-        let (default_w, default_h) = comparison.default_size(&self.layout);
-        let (width, height) = match (self.width, self.height) {
-            (Some(w), Some(h)) => (w, h),
-            (Some(w), None) => (w, scaled(w, default_h, default_w)),
-            (None, Some(h)) => (scaled(h, default_w, default_h), h),
-            (None, None) => (default_w, default_h),
-        };
+        let (width, height) = comparison.size_for(&self.layout, self.width, self.height);
         RenderOptions {
             width,
             height,
@@ -428,11 +422,6 @@ impl ViewArgs {
 fn labels_of(scenario: &Scenario) -> String {
     let labels: Vec<&str> = scenario.runs.iter().map(|r| r.label.as_str()).collect();
     labels.join(", ")
-}
-
-/// `value` × `numerator` / `denominator`, at least 1.
-fn scaled(value: u32, numerator: u32, denominator: u32) -> u32 {
-    (u64::from(value) * u64::from(numerator) / u64::from(denominator.max(1))).max(1) as u32
 }
 
 #[derive(Args)]

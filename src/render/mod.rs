@@ -188,6 +188,21 @@ impl Comparison {
         Layout::default_size(&self.rows(layout), layout::map_weight(self.map_aspect()))
     }
 
+    /// The frame size for `layout` when the width, the height or neither is given: the missing
+    /// side keeps the default size's aspect.
+    pub fn size_for(&self, layout: &Layout, width: Option<u32>, height: Option<u32>) -> (u32, u32) {
+        let scaled = |value: u32, numerator: u32, denominator: u32| {
+            (u64::from(value) * u64::from(numerator) / u64::from(denominator.max(1))).max(1) as u32
+        };
+        let (default_w, default_h) = self.default_size(layout);
+        match (width, height) {
+            (Some(w), Some(h)) => (w, h),
+            (Some(w), None) => (w, scaled(w, default_h, default_w)),
+            (None, Some(h)) => (scaled(h, default_w, default_h), h),
+            (None, None) => (default_w, default_h),
+        }
+    }
+
     /// The longer run's duration (s).
     pub fn duration_s(&self) -> f64 {
         self.runs
