@@ -622,6 +622,9 @@ const SWEEP_METRICS: [(&str, &str); 4] = [
     ("wall_contact_s", "wall contact (s)"),
 ];
 
+/// The most values along either axis of a heat map that still labels its cells.
+const HEAT_MAP_LABELLED: usize = 12;
+
 fn sweep_metric(row: &crate::sweep::RowResult, field: &str) -> f64 {
     let m = &row.metrics;
     match field {
@@ -804,6 +807,10 @@ fn sweep_heat_map(
             )
         }))
         .map_err(plot_error)?;
+    // Values on the cells while they are wide enough to read (not on a 100 × 100 grid).
+    if a.values.len() > HEAT_MAP_LABELLED || b.values.len() > HEAT_MAP_LABELLED {
+        return Ok(());
+    }
     chart
         .draw_series(cells.iter().map(|&(i, j, v)| {
             Text::new(

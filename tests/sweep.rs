@@ -258,3 +258,156 @@ fn rows_render_later_from_their_traces() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("another scenario"));
 }
+
+/// A 200-row ideal-robot sweep, as arguments.
+const TWO_HUNDRED: [&str; 7] = [
+    "sweep",
+    "--robot",
+    "ideal",
+    "--vary",
+    "control.k_omega=0.5:10:0.5",
+    "--vary",
+    "control.r_switch_m=0.1:1:0.1",
+];
+
+fn files_of(dir: &std::path::Path) -> Vec<Vec<u8>> {
+    ["sweep.json", "sweep.csv", "sweep.png"]
+        .iter()
+        .map(|name| std::fs::read(dir.join(name)).unwrap())
+        .collect()
+}
+
+#[test]
+fn rows_stream_to_rows_jsonl_and_the_files_are_the_documents() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sweep");
+    let args = [&TWO_HUNDRED[..], &["--quiet"]].concat();
+    stdout(&[&args[..], &["--out", out.to_str().unwrap()]].concat());
+    let rows = std::fs::read_to_string(out.join("rows.jsonl")).unwrap();
+    let lines: Vec<&str> = rows.lines().collect();
+    assert_eq!(lines.len(), 201, "a header and 200 rows");
+    assert!(
+        lines[0].contains("\"pathreel_sweep_rows\":1"),
+        "{}",
+        lines[0]
+    );
+    let mut indices: Vec<u64> = lines[1..]
+        .iter()
+        .map(|l| {
+            serde_json::from_str::<serde_json::Value>(l).unwrap()["index"]
+                .as_u64()
+                .unwrap()
+        })
+        .collect();
+    indices.sort();
+    assert_eq!(indices, (0..200).collect::<Vec<u64>>());
+    // The files written from the rows are the documents a sweep prints.
+    let printed = stdout(&[&args[..], &["--json"]].concat());
+    assert_eq!(
+        std::fs::read_to_string(out.join("sweep.json")).unwrap(),
+        printed
+    );
+    let printed = stdout(&[&args[..], &["--csv"]].concat());
+    assert_eq!(
+        std::fs::read_to_string(out.join("sweep.csv")).unwrap(),
+        printed
+    );
+}
+
+/// `kill -9` at several moments of a 200-row sweep, then `--resume`: the same files as an
+/// uninterrupted run, byte for byte.
+#[test]
+fn a_killed_sweep_resumes_into_the_same_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole");
+    let quiet = [&TWO_HUNDRED[..], &["--quiet"]].concat();
+    stdout(&[&quiet[..], &["--out", whole.to_str().unwrap()]].concat());
+    let expected = files_of(&whole);
+    let mut interrupted = 0;
+    for (n, kill_ms) in [40u64, 150, 300, 450].into_iter().enumerate() {
+        let out = dir.path().join(format!("killed_{n}"));
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_pathreel"))
+            .args(&quiet)
+            .args(["--out", out.to_str().unwrap()])
+            .env("NODEVICE_SELECT", "1")
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(kill_ms));
+        // SIGKILL: nothing of the sweep runs after it.
+        let _ = child.kill();
+        let status = child.wait().unwrap();
+        let kept = std::fs::read_to_string(out.join("rows.jsonl"))
+            .map_or(0, |t| t.lines().count().saturating_sub(1));
+        if !status.success() && kept < 200 {
+            interrupted += 1;
+        }
+        stdout(&[&quiet[..], &["--out", out.to_str().unwrap(), "--resume"]].concat());
+        assert_eq!(
+            files_of(&out),
+            expected,
+            "killed after {kill_ms} ms ({kept} rows kept)"
+        );
+    }
+    assert!(interrupted >= 1, "no kill landed mid-sweep");
+}
+
+#[test]
+fn a_torn_last_line_is_run_again_and_another_sweep_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sweep");
+    let small = [
+        "sweep",
+        "--robot",
+        "ideal",
+        "--vary",
+        "control.k_omega=1:6:1",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    stdout(&small);
+    let expected = files_of(&out);
+    let rows_file = out.join("rows.jsonl");
+    let text = std::fs::read_to_string(&rows_file).unwrap();
+    // Cut the file inside its last row, and drop the documents: a kill mid-write.
+    std::fs::write(&rows_file, &text[..text.len() - 20]).unwrap();
+    for name in ["sweep.json", "sweep.csv", "sweep.png"] {
+        std::fs::remove_file(out.join(name)).unwrap();
+    }
+    stdout(&[&small[..], &["--resume"]].concat());
+    assert_eq!(files_of(&out), expected);
+    assert_eq!(
+        std::fs::read_to_string(&rows_file).unwrap().lines().count(),
+        7
+    );
+    // Another sweep into the same folder: refused, saying what differs.
+    let out_arg = out.to_str().unwrap();
+    let e = common::input_error(&[
+        "sweep",
+        "--robot",
+        "ideal",
+        "--vary",
+        "control.k_omega=1,2",
+        "--quiet",
+        "--out",
+        out_arg,
+        "--resume",
+    ]);
+    assert!(e.contains("holds rows of another sweep"), "{e}");
+    assert!(e.contains("this sweep [control.k_omega=1,2]"), "{e}");
+    let e = common::input_error(&[
+        "--set",
+        "control.v_cruise=0.5",
+        "sweep",
+        "--robot",
+        "ideal",
+        "--vary",
+        "control.k_omega=1:6:1",
+        "--quiet",
+        "--out",
+        out_arg,
+        "--resume",
+    ]);
+    assert!(e.contains("its scenario differs"), "{e}");
+}

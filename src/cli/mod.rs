@@ -451,6 +451,10 @@ struct SweepArgs {
     /// (`render --from-traces DIR --rows 3,7`).
     #[arg(long, value_name = "DIR")]
     traces: Option<PathBuf>,
+    /// With --out: finish the sweep whose rows DIR/rows.jsonl already holds, running only the
+    /// rows it lacks (a torn last line is run again); another sweep's file is refused.
+    #[arg(long, requires = "out")]
+    resume: bool,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -467,7 +471,8 @@ struct SweepOutput {
     /// Print one CSV row per sweep row.
     #[arg(long)]
     csv: bool,
-    /// Write sweep.json, sweep.csv and sweep.png into this folder.
+    /// Write sweep.json, sweep.csv and sweep.png into this folder (for `sweep`: each row is
+    /// appended to DIR/rows.jsonl as it finishes, and the three files are written from it).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
 }
@@ -550,6 +555,15 @@ pub fn main() -> Result<ExitCode> {
         unsafe { std::env::set_var("NODEVICE_SELECT", "1") };
     }
     let cli = Cli::parse();
+    if matches!(
+        cli.command,
+        Command::Render(_) | Command::Frame { .. } | Command::Report { .. } | Command::Bench { .. }
+    ) {
+        crate::keep_freed_memory();
+    }
+    if matches!(cli.command, Command::Sweep(_)) {
+        crate::share_one_heap();
+    }
     let scenario = cli.scenario.load()?;
     match cli.command {
         Command::Plan {
@@ -909,15 +923,48 @@ fn sweep(scenario: &Scenario, args: &SweepArgs) -> Result<()> {
     }
     let bar = progress_bar(
         args.quiet,
-        "sweeping [{bar:40}] {pos}/{len} rows, eta {eta}",
+        "sweeping [{bar:40}] {pos}/{len} rows, {per_sec}, {eta} left",
     );
     let traces = args.traces.as_deref();
-    let doc = pathreel::sweep::run(scenario, &spec, shard, args.jobs, traces, |done, total| {
+    let progress = |done: usize, total: usize| {
         if let Some(bar) = &bar {
             bar.set_length(total as u64);
             bar.set_position(done as u64);
         }
-    })?;
+    };
+    if let Some(dir) = &args.output.out {
+        let written = pathreel::sweep::run_into(
+            dir,
+            scenario,
+            &spec,
+            shard,
+            args.jobs,
+            traces,
+            args.resume,
+            progress,
+        )?;
+        if let Some(bar) = bar {
+            bar.finish_and_clear();
+        }
+        let print = |path: &std::path::Path| -> Result<()> {
+            let text = std::fs::read_to_string(path).map_err(|e| pathreel::Error::io(path, e))?;
+            out!("{text}");
+            Ok(())
+        };
+        let png = dir.join("sweep.png");
+        write_atomic(&png, &pathreel::figures::sweep_plot(&written.doc)?)?;
+        if args.output.json {
+            return print(&written.json);
+        }
+        if args.output.csv {
+            return print(&written.csv);
+        }
+        for path in [&written.json, &written.csv, &png] {
+            outln!("{}", path.display());
+        }
+        return Ok(());
+    }
+    let doc = pathreel::sweep::run(scenario, &spec, shard, args.jobs, traces, progress)?;
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }

@@ -7,15 +7,20 @@
 //! joins shards. The document's `digest` names the sweep (its scenario and what it varies), so
 //! shards of different sweeps are never merged.
 
+mod rows;
+
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
+
+use rows::RowsFile;
+pub use rows::{ROWS_FILE, SweepFiles};
 
 use std::path::Path;
 
 use crate::error::{Error, Result};
 use crate::output::write_atomic;
 use crate::plan::Plan;
-use crate::run::{Record, run_all_on};
+use crate::run::Record;
 use crate::scenario::{Mode, RobotKind, RunSpec, Scenario};
 use crate::trace::{Metrics, Trace};
 
@@ -110,33 +115,27 @@ pub struct RowSpec {
 impl SweepSpec {
     /// Every row, in index order: the first varied key changes slowest, the mode fastest.
     pub fn rows(&self) -> Vec<RowSpec> {
-        let mut combinations: Vec<Vec<String>> = vec![Vec::new()];
-        for varied in &self.varied {
-            combinations = combinations
-                .into_iter()
-                .flat_map(|prefix| {
-                    varied.values.iter().map(move |v| {
-                        let mut next = prefix.clone();
-                        next.push(v.clone());
-                        next
-                    })
-                })
-                .collect();
+        (0..self.row_count()).map(|i| self.row(i)).collect()
+    }
+
+    /// Row `index` (below [`SweepSpec::row_count`]), worked out from the index alone.
+    pub fn row(&self, index: usize) -> RowSpec {
+        let mut rest = index;
+        let mode = self.modes[rest % self.modes.len()];
+        rest /= self.modes.len();
+        let robot = self.robots[rest % self.robots.len()];
+        rest /= self.robots.len();
+        let mut values = vec![String::new(); self.varied.len()];
+        for (slot, varied) in values.iter_mut().zip(&self.varied).rev() {
+            *slot = varied.values[rest % varied.values.len()].clone();
+            rest /= varied.values.len();
         }
-        let mut rows = Vec::new();
-        for values in combinations {
-            for &robot in &self.robots {
-                for &mode in &self.modes {
-                    rows.push(RowSpec {
-                        index: rows.len(),
-                        values: values.clone(),
-                        robot,
-                        mode,
-                    });
-                }
-            }
+        RowSpec {
+            index,
+            values,
+            robot,
+            mode,
         }
-        rows
     }
 
     /// The varied keys, in order.
@@ -301,7 +300,7 @@ impl From<&Metrics> for RowMetrics {
 }
 
 /// Runs the rows of `shard` (all rows without one) on `jobs` threads (0: one per core);
-/// `progress(done, total)` after each batch. Results are in index order and do not depend on
+/// `progress(done, total)` after each row. Results are in index order and do not depend on
 /// the number of threads.
 pub fn run(
     scenario: &Scenario,
@@ -314,38 +313,16 @@ pub fn run(
     if let Some(dir) = traces {
         crate::output::ensure_writable_dir(dir)?;
     }
-    let rows: Vec<RowSpec> = spec
-        .rows()
-        .into_iter()
-        .filter(|row| shard.is_none_or(|s| s.holds(row.index)))
-        .collect();
+    let rows = shard_rows(spec, shard);
     let mut results = Vec::with_capacity(rows.len());
-    // Batches keep the progress moving without giving up the parallel runs.
-    let batch = (jobs.max(1) * 4).max(8);
-    for chunk in rows.chunks(batch) {
-        let specs: Vec<RunSpec> = chunk.iter().map(|row| spec.run_spec(row)).collect();
-        let records = run_all_on(scenario, &specs, jobs)?;
-        for (row, record) in chunk.iter().zip(records) {
-            if let Some(dir) = traces {
-                write_atomic(
-                    &dir.join(trace_file_name(row.index)),
-                    record.trace.to_file().as_bytes(),
-                )?;
-            }
-            results.push(RowResult {
-                row: row.clone(),
-                metrics: RowMetrics::from(&record.trace.metrics),
-            });
-        }
+    for_each_finished(scenario, spec, &rows, jobs, traces, |row| {
+        results.push(row);
         progress(results.len(), rows.len());
-    }
+        Ok(())
+    })?;
+    results.sort_by_key(|r| r.row.index);
     let doc = SweepDoc {
-        sweep: SweepInfo {
-            spec: spec.clone(),
-            digest: spec.digest(scenario),
-            rows_total: spec.row_count(),
-            shard,
-        },
+        sweep: info(scenario, spec, shard),
         rows: results,
     };
     if let Some(dir) = traces {
@@ -353,6 +330,138 @@ pub fn run(
         write_atomic(&dir.join(TRACES_DOC), format!("{json}\n").as_bytes())?;
     }
     Ok(doc)
+}
+
+/// [`run`] into the folder `out`: each row appended to `out/rows.jsonl` as it finishes
+/// (flushed and synced), then `sweep.json` and `sweep.csv` written from it in row order. With
+/// `resume`, the rows the file already holds are not run again (a file of another sweep is
+/// refused, naming what differs). Returns the files written and the document, for the figure.
+#[allow(clippy::too_many_arguments)] // the sweep command's options, one each
+pub fn run_into(
+    out: &Path,
+    scenario: &Scenario,
+    spec: &SweepSpec,
+    shard: Option<Shard>,
+    jobs: usize,
+    traces: Option<&Path>,
+    resume: bool,
+    mut progress: impl FnMut(usize, usize),
+) -> Result<SweepFiles> {
+    if let Some(dir) = traces {
+        crate::output::ensure_writable_dir(dir)?;
+    }
+    let sweep = info(scenario, spec, shard);
+    let rows = shard_rows(spec, shard);
+    let (mut file, done) = RowsFile::open(out, &sweep, resume)?;
+    let todo: Vec<usize> = rows.iter().copied().filter(|i| !done.contains(i)).collect();
+    drop(done);
+    let mut finished = rows.len() - todo.len();
+    progress(finished, rows.len());
+    for_each_finished(scenario, spec, &todo, jobs, traces, |row| {
+        file.append(&row)?;
+        finished += 1;
+        progress(finished, rows.len());
+        Ok(())
+    })?;
+    drop(file);
+    let written = rows::write_outputs(out, &sweep, &rows)?;
+    if let Some(dir) = traces {
+        let json = std::fs::read(&written.json).map_err(|e| Error::io(&written.json, e))?;
+        write_atomic(&dir.join(TRACES_DOC), &json)?;
+    }
+    Ok(written)
+}
+
+/// The indices of the rows of `shard` (every row without one), in order.
+fn shard_rows(spec: &SweepSpec, shard: Option<Shard>) -> Vec<usize> {
+    (0..spec.row_count())
+        .filter(|&index| shard.is_none_or(|s| s.holds(index)))
+        .collect()
+}
+
+/// What names a sweep (or a shard of it) in its documents.
+fn info(scenario: &Scenario, spec: &SweepSpec, shard: Option<Shard>) -> SweepInfo {
+    SweepInfo {
+        spec: spec.clone(),
+        digest: spec.digest(scenario),
+        rows_total: spec.row_count(),
+        shard,
+    }
+}
+
+/// One row run: its record's metrics (and its trace written, with `traces`).
+fn run_row(
+    scenario: &Scenario,
+    spec: &SweepSpec,
+    row: &RowSpec,
+    traces: Option<&Path>,
+) -> Result<RowResult> {
+    let record = crate::run::execute(&spec.run_spec(row), scenario)?;
+    if let Some(dir) = traces {
+        write_atomic(
+            &dir.join(trace_file_name(row.index)),
+            record.trace.to_file().as_bytes(),
+        )?;
+    }
+    Ok(RowResult {
+        row: row.clone(),
+        metrics: RowMetrics::from(&record.trace.metrics),
+    })
+}
+
+/// Runs the rows of `indices` on `jobs` threads (0: one per core) and hands each result to
+/// `each`, on this thread, as it finishes. The first error (a row's, or `each`'s) stops the rows not yet
+/// started and is returned once the running ones end; a row that panics is an error naming it.
+fn for_each_finished(
+    scenario: &Scenario,
+    spec: &SweepSpec,
+    indices: &[usize],
+    jobs: usize,
+    traces: Option<&Path>,
+    mut each: impl FnMut(RowResult) -> Result<()>,
+) -> Result<()> {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = if jobs == 0 { cores } else { jobs }.min(indices.len().max(1));
+    let (next, stop) = (AtomicUsize::new(0), AtomicBool::new(false));
+    // Bounded: a writer slower than the rows (a synced line each) holds the workers back
+    // instead of letting finished rows pile up in memory.
+    let (sender, receiver) = std::sync::mpsc::sync_channel::<Result<RowResult>>(threads * 2);
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            let sender = sender.clone();
+            let (next, stop) = (&next, &stop);
+            scope.spawn(move || {
+                while !stop.load(Ordering::Relaxed) {
+                    let Some(&index) = indices.get(next.fetch_add(1, Ordering::Relaxed)) else {
+                        break;
+                    };
+                    let row = &spec.row(index);
+                    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                        run_row(scenario, spec, row, traces)
+                    }))
+                    .unwrap_or_else(|payload| {
+                        Err(Error::from_panic(
+                            format!("sweep row {}", row.index),
+                            payload.as_ref(),
+                        ))
+                    });
+                    if sender.send(result).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(sender);
+        let mut first_error = None;
+        for result in receiver {
+            if let Err(e) = result.and_then(&mut each) {
+                stop.store(true, Ordering::Relaxed);
+                first_error.get_or_insert(e);
+            }
+        }
+        first_error.map_or(Ok(()), Err)
+    })
 }
 
 /// The sweep document written beside a sweep's traces.
@@ -478,43 +587,52 @@ impl SweepDoc {
 
     /// One line per row: index, the varied keys' values, robot, mode, then the metrics.
     pub fn to_csv(&self) -> String {
-        let keys = self.sweep.spec.keys();
-        let mut csv = String::from("index,");
-        for key in &keys {
-            csv.push_str(key);
-            csv.push(',');
-        }
-        csv.push_str(
-            "robot,mode,reached,time_s,control_steps,goal_error_m,max_deviation_m,\
-             wall_contact_steps,wall_contact_s,final_yaw_deg,goal_heading_error_deg,\
-             believed_reached,estimate_error_rms_m,estimate_error_max_m\n",
-        );
-        let opt = |v: Option<String>| v.unwrap_or_default();
+        let mut csv = csv_header(&self.sweep.spec);
         for r in &self.rows {
-            let m = &r.metrics;
-            let mut fields = vec![r.row.index.to_string()];
-            fields.extend(r.row.values.iter().map(|v| csv_field(v)));
-            fields.extend([
-                r.row.robot.as_str().to_string(),
-                r.row.mode.as_str().to_string(),
-                m.reached.to_string(),
-                m.time_s.to_string(),
-                m.control_steps.to_string(),
-                m.goal_error_m.to_string(),
-                m.max_deviation_m.to_string(),
-                m.wall_contact_steps.to_string(),
-                m.wall_contact_s.to_string(),
-                m.final_yaw_deg.to_string(),
-                opt(m.goal_heading_error_deg.map(|v| v.to_string())),
-                opt(m.believed_reached.map(|v| v.to_string())),
-                m.estimate_error_rms_m.to_string(),
-                m.estimate_error_max_m.to_string(),
-            ]);
-            csv.push_str(&fields.join(","));
-            csv.push('\n');
+            csv.push_str(&csv_row(r));
         }
         csv
     }
+}
+
+/// The CSV's header line: index, the varied keys, robot, mode, the metrics.
+fn csv_header(spec: &SweepSpec) -> String {
+    let mut csv = String::from("index,");
+    for key in spec.keys() {
+        csv.push_str(key);
+        csv.push(',');
+    }
+    csv.push_str(
+        "robot,mode,reached,time_s,control_steps,goal_error_m,max_deviation_m,\
+         wall_contact_steps,wall_contact_s,final_yaw_deg,goal_heading_error_deg,\
+         believed_reached,estimate_error_rms_m,estimate_error_max_m\n",
+    );
+    csv
+}
+
+/// One row of the CSV, its line end included.
+fn csv_row(r: &RowResult) -> String {
+    let opt = |v: Option<String>| v.unwrap_or_default();
+    let m = &r.metrics;
+    let mut fields = vec![r.row.index.to_string()];
+    fields.extend(r.row.values.iter().map(|v| csv_field(v)));
+    fields.extend([
+        r.row.robot.as_str().to_string(),
+        r.row.mode.as_str().to_string(),
+        m.reached.to_string(),
+        m.time_s.to_string(),
+        m.control_steps.to_string(),
+        m.goal_error_m.to_string(),
+        m.max_deviation_m.to_string(),
+        m.wall_contact_steps.to_string(),
+        m.wall_contact_s.to_string(),
+        m.final_yaw_deg.to_string(),
+        opt(m.goal_heading_error_deg.map(|v| v.to_string())),
+        opt(m.believed_reached.map(|v| v.to_string())),
+        m.estimate_error_rms_m.to_string(),
+        m.estimate_error_max_m.to_string(),
+    ]);
+    format!("{}\n", fields.join(","))
 }
 
 /// A CSV field, quoted when it holds a comma or a quote.
