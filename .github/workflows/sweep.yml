@@ -5,7 +5,7 @@ name: sweep
 on:
   workflow_dispatch:
   push:
-    paths: ["src/**", "assets/scenarios/**", ".github/workflows/sweep.yml"]
+    paths: ["src/**", "assets/scenarios/**", "scripts/**", ".github/workflows/sweep.yml"]
 
 env:
   SWEEP: >-
@@ -22,12 +22,14 @@ jobs:
     steps:
       - uses: actions/checkout@v4
       - run: rustup toolchain install stable --profile minimal
+      - run: cargo build --release
+      # The same script a Slurm array task runs (docs/slurm/sweep.sbatch).
       - name: Sweep, shard ${{ matrix.shard }} of 4
-        run: cargo run --release -- sweep $SWEEP --shard ${{ matrix.shard }}/4 --json > shard-${{ matrix.shard }}.json
+        run: PATHREEL=target/release/pathreel scripts/sweep-shard.sh ${{ matrix.shard }} 4 out
       - uses: actions/upload-artifact@v4
         with:
           name: shard-${{ matrix.shard }}
-          path: shard-${{ matrix.shard }}.json
+          path: out/shard-${{ matrix.shard }}.json
 
   merge:
     needs: shard
@@ -40,8 +42,10 @@ jobs:
         with:
           pattern: shard-*
           merge-multiple: true
+          path: out
+      - run: cargo build --release
       - name: Merge
-        run: cargo run --release -- merge shard-*.json --out out/sweep
+        run: PATHREEL=target/release/pathreel scripts/sweep-merge.sh out
       - uses: actions/upload-artifact@v4
         with:
           name: sweep
