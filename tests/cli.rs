@@ -382,3 +382,31 @@ fn bad_sensing_keys_are_named() {
         assert!(e.contains(key), "{set}: {e}");
     }
 }
+
+/// docs/cli.md is `pathreel help-markdown`: every command's --help as clap renders it, so the
+/// reference cannot drift from the program (PATHREEL_BLESS=1 rewrites it).
+#[test]
+fn the_command_line_reference_is_the_programs_help() {
+    let out = pathreel(&["help-markdown"]);
+    assert!(out.status.success());
+    let generated = String::from_utf8(out.stdout).unwrap();
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/cli.md");
+    if std::env::var_os("PATHREEL_BLESS").is_some() {
+        std::fs::write(&path, &generated).unwrap();
+    }
+    let written = std::fs::read_to_string(&path).unwrap_or_default();
+    assert!(
+        written == generated,
+        "docs/cli.md differs from `pathreel help-markdown`: run it with PATHREEL_BLESS=1 \
+         cargo test --release --test cli, or `pathreel help-markdown > docs/cli.md`"
+    );
+    for command in [
+        "plan", "run", "render", "export", "sweep", "merge", "report", "bench",
+    ] {
+        assert!(
+            written.contains(&format!("\n## pathreel {command}\n")),
+            "{command}"
+        );
+    }
+    assert!(written.contains("--resume") && written.contains("--mcap <FILE.mcap>"));
+}
