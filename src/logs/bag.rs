@@ -36,23 +36,35 @@ pub struct Bag {
     files: Vec<Storage>,
 }
 
-fn log_error(path: &Path, message: impl Into<String>) -> Error {
+pub(crate) fn log_error(path: &Path, message: impl Into<String>) -> Error {
     Error::Log {
         path: path.to_path_buf(),
         message: message.into(),
     }
 }
 
-/// Reads a file named by the scenario: missing is the input's fault (exit 2), any other failure
-/// a failure while working.
-pub(crate) fn read_input(path: &Path) -> Result<Vec<u8>> {
-    std::fs::read(path).map_err(|e| match e.kind() {
+/// A failure to open or read a file the scenario names: missing is the input's fault (exit 2),
+/// any other failure a failure while working.
+fn input_error(path: &Path, e: std::io::Error) -> Error {
+    match e.kind() {
         std::io::ErrorKind::NotFound => log_error(
             path,
             "no such file: `log` is taken relative to the scenario file",
         ),
         _ => Error::io(path, e),
-    })
+    }
+}
+
+/// Reads a file the scenario names (see [`input_error`]).
+pub(crate) fn read_input(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|e| input_error(path, e))
+}
+
+/// Fails as [`read_input`] would when `path` is missing, without reading it.
+fn must_exist(path: &Path) -> Result<()> {
+    std::fs::metadata(path)
+        .map(drop)
+        .map_err(|e| input_error(path, e))
 }
 
 impl Bag {
@@ -72,9 +84,7 @@ impl Bag {
                 ));
             }
         };
-        if !path.exists() {
-            read_input(path)?;
-        }
+        must_exist(path)?;
         Ok(Bag {
             files: vec![storage],
         })
@@ -219,13 +229,7 @@ fn mcap_records(
 ) -> Result<()> {
     use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
     use std::io::Read;
-    let file = std::fs::File::open(path).map_err(|e| match e.kind() {
-        std::io::ErrorKind::NotFound => log_error(
-            path,
-            "no such file: `log` is taken relative to the scenario file",
-        ),
-        _ => Error::io(path, e),
-    })?;
+    let file = std::fs::File::open(path).map_err(|e| input_error(path, e))?;
     let mut file = std::io::BufReader::new(file);
     let mut reader = LinearReader::new_with_options(
         LinearReaderOptions::default()
@@ -318,9 +322,8 @@ fn mcap_messages(path: &Path, topic: &str, each: &mut OnMessage) -> Result<()> {
 }
 
 fn db3_open(path: &Path) -> Result<rusqlite::Connection> {
-    if !path.exists() {
-        read_input(path)?;
-    }
+    // SQLite opening read-only reports a missing file as a generic error: say it plainly.
+    must_exist(path)?;
     rusqlite::Connection::open_with_flags(
         path,
         rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY | rusqlite::OpenFlags::SQLITE_OPEN_NO_MUTEX,

@@ -14,13 +14,14 @@ mod tf;
 
 use std::path::{Path, PathBuf};
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::model::RobotModel;
 use crate::plan::{Footprint, Plan};
 use crate::planar::{LinkPose, Pose2, WheelSpeeds, wrap};
 use crate::scenario::{Mode, RunSpec, Scenario};
 use crate::trace::{Metrics, Sample, Trace, footprint_contact};
 
+use bag::log_error;
 pub use bag::{Bag, Topic};
 
 /// A log's poses in time order, in the map's frame, times (s) from the window's first pose.
@@ -30,13 +31,6 @@ pub struct LogPoses {
     pub poses: Vec<Pose2>,
     /// What was done to the log on the way (sorted, duplicates dropped), for the user.
     pub notes: Vec<String>,
-}
-
-fn log_error(path: &Path, message: impl Into<String>) -> Error {
-    Error::Log {
-        path: path.to_path_buf(),
-        message: message.into(),
-    }
 }
 
 /// The file a run's `log` names, relative to the scenario's folder.
@@ -244,25 +238,32 @@ pub fn replay(spec: &RunSpec, scenario: &Scenario, plan: &Plan) -> Result<Trace>
         if axis.y < 0.0 { -1.0 } else { 1.0 }
     };
     let n = log.t_s.len();
+    // Each step between two poses, once: what each side rolled, and whether it was sideways.
+    let steps: Vec<([f64; 2], bool)> = log
+        .poses
+        .windows(2)
+        .map(|w| side_distances(w[0], w[1], tread))
+        .collect();
+    let gap = |i: usize| log.t_s[i + 1] - log.t_s[i] > spec.gap_s();
     let mut breaks = Vec::new();
     let mut travelled = [0.0f64; 2];
     let mut samples = Vec::with_capacity(n);
     for i in 0..n {
         let (t, pose) = (log.t_s[i], log.poses[i]);
         if i > 0 {
-            let (side, gap) = side_distances(log.poses[i - 1], pose, tread);
-            if t - log.t_s[i - 1] > spec.gap_s() {
+            let (side, sideways) = steps[i - 1];
+            if gap(i - 1) {
                 breaks.push(i);
-            } else if !gap {
+            } else if !sideways {
                 travelled[0] += side[0];
                 travelled[1] += side[1];
             }
         }
-        // The wheel speeds held from this pose to the next (the last pose: stopped).
-        let wheels_now = match log.t_s.get(i + 1) {
-            Some(&next) if next - t <= spec.gap_s() => {
-                let (side, _) = side_distances(pose, log.poses[i + 1], tread);
-                let dt = next - t;
+        // The wheel speeds held from this pose to the next (the last pose, or one before a
+        // gap: stopped).
+        let wheels_now = match steps.get(i) {
+            Some(&(side, _)) if !gap(i) => {
+                let dt = log.t_s[i + 1] - t;
                 WheelSpeeds {
                     left: side[0] / dt,
                     right: side[1] / dt,
