@@ -341,8 +341,12 @@ section! {
         rate_hz: f64,
         /// Settling time on the ground before a run (s). Default 1.0.
         settle_s: f64,
-        /// Velocity-solver iterations per physics step. Default 4.
+        /// Solver substeps per physics step, each a velocity solve of the joints and contacts.
+        /// Default 1.
         solver_iterations: usize,
+        /// Gauss–Seidel passes over the joints and contacts in each substep's velocity solve.
+        /// Default 2.
+        pgs_iterations: usize,
     } optional {
         /// `cells` (one box per wall cell, the article's world) or `merged` (one box per
         /// rectangle of wall cells). Absent: `cells` for `map.rows`, `merged` for a map file.
@@ -876,7 +880,7 @@ impl Scenario {
         // infinities fail every range.
         let c = &self.control;
         let sensing = &self.sensing;
-        let ranges: [(&str, f64, f64, f64, bool); 40] = [
+        let ranges: [(&str, f64, f64, f64, bool); 41] = [
             (
                 "sensing.fix_rate_hz",
                 sensing.fix_rate_hz,
@@ -1001,6 +1005,13 @@ impl Scenario {
             (
                 "physics.solver_iterations",
                 self.physics.solver_iterations as f64,
+                1.0,
+                100.0,
+                true,
+            ),
+            (
+                "physics.pgs_iterations",
+                self.physics.pgs_iterations as f64,
                 1.0,
                 100.0,
                 true,

@@ -266,13 +266,17 @@ fn bad_logs_are_input_errors_naming_the_file_and_what_to_do() {
     )
     .unwrap();
     std::fs::write(d.join("noyaw.csv"), "t,x,y\n0,1,1\n").unwrap();
+    let odom = format!(
+        "/runs/husky_closed/odom (nav_msgs/msg/Odometry, {} messages)",
+        records[0].trace.samples.len()
+    );
     let cases: [(&str, &[&str]); 8] = [
         (
             &log_run("a", "runs.mcap", "topic = \"/odom\""),
             &[
                 "runs.mcap",
                 "no topic /odom",
-                "/runs/husky_closed/odom (nav_msgs/msg/Odometry, 1108 messages)",
+                &odom,
                 "/map (nav_msgs/msg/OccupancyGrid",
             ],
         ),

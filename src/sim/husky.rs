@@ -24,6 +24,13 @@ const MOTOR_MAX_TORQUE: f32 = 500.0;
 const SPAWN_HEIGHT_M: f32 = 0.1;
 /// Wall boxes are this tall (m).
 const WALL_HEIGHT_M: f32 = 0.5;
+/// The robot's colliders: they meet the ground and the walls, never each other, so the broad
+/// phase makes no pairs among the robot's own links.
+const ROBOT_GROUPS: InteractionGroups = InteractionGroups::new(
+    Group::GROUP_1,
+    Group::ALL.difference(Group::GROUP_1),
+    InteractionTestMode::And,
+);
 
 /// The walls' boxes as their centres and half sides (m): one per wall cell, or one per
 /// rectangle of wall cells, as `physics.walls` says.
@@ -82,8 +89,13 @@ impl HuskyRobot {
         let physics = &scenario.physics;
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -9.81);
-        world.integration_parameters.dt = (1.0 / physics.rate_hz) as f32;
-        world.integration_parameters.num_solver_iterations = physics.solver_iterations;
+        let params = &mut world.integration_parameters;
+        params.dt = (1.0 / physics.rate_hz) as f32;
+        params.num_solver_iterations = physics.solver_iterations;
+        params.num_internal_pgs_iterations = physics.pgs_iterations;
+        // No continuous collision detection: a robot at a few m/s moves millimetres a step, and
+        // the walls are half a metre thick.
+        params.max_ccd_substeps = 0;
 
         // ── Ground ──────────────────────────────────────────────
         let ground = world.insert_body(RigidBodyBuilder::fixed());
@@ -311,6 +323,7 @@ fn build_robot(world: &mut PhysicsWorld, model: &RobotModel, spawn: Pose) -> Res
                     ColliderBuilder::new(shape)
                         .position(offset * collision.origin * shape_frame(&collision.geometry))
                         .density(0.0)
+                        .collision_groups(ROBOT_GROUPS)
                         .friction(FRICTION),
                     Some(body),
                 );
