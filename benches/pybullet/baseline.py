@@ -10,17 +10,13 @@ import json
 import math
 import sys
 import time
+from pathlib import Path
 
 import pybullet as p
 import pybullet_data
 
-TREAD, V_MAX, V_CRUISE, K_OMEGA = 0.555, 1.0, 0.8, 2.0
-GATE, R_SWITCH, GOAL_TOL = math.radians(30.0), 0.5, 0.1
-PHYSICS_HZ, CONTROL_HZ, TIMEOUT_S, WHEEL_R = 240, 20, 120.0, 0.17775
-
-
-def wrap(a):
-    return (a + math.pi) % (2 * math.pi) - math.pi
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from article_follower import CONTROL_HZ, PHYSICS_HZ, TIMEOUT_S, WHEEL_R, Follower  # noqa: E402
 
 
 def main():
@@ -51,27 +47,10 @@ def main():
     for _ in range(PHYSICS_HZ):
         p.stepSimulation()
         steps += 1
-    target, done, t, contacts, ticks = 1, False, 0.0, 0, 0
-    while not done and ticks < TIMEOUT_S * CONTROL_HZ:
+    follower, contacts, ticks = Follower(wps), 0, 0
+    while not follower.done and ticks < TIMEOUT_S * CONTROL_HZ:
         (x, y, _), q = p.getBasePositionAndOrientation(husky)
-        yaw = p.getEulerFromQuaternion(q)[2]
-        v_l = v_r = 0.0
-        last = len(wps) - 1
-        radius = GOAL_TOL if target == last else R_SWITCH
-        if math.hypot(wps[target][0] - x, wps[target][1] - y) < radius:
-            if target == last:
-                done = True
-            else:
-                target += 1
-        if not done:
-            err = wrap(math.atan2(wps[target][1] - y, wps[target][0] - x) - yaw)
-            w = K_OMEGA * err
-            v = V_CRUISE if abs(err) < GATE else 0.0
-            v_l, v_r = v - w * TREAD / 2, v + w * TREAD / 2
-            m = max(abs(v_l), abs(v_r))
-            if m > V_MAX:
-                v_l, v_r = v_l * V_MAX / m, v_r * V_MAX / m
-        command(v_l, v_r)
+        command(*follower.tick(x, y, p.getEulerFromQuaternion(q)[2]))
         for _ in range(PHYSICS_HZ // CONTROL_HZ):
             p.stepSimulation()
             steps += 1
@@ -85,10 +64,7 @@ def main():
         "wall_time_s": elapsed,
         "physics_steps": steps,
         "steps_per_s": steps / elapsed,
-        "reached": done,
-        "time_s": ticks / CONTROL_HZ,
-        "goal_error_m": math.hypot(wps[-1][0] - x, wps[-1][1] - y),
-        "wall_contact_steps": contacts,
+        **follower.outcome(ticks, x, y, contacts),
     }))
 
 

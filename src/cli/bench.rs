@@ -58,6 +58,12 @@ pub(super) fn bench_physics(scenario: &Scenario, repeat: usize) -> Result<()> {
     let median = timings[timings.len() / 2];
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     outln!("husky closed-loop run, contact check every step ({cores} cores visible, 1 used)");
+    outln!(
+        "world:          {} × {} cells, {} wall boxes",
+        plan.grid.cols(),
+        plan.grid.rows(),
+        pathreel::sim::wall_boxes(&plan, scenario).len()
+    );
     outln!("physics steps:  {steps} (settling included)");
     outln!(
         "wall time:      {:.1} ms median of {repeat} (min {:.1}, max {:.1})",
