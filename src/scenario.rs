@@ -94,19 +94,28 @@ pub const ARTICLE_TOML: &str = include_str!("../assets/scenarios/article.toml");
 /// absent from the embedded default too (TOML has no null): absent means "not asked for".
 macro_rules! section {
     ($(#[$meta:meta])* $name:ident, $patch:ident, $key:literal {
-        $($(#[$field_meta:meta])* $field:ident : $ty:ty),* $(,)?
+        $($(#[doc = $doc:literal])* $field:ident : $ty:ty),* $(,)?
     } $(optional {
-        $($(#[$opt_meta:meta])* $opt:ident : $opt_ty:ty),* $(,)?
+        $($(#[doc = $opt_doc:literal])* $opt:ident : $opt_ty:ty),* $(,)?
     })?) => {
         $(#[$meta])*
         #[derive(Debug, Clone, PartialEq, Serialize)]
         pub struct $name {
-            $($(#[$field_meta])* pub $field: $ty,)*
+            $($(#[doc = $doc])* pub $field: $ty,)*
             $($(
-                $(#[$opt_meta])*
+                $(#[doc = $opt_doc])*
                 #[serde(skip_serializing_if = "Option::is_none")]
                 pub $opt: Option<$opt_ty>,
             )*)?
+        }
+
+        impl $name {
+            /// This section's keys as (`section.key`, its doc comment, whether it may be absent),
+            /// in declaration order: the source of the key reference in docs/scenarios.md.
+            pub const KEYS: &'static [(&'static str, &'static str, bool)] = &[
+                $((concat!($key, ".", stringify!($field)), concat!($($doc, "\n"),*), false),)*
+                $($((concat!($key, ".", stringify!($opt)), concat!($($opt_doc, "\n"),*), true),)*)?
+            ];
         }
 
         #[derive(Debug, Default, Deserialize)]
@@ -278,19 +287,20 @@ section! {
         rate_hz: f64,
         /// Closed-loop run timeout (s). Default 120.
         timeout_s: f64,
-        /// The closed-loop path follower. Default `heading` (the article's).
+        /// The closed-loop path follower: `heading` (the article's), `pure_pursuit` or `stanley`.
+        /// Default heading.
         follower: FollowerKind,
         /// Pure pursuit: distance along the path from the robot's progress to the point it
         /// steers for (m). Default 0.4.
         lookahead_m: f64,
         /// Pure pursuit: rotate in place while the lookahead point is further off the heading
-        /// than this (degrees). Default 30 (Nav2's is 45).
+        /// than this (degrees; Nav2's is 45). Default 30.
         rotate_to_heading_deg: f64,
         /// Pure pursuit: slow down where the path's radius of curvature to the lookahead point
-        /// is below this (m). Default 0.9 (Nav2's).
+        /// is below this (m; Nav2's 0.9). Default 0.9.
         regulated_min_radius_m: f64,
-        /// Pure pursuit and Stanley: slow down linearly within this distance of the goal (m).
-        /// Default 0.6 (Nav2's).
+        /// Pure pursuit and Stanley: slow down linearly within this distance of the goal (m;
+        /// Nav2's 0.6). Default 0.6.
         approach_distance_m: f64,
         /// Pure pursuit and Stanley: the slowest forward speed of the slow-downs (m/s).
         /// Default 0.1.
@@ -306,8 +316,8 @@ section! {
         /// Goal heading: done once within this of `goal_heading_deg` (degrees). Default 2.
         heading_tolerance_deg: f64,
     } optional {
-        /// Heading to turn to, closed loop and in place, once at the goal (degrees, counter-
-        /// clockwise from +x). Absent (the default): the article's behaviour, no final turn.
+        /// Heading to turn to, closed loop and in place, once at the goal (degrees
+        /// counter-clockwise from +x). Absent (the default): the article's behaviour, no final turn.
         goal_heading_deg: f64,
     }
 }
@@ -440,8 +450,8 @@ section! {
     RobotParams, RobotPatch, "robot" {
         /// `builtin:husky` or a URDF path, relative to the scenario file's folder.
         urdf: String,
-        /// Length and width of the box that stands for the ideal robot in wall-contact checks (m).
-        /// Default 1.0 × 0.69, the Husky's outline.
+        /// Length and width of the box that stands for the ideal robot in wall-contact checks, and
+        /// for every run in `footprint_contact_s` (m; the Husky's outline). Default [1.0, 0.69].
         footprint_m: [f64; 2],
         /// Joint names of the left drive wheels; empty (the default) finds them from the URDF's
         /// continuous joints by the sign of their y offset.
@@ -862,25 +872,13 @@ impl Scenario {
         toml::to_string_pretty(self).unwrap_or_else(|e| format!("# cannot print scenario: {e}\n"))
     }
 
-    /// Checks every value's range; `origin` names where the values came from.
-    pub fn validate(&self, origin: &str) -> Result<()> {
-        let err = |key: &str, value: f64, why: &str| {
-            // Tiny and huge numbers in scientific notation, not hundreds of digits.
-            let shown = if value != 0.0 && !(1e-4..1e9).contains(&value.abs()) {
-                format!("{value:e}")
-            } else {
-                format!("{value}")
-            };
-            Err(ScenarioError::new(
-                origin,
-                format!("`{key}` = {shown}: {why}"),
-            ))
-        };
-        // Every number's range: (key, value, low, high, whether low itself is allowed). NaN and
-        // infinities fail every range.
+    /// Every number's range, as the validator checks it: (key, value, low, high, whether low
+    /// itself is allowed). NaN and infinities fail every range. An optional key that is absent
+    /// is checked as 0.
+    pub fn numeric_ranges(&self) -> [(&'static str, f64, f64, f64, bool); 41] {
         let c = &self.control;
         let sensing = &self.sensing;
-        let ranges: [(&str, f64, f64, f64, bool); 41] = [
+        [
             (
                 "sensing.fix_rate_hz",
                 sensing.fix_rate_hz,
@@ -1066,8 +1064,24 @@ impl Scenario {
                 360.0,
                 true,
             ),
-        ];
-        for (key, value, low, high, low_allowed) in ranges {
+        ]
+    }
+
+    /// Checks every value's range; `origin` names where the values came from.
+    pub fn validate(&self, origin: &str) -> Result<()> {
+        let err = |key: &str, value: f64, why: &str| {
+            // Tiny and huge numbers in scientific notation, not hundreds of digits.
+            let shown = if value != 0.0 && !(1e-4..1e9).contains(&value.abs()) {
+                format!("{value:e}")
+            } else {
+                format!("{value}")
+            };
+            Err(ScenarioError::new(
+                origin,
+                format!("`{key}` = {shown}: {why}"),
+            ))
+        };
+        for (key, value, low, high, low_allowed) in self.numeric_ranges() {
             let above = if low_allowed {
                 value >= low
             } else {
@@ -1157,6 +1171,110 @@ impl Scenario {
         let urdf = &self.robot.urdf;
         (!urdf.starts_with("builtin:")).then(|| self.base_dir.join(urdf))
     }
+}
+
+/// One scenario key as docs/scenarios.md lists it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KeyDoc {
+    /// `section.key`.
+    pub key: String,
+    /// The embedded default's value as TOML, or `absent`.
+    pub default: String,
+    /// The numeric range the validator checks, as `[low, high]` or `(low, high]`; empty for a
+    /// key without one.
+    pub range: String,
+    /// The field's doc comment, without its `Default …` sentence.
+    pub meaning: String,
+    /// The value the doc comment's `Default …` sentence names, if it has one.
+    pub doc_default: Option<String>,
+}
+
+/// Every key of every section, from the section types' doc comments, the embedded default and
+/// [`Scenario::numeric_ranges`]: the one source of the key reference.
+pub fn key_reference() -> Result<Vec<KeyDoc>> {
+    let article = Scenario::article()?;
+    let values = toml::Value::try_from(&article)
+        .map_err(|e| ScenarioError::new("embedded default scenario", e.to_string()))?;
+    let ranges = article.numeric_ranges();
+    let sections = [
+        MapParams::KEYS,
+        PlannerParams::KEYS,
+        ControlParams::KEYS,
+        PhysicsParams::KEYS,
+        SensingParams::KEYS,
+        RobotParams::KEYS,
+    ];
+    let mut keys = Vec::new();
+    for &(key, doc, _) in sections.iter().flat_map(|s| s.iter()) {
+        let (section, name) = key.split_once('.').unwrap_or((key, ""));
+        let default = values
+            .get(section)
+            .and_then(|s| s.get(name))
+            .map_or_else(|| "absent".to_string(), shown_default);
+        let range = ranges
+            .iter()
+            .find(|r| r.0 == key || r.0.strip_prefix(key).is_some_and(|i| i.starts_with('[')))
+            .map(|&(name, _, low, high, low_allowed)| {
+                let open = if low_allowed { '[' } else { '(' };
+                let each = if name == key { "" } else { "each " };
+                format!("{each}{open}{low}, {high}]")
+            })
+            .unwrap_or_default();
+        let (meaning, doc_default) = split_default(doc);
+        keys.push(KeyDoc {
+            key: key.to_string(),
+            default,
+            range,
+            meaning,
+            doc_default,
+        });
+    }
+    Ok(keys)
+}
+
+/// A default as the table shows it: TOML, with a long list of strings (the article's map rows)
+/// summarised.
+fn shown_default(value: &toml::Value) -> String {
+    match value {
+        toml::Value::Array(items) if items.len() > 4 => {
+            format!("the article's {} rows", items.len())
+        }
+        other => other.to_string(),
+    }
+}
+
+/// A doc comment as one line, and the value of its `Default X.` sentence taken out.
+fn split_default(doc: &str) -> (String, Option<String>) {
+    let text = doc.split_whitespace().collect::<Vec<_>>().join(" ");
+    let Some(at) = text.find("Default ") else {
+        return (text, None);
+    };
+    let rest = &text[at + "Default ".len()..];
+    let end = rest.find(". ").map_or(rest.len(), |e| e + 1);
+    let value = rest[..end].trim_end_matches('.').to_string();
+    let meaning = format!("{}{}", &text[..at], rest[end..].trim_start());
+    (meaning.trim().to_string(), Some(value))
+}
+
+/// The key reference as a Markdown table: key, default, range, meaning.
+pub fn key_table_markdown() -> Result<String> {
+    let mut out = String::from("| key | default | range | meaning |\n| --- | --- | --- | --- |\n");
+    for k in key_reference()? {
+        let cell = |s: &str| s.replace('|', "\\|");
+        let range = if k.range.is_empty() {
+            "–".to_string()
+        } else {
+            k.range.clone()
+        };
+        out.push_str(&format!(
+            "| `{}` | `{}` | {} | {} |\n",
+            k.key,
+            cell(&k.default),
+            range,
+            cell(&k.meaning)
+        ));
+    }
+    Ok(out)
 }
 
 #[cfg(test)]
