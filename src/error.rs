@@ -17,7 +17,9 @@ pub enum Error {
         start.0, start.1, goal.0, goal.1
     )]
     NoPath {
+        /// The start cell (row, column).
         start: (usize, usize),
+        /// The goal cell (row, column).
         goal: (usize, usize),
     },
 
@@ -25,21 +27,38 @@ pub enum Error {
     /// message, not a separate cause, so it is printed once.)
     #[error("{}: {cause}{}", path.display(), full_disk_hint(cause))]
     Io {
+        /// The file.
         path: PathBuf,
+        /// What the operating system said.
         cause: std::io::Error,
     },
 
     /// A map file (ROS YAML, its image, a MovingAI map, a PNG) that cannot be read as a map.
     #[error("{}: {message}", path.display())]
-    Map { path: PathBuf, message: String },
+    Map {
+        /// The map file.
+        path: PathBuf,
+        /// What is wrong, and where in the file.
+        message: String,
+    },
 
     /// A robot's log (CSV or ROS 2 bag) that cannot be read as poses: the file, and where in it.
     #[error("{}: {message}", path.display())]
-    Log { path: PathBuf, message: String },
+    Log {
+        /// The log file.
+        path: PathBuf,
+        /// What is wrong, and where in the file.
+        message: String,
+    },
 
     /// A robot description (URDF or its meshes) that cannot be turned into a robot.
     #[error("{}: {message}", path.display())]
-    Robot { path: PathBuf, message: String },
+    Robot {
+        /// The URDF or mesh file.
+        path: PathBuf,
+        /// What is wrong, and where in the file.
+        message: String,
+    },
 
     /// The physics simulation did something the run cannot recover from.
     #[error("simulation: {0}")]
@@ -59,7 +78,12 @@ pub enum Error {
 
     /// A worker thread panicked: a bug, reported with what it was doing.
     #[error("{task} stopped with a panic: {message}")]
-    Panic { task: String, message: String },
+    Panic {
+        /// What the worker was doing.
+        task: String,
+        /// What it panicked with.
+        message: String,
+    },
 }
 
 fn full_disk_hint(cause: &std::io::Error) -> &'static str {
@@ -83,6 +107,7 @@ pub enum FailureKind {
 }
 
 impl FailureKind {
+    /// The process exit code of this failure: 1 while working, 2 for bad input.
     pub fn exit_code(self) -> u8 {
         match self {
             FailureKind::BadInput => 2,

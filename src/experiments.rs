@@ -77,7 +77,9 @@ pub const NARROW_GAP_CELL_SIZE: &str = "map.cell_size_m=1.09";
 /// The straight-line check: the Husky's landing error after a straight at cruise speed.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StraightCheck {
+    /// Length of the straight (m).
     pub distance_m: f64,
+    /// Commanded speed (m/s).
     pub speed_m_s: f64,
     /// Distance from where the plan says it lands to where it lands (m).
     pub landing_error_m: f64,
@@ -130,7 +132,9 @@ pub fn straight_check(scenario: &Scenario, distance_m: f64) -> Result<StraightCh
 /// One row of the experiments table.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Row {
+    /// The run's label.
     pub label: String,
+    /// The run's metrics.
     #[serde(flatten)]
     pub metrics: Metrics,
     /// Time of the first wall contact (s), if any.
@@ -145,6 +149,7 @@ impl Row {
         Self::new(record.label(), &record.trace)
     }
 
+    /// The row of a labelled trace.
     pub fn new(label: &str, trace: &Trace) -> Self {
         let first = trace.samples.iter().find(|s| s.contact_steps > 0);
         Row {
@@ -159,16 +164,22 @@ impl Row {
 /// A fidelity target and whether the runs meet it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Verdict {
+    /// What is required, in words.
     pub target: String,
+    /// What was measured, in words.
     pub measured: String,
+    /// Whether the target is met.
     pub pass: bool,
 }
 
 /// The whole report.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Report {
+    /// One row per run.
     pub rows: Vec<Row>,
+    /// The 17 m straight-line check.
     pub straight: StraightCheck,
+    /// The fidelity verdicts.
     pub fidelity: Vec<Verdict>,
 }
 

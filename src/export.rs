@@ -115,7 +115,7 @@ pub fn mcap(records: &[Record], path: &Path) -> Result<Counts> {
     Ok(counts)
 }
 
-/// The MCAP file of [`mcap`] in memory, its chunks zstd-compressed or not (no records: an
+/// The MCAP file of [`mcap()`] in memory, its chunks zstd-compressed or not (no records: an
 /// error).
 pub fn mcap_bytes(
     records: &[Record],

@@ -27,8 +27,11 @@ const FONT: &str = PLOT_FONT;
 
 /// One run as the figures draw it: its trace, colour, and its legend entry in each figure.
 pub struct FigureRun {
+    /// The run's label, in the legend.
     pub label: String,
+    /// Its colour.
     pub colour: RGBColor,
+    /// What it did.
     pub trace: Trace,
     /// Legend entries: on the map, in the heading figure, in the deviation figure.
     pub legend: [String; 3],
@@ -36,7 +39,9 @@ pub struct FigureRun {
 
 /// The runs the figures need, from one scenario, and which figure shows which.
 pub struct FigureRuns {
+    /// The plan every run followed.
     pub plan: Plan,
+    /// The runs drawn.
     pub runs: Vec<FigureRun>,
     /// Width of the ideal robot's footprint (m), for the gap's clearance.
     pub robot_width_m: f64,
@@ -44,6 +49,7 @@ pub struct FigureRuns {
     pub maps: Vec<(Vec<usize>, String)>,
     /// The runs in the heading figure and in the deviation figure.
     pub heading: Vec<usize>,
+    /// Indices into `runs` of the runs drawn in the deviation figure.
     pub deviation: Vec<usize>,
 }
 

@@ -20,17 +20,33 @@
 //! The controllers see poses, never robots; the renderer draws [`run::Record`]s, never runs a
 //! simulation.
 //!
+//! The whole flow, from a scenario to a frame of the comparison:
+//!
 //! ```
-//! // Plan the article's map and drive the ideal robot along it, closed loop.
-//! let scenario = pathreel::Scenario::article()?;
+//! use pathreel::render::{Comparison, ComparisonRenderer, RenderOptions};
+//!
+//! // The scenario: the article's, with one key changed as `--set` would.
+//! let mut scenario = pathreel::Scenario::article()?;
+//! scenario.set("control.k_omega=2.5")?;
+//! // Plan: A* on the map, then waypoints where the path turns.
 //! let plan = pathreel::Plan::from_scenario(&scenario)?;
 //! assert_eq!((plan.path.cells.len(), plan.path.expanded), (25, 142));
-//! assert_eq!(plan.waypoints.len(), 8);
+//! // Control ⇄ sim: the ideal robot driven closed loop, one run into a trace.
 //! let mut robot = pathreel::sim::build_robot(pathreel::RobotKind::Ideal, &scenario, &plan)?;
 //! let trace = pathreel::run(robot.as_mut(), &plan, &scenario.control, pathreel::Mode::Closed);
 //! assert!(trace.metrics.reached && trace.metrics.wall_contact_steps == 0);
+//! // Every run of the scenario's `[[runs]]` (the Husky open and closed loop) as records …
+//! let records = pathreel::run::run_all(&scenario, &scenario.runs)?;
+//! assert!(!records[0].trace.metrics.reached && records[1].trace.metrics.reached);
+//! // … drawn: the renderer draws records, it never simulates.
+//! let comparison = Comparison::new(records)?;
+//! let options = RenderOptions { width: 192, height: 64, ..Default::default() };
+//! let frame = ComparisonRenderer::new(&comparison, options)?.render(25.0)?;
+//! assert_eq!(frame.rgba.len(), 192 * 64 * 4);
 //! # Ok::<(), pathreel::Error>(())
 //! ```
+
+#![warn(missing_docs)]
 
 pub mod control;
 mod error;

@@ -11,17 +11,22 @@ pub type Point = [f64; 2];
 /// A planar pose: position (m) and heading (rad, counter-clockwise from +x).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct Pose2 {
+    /// Position along x (m).
     pub x: f64,
+    /// Position along y (m).
     pub y: f64,
+    /// Heading, counter-clockwise from +x (rad, in (−π, π]).
     #[serde(rename = "yaw_rad")]
     pub yaw: f64,
 }
 
 impl Pose2 {
+    /// A pose at (x, y) facing `yaw`.
     pub fn new(x: f64, y: f64, yaw: f64) -> Self {
         Pose2 { x, y, yaw }
     }
 
+    /// The position [x, y].
     pub fn position(&self) -> Point {
         [self.x, self.y]
     }
@@ -71,11 +76,14 @@ pub fn pose_at_time<T>(items: &[T], t_s: f64, timed: impl Fn(&T) -> (f64, Pose2)
 /// Left and right wheel surface speeds (m/s).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct WheelSpeeds {
+    /// Left wheels' surface speed (m/s).
     pub left: f64,
+    /// Right wheels' surface speed (m/s).
     pub right: f64,
 }
 
 impl WheelSpeeds {
+    /// Both sides stopped.
     pub const STOP: WheelSpeeds = WheelSpeeds {
         left: 0.0,
         right: 0.0,
@@ -85,7 +93,9 @@ impl WheelSpeeds {
 /// A rigid pose in the world: translation (m) and unit quaternion (x, y, z, w).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct LinkPose {
+    /// Position (m).
     pub translation: [f32; 3],
+    /// Rotation as a quaternion [x, y, z, w].
     pub rotation: [f32; 4],
 }
 

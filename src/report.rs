@@ -37,8 +37,11 @@ pub struct ReportOptions {
 /// What a report wrote.
 #[derive(Debug, Clone)]
 pub struct ReportSummary {
+    /// The page written.
     pub index: PathBuf,
+    /// Its size (bytes).
     pub bytes: usize,
+    /// How many runs it shows.
     pub runs: usize,
 }
 

@@ -252,16 +252,20 @@ impl Recorder {
 /// what it did.
 #[derive(Debug, Clone)]
 pub struct Record {
+    /// The run as the scenario gave it.
     pub spec: RunSpec,
     /// The run's own scenario: the base with its `set` overrides applied.
     pub scenario: Scenario,
+    /// The plan it followed.
     pub plan: Plan,
+    /// What it did.
     pub trace: Trace,
     /// The run's colour (sRGB bytes).
     pub colour: [u8; 3],
 }
 
 impl Record {
+    /// The run's label.
     pub fn label(&self) -> &str {
         &self.spec.label
     }

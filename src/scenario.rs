@@ -18,11 +18,14 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{origin}: {message}")]
 pub struct ScenarioError {
+    /// Where the bad value came from: a file, `--set`, or the embedded default.
     pub origin: String,
+    /// What is wrong and what to do.
     pub message: String,
 }
 
 impl ScenarioError {
+    /// An error from `origin`.
     pub fn new(origin: impl Into<String>, message: impl Into<String>) -> Self {
         ScenarioError {
             origin: origin.into(),
@@ -45,6 +48,7 @@ pub enum RobotKind {
 }
 
 impl RobotKind {
+    /// The name used in scenario files and on the command line.
     pub fn as_str(&self) -> &'static str {
         match self {
             RobotKind::Ideal => "ideal",
@@ -68,6 +72,7 @@ pub enum Mode {
 }
 
 impl Mode {
+    /// The name used in scenario files and on the command line.
     pub fn as_str(&self) -> &'static str {
         match self {
             Mode::Open => "open",
@@ -190,7 +195,9 @@ pub enum MapFormat {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum UnknownCells {
+    /// Unknown cells are walls.
     Wall,
+    /// Unknown cells are free.
     Free,
 }
 
@@ -229,7 +236,9 @@ pub const FILE_MAP_COST_RADIUS_M: f64 = 1.5;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Smoothing {
+    /// A waypoint wherever the cell path changes direction.
     None,
+    /// The cell path shortcut wherever a straight segment stays clear.
     LineOfSight,
 }
 
@@ -335,6 +344,7 @@ pub enum FollowerKind {
 }
 
 impl FollowerKind {
+    /// The name used in scenario files.
     pub fn as_str(&self) -> &'static str {
         match self {
             FollowerKind::Heading => "heading",
@@ -418,14 +428,20 @@ section! {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SensingSource {
+    /// The simulator's pose.
     Truth,
+    /// The commands integrated.
     Odometry,
+    /// The measured wheel speeds integrated.
     Encoders,
+    /// Noisy absolute fixes, held between them.
     Fixes,
+    /// An EKF: a prediction corrected by the fixes.
     Fused,
 }
 
 impl SensingSource {
+    /// The name used in scenario files.
     pub fn as_str(&self) -> &'static str {
         match self {
             SensingSource::Truth => "truth",
@@ -441,7 +457,9 @@ impl SensingSource {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PredictSource {
+    /// Predict with the commands.
     Odometry,
+    /// Predict with the measured wheel speeds.
     Encoders,
 }
 
@@ -467,7 +485,9 @@ section! {
 pub struct RunSpec {
     /// Name shown on its panel and used by `--left` / `--right`.
     pub label: String,
+    /// Which robot.
     pub robot: RobotKind,
+    /// How it is driven.
     pub mode: Mode,
     /// `KEY=VALUE` overrides for this run only, e.g. `["control.r_switch_m=0.2"]`.
     #[serde(default)]
@@ -598,6 +618,7 @@ pub const RUN_PALETTE: [[u8; 3]; 16] = [
 ];
 
 impl RunSpec {
+    /// A simulated run with `set` overrides of its own.
     pub fn new(label: &str, robot: RobotKind, mode: Mode, set: &[&str]) -> Self {
         RunSpec {
             label: label.into(),
@@ -677,11 +698,17 @@ impl Scenario {
 /// One experiment: everything a plan, a run and a render need.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Scenario {
+    /// `[map]`.
     pub map: MapParams,
+    /// `[planner]`.
     pub planner: PlannerParams,
+    /// `[control]`.
     pub control: ControlParams,
+    /// `[physics]`.
     pub physics: PhysicsParams,
+    /// `[sensing]`.
     pub sensing: SensingParams,
+    /// `[robot]`.
     pub robot: RobotParams,
     /// The runs a comparison shows: the first two are the left and right panels by default.
     pub runs: Vec<RunSpec>,

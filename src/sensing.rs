@@ -134,6 +134,7 @@ pub struct Fixes {
 }
 
 impl Fixes {
+    /// The fixes of `params`, from its seed.
     pub fn new(params: &SensingParams) -> Self {
         let normal =
             |sigma: f64| Normal::new(0.0, sigma).unwrap_or(Normal::new(0.0, 0.0).expect("σ = 0"));
@@ -224,6 +225,7 @@ pub struct Fused {
 }
 
 impl Fused {
+    /// The filter of `params` for a robot of tread `tread_m`.
     pub fn new(params: &SensingParams, tread_m: f64) -> Self {
         let position = params.position_sigma_m.powi(2).max(1e-12);
         let yaw = params.yaw_sigma_deg.to_radians().powi(2).max(1e-12);

@@ -29,6 +29,7 @@ impl Default for Tolerance {
 }
 
 impl Tolerance {
+    /// Checks the thresholds are numbers in range.
     pub fn validate(&self) -> Result<()> {
         let unit = |name: &str, v: f32| {
             if (0.0..=1.0).contains(&v) {
@@ -46,12 +47,15 @@ impl Tolerance {
 /// What a comparison measured.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Difference {
+    /// Mean FLIP error over the image.
     pub mean: f32,
     /// The error at the tolerance's percentile.
     pub at_percentile: f32,
+    /// Largest FLIP error of a pixel.
     pub max: f32,
     /// Pixels whose colour differs at all.
     pub differing_pixels: usize,
+    /// Whether the images match within the tolerance.
     pub pass: bool,
     /// The FLIP error map in the magma colour map, RGB8.
     pub diff_rgb: Vec<u8>,
@@ -70,8 +74,11 @@ impl std::fmt::Display for Difference {
 /// An RGBA8 image.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Image {
+    /// Width (pixels).
     pub width: u32,
+    /// Height (pixels).
     pub height: u32,
+    /// RGBA8 pixels, row-major, top row first.
     pub rgba: Vec<u8>,
 }
 
@@ -98,6 +105,7 @@ impl Image {
         })
     }
 
+    /// The image as a PNG file's bytes.
     pub fn png(&self) -> Result<Vec<u8>> {
         encode_png(
             self.width,
@@ -193,8 +201,11 @@ pub enum SnapshotOutcome {
     Missing(PathBuf),
     /// Outside tolerance: the actual and difference images were written beside the golden.
     Mismatch {
+        /// How far apart the images are.
         difference: Difference,
+        /// Where the actual image was written.
         actual: PathBuf,
+        /// Where the difference image was written.
         diff: PathBuf,
     },
 }
@@ -204,7 +215,9 @@ pub enum SnapshotOutcome {
 /// test pass that compared nothing).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct GoldenPolicy {
+    /// Rewrite every golden.
     pub bless: bool,
+    /// A missing golden fails the check instead of being written.
     pub missing_fails: bool,
 }
 

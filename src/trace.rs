@@ -15,7 +15,9 @@ use crate::scenario::{ControlParams, Scenario};
 /// The robot at one instant.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Sample {
+    /// Time since the run started (s).
     pub t_s: f64,
+    /// The true pose.
     pub pose: Pose2,
     /// Wheel speeds commanded from this instant on.
     pub wheels: WheelSpeeds,
@@ -37,26 +39,38 @@ pub struct Sample {
 /// The end of one open-loop segment, like the reference printout.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SegmentEnd {
+    /// The segment's index in the plan.
     pub index: usize,
+    /// A turn or a straight.
     pub kind: SegmentKind,
     /// Commanded duration (s).
     pub commanded_s: f64,
+    /// When it ended (s).
     pub t_s: f64,
+    /// The pose it ended at.
     pub pose: Pose2,
+    /// Wall-contact steps during it.
     pub contact_steps: usize,
 }
 
 /// The figures a run is judged by.
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct Metrics {
+    /// Whether the goal was truly reached.
     pub reached: bool,
+    /// Simulated time (s).
     pub time_s: f64,
+    /// Control ticks.
     pub control_steps: usize,
+    /// Distance from the goal at the end (m).
     pub goal_error_m: f64,
+    /// Largest distance from the planned path (m).
     pub max_deviation_m: f64,
+    /// The robot's own steps in contact with a wall (physics steps for the Husky, control ticks for the ideal robot).
     pub wall_contact_steps: usize,
     /// Seconds in wall contact, measured the same way for every robot.
     pub wall_contact_s: f64,
+    /// The pose at the end.
     pub final_pose: Pose2,
     /// The final heading (degrees, in [-180, 180)).
     pub final_yaw_deg: f64,
@@ -72,7 +86,9 @@ pub struct Metrics {
     /// The pose the controller was given against the truth, over every sample: root mean
     /// square and largest position error (m), largest heading error (degrees). 0 on the truth.
     pub estimate_error_rms_m: f64,
+    /// Largest error of the pose the follower was given (m).
     pub estimate_error_max_m: f64,
+    /// Largest heading error of the pose the follower was given (degrees).
     pub estimate_yaw_error_max_deg: f64,
     /// Yaw change over the first in-place turn (degrees), where the run had one.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -91,7 +107,9 @@ pub struct Metrics {
 /// One run: every sample at control rate (and at open-loop segment ends), plus its metrics.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Trace {
+    /// The robot's name.
     pub robot: String,
+    /// How it was driven.
     pub mode: Mode,
     /// The controller that drove it ("open_loop", "heading").
     pub controller: String,
@@ -102,19 +120,25 @@ pub struct Trace {
     /// Names of the links in each sample's `links`.
     #[serde(skip)]
     pub link_names: Vec<String>,
+    /// A sample per control tick.
     pub samples: Vec<Sample>,
+    /// Open loop: where each segment ended.
     pub segment_ends: Vec<SegmentEnd>,
     /// Logged runs: the samples that start a stretch after a gap (drawn as a break).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub breaks: Vec<usize>,
+    /// What the run measured.
     pub metrics: Metrics,
 }
 
 /// The JSON report of a run: robot, mode and the metrics, flat.
 #[derive(Debug, Serialize)]
 pub struct Report<'a> {
+    /// The robot's name.
     pub robot: &'a str,
+    /// How it was driven.
     pub mode: Mode,
+    /// What the run measured.
     #[serde(flatten)]
     pub metrics: &'a Metrics,
 }
@@ -233,6 +257,7 @@ impl Trace {
         Some(wrap(ends[turn].pose.yaw - before).to_degrees())
     }
 
+    /// The run's JSON report.
     pub fn report(&self) -> Report<'_> {
         Report {
             robot: &self.robot,

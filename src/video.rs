@@ -17,6 +17,7 @@ pub enum Mp4 {
     Auto,
     /// Always; fail without ffmpeg.
     On,
+    /// Never.
     Off,
 }
 
@@ -158,13 +159,19 @@ pub fn estimated_bytes(frames: usize, width: u32, height: u32, gif: bool) -> u64
 /// What a clip render produced.
 #[derive(Debug, Clone)]
 pub struct ClipSummary {
+    /// Frames rendered.
     pub frames: usize,
+    /// Wall time (s).
     pub seconds: f64,
     /// Where the numbered frames are, unless they were not asked for.
     pub frames_dir: Option<PathBuf>,
+    /// The GIF, unless it was not asked for.
     pub gif: Option<PathBuf>,
+    /// The MP4, when ffmpeg made one.
     pub mp4: Option<PathBuf>,
+    /// The adapter that drew it.
     pub adapter: String,
+    /// Samples per pixel (4 with MSAA).
     pub samples: u32,
 }
 
@@ -807,6 +814,7 @@ pub mod gif_palette {
             bytemuck::cast_slice(&self.colours)
         }
 
+        /// The colour of palette entry `index`.
         pub fn colour(&self, index: u8) -> [u8; 3] {
             self.colours[usize::from(index)]
         }

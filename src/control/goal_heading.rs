@@ -20,6 +20,7 @@ pub struct GoalHeading {
 }
 
 impl GoalHeading {
+    /// A turn to `goal_deg`, done within `tolerance_deg`.
     pub fn new(
         follower: Box<dyn Controller>,
         goal_heading_deg: f64,

@@ -35,8 +35,11 @@ pub enum Hold {
     /// A planned segment, held for its commanded duration (a stepped simulation holds it for a
     /// whole number of its steps).
     Segment {
+        /// The segment's index in the plan.
         index: usize,
+        /// A turn in place or a straight.
         kind: SegmentKind,
+        /// How long it is commanded (s).
         duration_s: f64,
     },
 }
@@ -44,7 +47,9 @@ pub enum Hold {
 /// Wheel speeds and how long to hold them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Command {
+    /// The wheel surface speeds to command.
     pub wheels: WheelSpeeds,
+    /// How long to hold them.
     pub hold: Hold,
 }
 

@@ -11,18 +11,22 @@ use crate::scenario::ControlParams;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum SegmentKind {
+    /// A turn in place.
     Turn,
+    /// A straight drive.
     Straight,
 }
 
 /// One constant command held for a duration.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Segment {
+    /// A turn or a straight.
     pub kind: SegmentKind,
     /// Body speed (m/s).
     pub v: f64,
     /// Yaw rate (rad/s).
     pub omega: f64,
+    /// How long the command is held (s).
     pub duration_s: f64,
 }
 
@@ -66,6 +70,7 @@ pub struct OpenLoop {
 }
 
 impl OpenLoop {
+    /// The plan's segments as timed commands, at the rates of `params`.
     pub fn new(waypoints: &[Point], params: &ControlParams) -> Self {
         OpenLoop {
             segments: open_loop_segments(waypoints, params),

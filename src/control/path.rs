@@ -18,6 +18,7 @@ pub struct PathProgress {
 /// Where a point stands against one segment.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Projection {
+    /// The index of the segment the point lies on.
     pub segment: usize,
     /// Position along the segment: 0 at its start, 1 at its end, beyond either outside it.
     pub t: f64,
@@ -43,18 +44,22 @@ impl PathProgress {
         }
     }
 
+    /// How many segments the path has.
     pub fn segments(&self) -> usize {
         self.waypoints.len().saturating_sub(1)
     }
 
+    /// The segment the robot's progress is on.
     pub fn segment(&self) -> usize {
         self.segment
     }
 
+    /// Whether that segment is the last.
     pub fn is_last_segment(&self) -> bool {
         self.segment + 1 >= self.segments()
     }
 
+    /// The path's waypoints.
     pub fn waypoints(&self) -> &[Point] {
         &self.waypoints
     }
@@ -64,6 +69,7 @@ impl PathProgress {
         self.s
     }
 
+    /// The path's length (m).
     pub fn length(&self) -> f64 {
         self.cumulative[self.cumulative.len() - 1]
     }

@@ -22,6 +22,7 @@ pub struct PurePursuit {
 }
 
 impl PurePursuit {
+    /// A pure-pursuit follower of `waypoints` with the gains of `params`.
     pub fn new(waypoints: &[Point], params: &ControlParams) -> Self {
         PurePursuit {
             done: waypoints.len() < 2,

@@ -33,6 +33,7 @@ pub struct Stanley {
 }
 
 impl Stanley {
+    /// A Stanley follower of `waypoints` with the gains of `params`.
     pub fn new(waypoints: &[Point], params: &ControlParams) -> Self {
         Stanley {
             done: waypoints.len() < 2,

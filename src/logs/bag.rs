@@ -9,8 +9,11 @@ use crate::error::{Error, Result};
 /// A topic of a bag: its name, message type (`pkg/msg/Name`) and message count.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Topic {
+    /// The topic's name, e.g. `/odom`.
     pub name: String,
+    /// Its message type, e.g. `nav_msgs/msg/Odometry`.
     pub type_name: String,
+    /// How many messages it has.
     pub count: u64,
     /// The `ros2msg` definition the bag carries for the type, where it carries one.
     pub schema: Option<String>,

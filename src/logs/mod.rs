@@ -7,7 +7,7 @@
 //! [`bag`] reads bag folders, MCAP and SQLite storage; [`msgs`] decodes and encodes the messages.
 
 pub mod bag;
-pub mod cdr;
+pub(crate) mod cdr;
 mod csv;
 pub mod msgs;
 mod tf;
@@ -27,7 +27,9 @@ pub use bag::{Bag, Topic};
 /// A log's poses in time order, in the map's frame, times (s) from the window's first pose.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LogPoses {
+    /// Each pose's time from the log's first (s).
     pub t_s: Vec<f64>,
+    /// The poses, in the map frame.
     pub poses: Vec<Pose2>,
     /// What was done to the log on the way (sorted, duplicates dropped), for the user.
     pub notes: Vec<String>,

@@ -8,11 +8,17 @@ use crate::planar::Pose2;
 /// The pose types a logged run can be read from.
 pub const POSE_TYPES: [&str; 4] = [ODOMETRY, POSE_STAMPED, POSE_COVARIANCE_STAMPED, TF_MESSAGE];
 
+/// The ROS 2 type name of an odometry message.
 pub const ODOMETRY: &str = "nav_msgs/msg/Odometry";
+/// The ROS 2 type name of a stamped pose.
 pub const POSE_STAMPED: &str = "geometry_msgs/msg/PoseStamped";
+/// The ROS 2 type name of a stamped pose with covariance (AMCL's).
 pub const POSE_COVARIANCE_STAMPED: &str = "geometry_msgs/msg/PoseWithCovarianceStamped";
+/// The ROS 2 type name of a transform message (`/tf`).
 pub const TF_MESSAGE: &str = "tf2_msgs/msg/TFMessage";
+/// The ROS 2 type name of a path.
 pub const PATH: &str = "nav_msgs/msg/Path";
+/// The ROS 2 type name of an occupancy grid.
 pub const OCCUPANCY_GRID: &str = "nav_msgs/msg/OccupancyGrid";
 
 /// Each message's fields as ROS 2 defines them (`pkg/Name`, fields in order).
@@ -230,17 +236,24 @@ fn stamp(r: &mut Reader) -> Result<Option<i64>, String> {
 /// A pose read from one message: its stamp (None: take the bag's time), its frame, and where.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StampedPose {
+    /// The header stamp (ns since the epoch); `None` when it is zero.
     pub stamp_ns: Option<i64>,
+    /// The header's frame.
     pub frame: String,
+    /// The pose in that frame.
     pub pose: Pose2,
 }
 
 /// One transform of a `/tf` message.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Transform {
+    /// The header stamp (ns since the epoch); `None` when it is zero.
     pub stamp_ns: Option<i64>,
+    /// The parent frame.
     pub parent: String,
+    /// The child frame.
     pub child: String,
+    /// The child's pose in the parent's frame.
     pub pose: Pose2,
 }
 

@@ -36,12 +36,16 @@ const BUILTIN_MESHES: [(&str, &str); 6] = [
 /// An indexed triangle mesh with per-vertex normals.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct TriMesh {
+    /// Vertex positions.
     pub positions: Vec<[f32; 3]>,
+    /// Vertex normals, one per position.
     pub normals: Vec<[f32; 3]>,
+    /// Triangles, three indices each.
     pub indices: Vec<u32>,
 }
 
 impl TriMesh {
+    /// How many triangles the mesh has.
     pub fn triangle_count(&self) -> usize {
         self.indices.len() / 3
     }

@@ -1,7 +1,7 @@
 //! Robot descriptions: a URDF read into links, joints, shapes and colours.
 //!
 //! Loading is layered: read a file → expand xacro leftovers → parse (urdf-rs) → a pure conversion
-//! ([`RobotModel::from_urdf`]) that is testable without files. Mesh files are resolved to paths at
+//! (`RobotModel::from_urdf`) that is testable without files. Mesh files are resolved to paths at
 //! conversion and read only when drawn ([`mesh::load_mesh`]).
 //!
 //! # Limitations
@@ -37,24 +37,33 @@ pub const BUILTIN_HUSKY: &str = "builtin:husky";
 pub enum Geometry {
     /// Full side lengths (m).
     Box {
+        /// Side lengths (m).
         size: [f32; 3],
     },
     /// Along the local z axis, as URDF defines it.
     Cylinder {
+        /// Radius (m).
         radius: f32,
+        /// Length along the local z axis (m).
         length: f32,
     },
+    /// A sphere.
     Sphere {
+        /// Radius (m).
         radius: f32,
     },
     /// Along the local z axis; `length` is the distance between the cap centres.
     Capsule {
+        /// Radius (m).
         radius: f32,
+        /// Length of the cylinder between the caps, along the local z axis (m).
         length: f32,
     },
     /// A mesh file, already resolved to a path (or a `builtin:` name).
     Mesh {
+        /// The mesh file, resolved.
         path: PathBuf,
+        /// Scale per axis.
         scale: [f32; 3],
     },
 }
@@ -62,7 +71,9 @@ pub enum Geometry {
 /// Something drawn: a shape, where it sits on its link, and its colour.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Visual {
+    /// Pose in the link's frame.
     pub origin: Pose,
+    /// The shape.
     pub geometry: Geometry,
     /// Linear RGBA.
     pub colour: [f32; 4],
@@ -71,7 +82,9 @@ pub struct Visual {
 /// Something that collides.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Collision {
+    /// Pose in the link's frame.
     pub origin: Pose,
+    /// The shape.
     pub geometry: Geometry,
 }
 
@@ -80,32 +93,46 @@ pub struct Collision {
 pub struct Inertial {
     /// The centre of mass and the inertia's principal frame.
     pub origin: Pose,
+    /// Mass (kg).
     pub mass_kg: f32,
     /// ixx, ixy, ixz, iyy, iyz, izz (kg m²).
     pub inertia: [f32; 6],
 }
 
+/// One URDF link.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Link {
+    /// Its name.
     pub name: String,
+    /// Its mass properties, if it has any.
     pub inertial: Option<Inertial>,
+    /// What is drawn.
     pub visuals: Vec<Visual>,
+    /// What collides.
     pub collisions: Vec<Collision>,
 }
 
+/// How a joint moves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum JointKind {
+    /// Does not move: the two links are one rigid body.
     Fixed,
     /// Revolute without limits.
     Continuous,
+    /// Turns about its axis within limits.
     Revolute,
 }
 
+/// One URDF joint.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Joint {
+    /// Its name.
     pub name: String,
+    /// How it moves.
     pub kind: JointKind,
+    /// The parent link (index into `links`).
     pub parent: usize,
+    /// The child link (index into `links`).
     pub child: usize,
     /// The child link's frame in the parent link's frame at zero joint angle.
     pub origin: Pose,
@@ -116,8 +143,11 @@ pub struct Joint {
 /// A robot: links in file order, joints connecting them into a tree.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotModel {
+    /// The robot's name.
     pub name: String,
+    /// Its links.
     pub links: Vec<Link>,
+    /// Its joints.
     pub joints: Vec<Joint>,
     /// Index of the root link (no parent joint).
     pub root: usize,
@@ -226,6 +256,7 @@ impl RobotModel {
         warnings
     }
 
+    /// The index of the link called `name`.
     pub fn link_index(&self, name: &str) -> Option<usize> {
         self.links.iter().position(|l| l.name == name)
     }

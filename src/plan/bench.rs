@@ -40,16 +40,21 @@ pub fn random_grid(side: usize, wall_fraction: f64, seed: u64) -> Grid {
 /// One map's timings: ours and the reference's, the best of `repeat` runs each, interleaved.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct PlanTiming {
+    /// The map, in words.
     pub map: String,
     /// Cells of the map.
     pub cells: usize,
     /// Cells of the path found.
     pub path_cells: usize,
+    /// Cells pathreel's A* expanded.
     pub expanded: usize,
+    /// The path's cost.
     pub cost: f64,
+    /// pathreel's time (ms).
     pub pathreel_ms: f64,
     /// `None` when built without the `reference-planner` feature.
     pub reference_ms: Option<f64>,
+    /// The reference's cost; `None` without the feature.
     pub reference_cost: Option<f64>,
     /// The reference's time over ours.
     pub ratio: Option<f64>,

@@ -61,8 +61,11 @@ impl Clearance {
 /// The cost of entering every cell, row-major: infinite for walls and forbidden cells.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Costmap {
+    /// Rows of the grid.
     pub rows: usize,
+    /// Columns of the grid.
     pub cols: usize,
+    /// Cost weight of entering each cell, row-major; infinite where forbidden.
     pub weights: Vec<f64>,
 }
 

@@ -11,8 +11,11 @@ use crate::scenario::MapParams;
 /// What a grid cell holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Cell {
+    /// Free ground.
     Free,
+    /// A wall.
     Wall,
+    /// Mud: passable at a higher cost.
     Mud,
 }
 
@@ -28,7 +31,9 @@ pub struct Grid {
     mud_weight: f64,
     /// The map frame position of the lower-left corner of the map (m): a ROS map's origin.
     origin_m: [f64; 2],
+    /// The start cell.
     pub start: CellIndex,
+    /// The goal cell.
     pub goal: CellIndex,
 }
 
@@ -253,10 +258,12 @@ impl Grid {
         ]
     }
 
+    /// How many rows.
     pub fn rows(&self) -> usize {
         self.rows
     }
 
+    /// How many columns.
     pub fn cols(&self) -> usize {
         self.cols
     }
@@ -269,6 +276,7 @@ impl Grid {
         Some(self.cells[row as usize * self.cols + col as usize])
     }
 
+    /// The cell at (row, column).
     pub fn cell(&self, (row, col): CellIndex) -> Cell {
         self.cells[row * self.cols + col]
     }

@@ -443,8 +443,11 @@ pub fn parse_movingai(text: &str) -> Result<(usize, usize, Vec<Cell>), String> {
 /// published optimal length.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ScenProblem {
+    /// The start (column, row).
     pub start: (usize, usize),
+    /// The goal (column, row).
     pub goal: (usize, usize),
+    /// The published optimal length (cells).
     pub optimal_length: f64,
 }
 
@@ -497,7 +500,9 @@ pub fn parse_scen(text: &str) -> Result<Vec<(String, ScenProblem)>, String> {
 /// How a MovingAI `.scen` file's problems came out.
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct ScenCheck {
+    /// The maps the problems name.
     pub maps: Vec<String>,
+    /// How many problems there were.
     pub problems: usize,
     /// Problems whose cost is within 1e-4 of the published optimal length.
     pub matched: usize,

@@ -26,12 +26,15 @@ use crate::scenario::{MapParams, PlannerParams, Scenario, Smoothing};
 /// The plan every run follows: the grid, the A* path and the waypoints derived from it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Plan {
+    /// The grid planned on.
     pub grid: Grid,
+    /// The cell path A* found.
     pub path: Path,
     /// Path cell centres where the direction of travel changes (or the corners of the
     /// shortcut path), plus the first and the last: the start and goal themselves where they
     /// are given in metres.
     pub waypoints: Vec<Point>,
+    /// Side of one cell (m).
     pub cell_size_m: f64,
     /// The heading runs start with (rad); `None`: facing waypoint 1.
     pub start_yaw_rad: Option<f64>,

@@ -80,12 +80,14 @@ impl ChaseTrack {
 
 /// Looks straight down on the rectangle `min`..`max` (m), keeping it whole in a viewport of
 /// `aspect`, with +y up on screen.
+#[cfg(test)]
 pub fn top_down(min: [f32; 2], max: [f32; 2], aspect: f32) -> Mat4 {
     top_down_scaled(min, max, aspect).0
 }
 
-/// [`top_down`], and half the height it shows (m): the viewport's height in pixels turns that
-/// into metres per pixel.
+/// Looks straight down on the rectangle `min`..`max` (m), keeping it whole in a viewport of
+/// `aspect`, with +y up on screen; and half the height it shows (m): the viewport's height in
+/// pixels turns that into metres per pixel.
 pub fn top_down_scaled(min: [f32; 2], max: [f32; 2], aspect: f32) -> (Mat4, f32) {
     let centre = Vec3::new((min[0] + max[0]) / 2.0, (min[1] + max[1]) / 2.0, 0.0);
     let (mut half_w, mut half_h) = ((max[0] - min[0]) / 2.0, (max[1] - min[1]) / 2.0);

@@ -22,9 +22,13 @@ pub const NO_ADAPTER_HELP: &str = "no graphics adapter found: install Mesa's sof
 
 /// A device and its queue, with what was picked.
 pub struct Gpu {
+    /// The device frames are drawn on.
     pub device: wgpu::Device,
+    /// Its queue.
     pub queue: wgpu::Queue,
+    /// What the adapter says it is.
     pub info: wgpu::AdapterInfo,
+    /// The adapter.
     pub adapter: wgpu::Adapter,
 }
 

@@ -34,7 +34,9 @@ pub enum PlotKind {
 pub enum PanelKind {
     /// The chase camera of the comparison's run with this index.
     Chase(usize),
+    /// The top-down map with every run.
     Map,
+    /// A plot of every run against time.
     Plot(PlotKind),
 }
 
@@ -46,8 +48,10 @@ pub const PANEL_PX: u32 = 480;
 /// Rows of panels, or `Auto`: chosen by the number of chase panels.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub enum Layout {
+    /// Chosen from the number of chase panels.
     #[default]
     Auto,
+    /// Rows of panels, top row first.
     Rows(Vec<Vec<Panel>>),
 }
 

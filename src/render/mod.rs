@@ -5,13 +5,13 @@
 //! sim time. Frames depend only on the scenario and the time, so the same scenario renders the
 //! same bytes on the same machine and backend.
 
-pub mod camera;
+pub(crate) mod camera;
 pub mod fxaa;
-pub mod geometry;
+pub(crate) mod geometry;
 pub mod gpu;
 pub mod layout;
-pub mod plot;
-pub mod text;
+pub(crate) mod plot;
+pub(crate) mod text;
 
 use std::time::{Duration, Instant};
 
@@ -36,6 +36,7 @@ pub use layout::{Layout, MAX_CHASE_PANELS, Panel, PanelKind, PlotKind};
 
 /// The frame's colour format: the shader writes linear colour, the texture stores sRGB bytes.
 pub const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+/// The depth buffer's format.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// The backdrop is used where the map panels cover at least 1 / this of the frame.
 const BACKDROP_MIN_SHARE: u64 = 3;
@@ -105,14 +106,18 @@ impl Default for RenderOptions {
 
 /// One compared run: its record, and the robot model it is drawn with.
 pub struct ComparedRun {
+    /// What the run did.
     pub record: Record,
+    /// The robot drawn for it.
     pub model: RobotModel,
 }
 
 /// The runs a comparison shows, on the map of the first; the first `chase` of them have chase
 /// panels.
 pub struct Comparison {
+    /// The plan every run followed.
     pub plan: Plan,
+    /// The runs, in `[[runs]]` order.
     pub runs: Vec<ComparedRun>,
     /// How many runs, from the first, get a chase panel.
     pub chase: usize,
@@ -215,8 +220,11 @@ impl Comparison {
 /// A rendered frame: RGBA8, rows top to bottom, no padding.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Frame {
+    /// Width (pixels).
     pub width: u32,
+    /// Height (pixels).
     pub height: u32,
+    /// RGBA8 pixels, row-major, top row first.
     pub rgba: Vec<u8>,
 }
 
@@ -1333,9 +1341,13 @@ fn run_title(record: &Record) -> String {
 /// One panel's label: lines of coloured text at a place and size.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PanelLabel {
+    /// The lines, each with its colour.
     pub lines: Vec<(String, [u8; 3])>,
+    /// Left edge (pixels).
     pub x: f32,
+    /// Top edge (pixels).
     pub y: f32,
+    /// Text height (pixels).
     pub size_px: f32,
 }
 

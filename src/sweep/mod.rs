@@ -30,7 +30,9 @@ pub const DEFAULT_MAX_ROWS: usize = 10_000;
 /// One varied key and its values (TOML literals, as `--set` takes them).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Varied {
+    /// The scenario key.
     pub key: String,
+    /// Its values, as given.
     pub values: Vec<String>,
 }
 
@@ -98,17 +100,24 @@ fn format_number(v: f64) -> String {
 /// What a sweep varies: keys, robots, modes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepSpec {
+    /// The keys varied, in order.
     pub varied: Vec<Varied>,
+    /// The robots each combination runs on.
     pub robots: Vec<RobotKind>,
+    /// The modes each combination runs in.
     pub modes: Vec<Mode>,
 }
 
 /// One row: its index, the values of the varied keys, robot and mode.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RowSpec {
+    /// The row's place in the sweep.
     pub index: usize,
+    /// The varied keys' values, in order.
     pub values: Vec<String>,
+    /// Which robot.
     pub robot: RobotKind,
+    /// Which mode.
     pub mode: Mode,
 }
 
@@ -206,7 +215,9 @@ impl SweepSpec {
 /// Which rows a shard runs: `K/N` (1-based) runs the rows whose index is K − 1 modulo N.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Shard {
+    /// This shard's number, from 1.
     pub k: usize,
+    /// How many shards.
     pub n: usize,
 }
 
@@ -229,6 +240,7 @@ impl Shard {
         Ok(Shard { k, n })
     }
 
+    /// Whether the row at `index` belongs to this shard.
     pub fn holds(&self, index: usize) -> bool {
         index % self.n == self.k - 1
     }
@@ -237,13 +249,16 @@ impl Shard {
 /// What a sweep (or a shard of it) produced: the JSON document.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepDoc {
+    /// What was swept.
     pub sweep: SweepInfo,
+    /// The rows, in row order.
     pub rows: Vec<RowResult>,
 }
 
 /// The sweep a document belongs to.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepInfo {
+    /// The sweep.
     #[serde(flatten)]
     pub spec: SweepSpec,
     /// SHA-256 of the scenario and the spec: shards merge only with their own sweep.
@@ -257,8 +272,10 @@ pub struct SweepInfo {
 /// One row's result.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RowResult {
+    /// The row.
     #[serde(flatten)]
     pub row: RowSpec,
+    /// What it measured.
     #[serde(flatten)]
     pub metrics: RowMetrics,
 }
@@ -266,17 +283,29 @@ pub struct RowResult {
 /// The metrics of `run --json` a row reports (those that read back as numbers).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RowMetrics {
+    /// Whether the goal was truly reached.
     pub reached: bool,
+    /// Simulated time (s).
     pub time_s: f64,
+    /// Control ticks.
     pub control_steps: usize,
+    /// Distance from the goal at the end (m).
     pub goal_error_m: f64,
+    /// Largest distance from the planned path (m).
     pub max_deviation_m: f64,
+    /// Steps in contact with a wall.
     pub wall_contact_steps: usize,
+    /// Seconds in contact with a wall.
     pub wall_contact_s: f64,
+    /// Heading at the end (degrees).
     pub final_yaw_deg: f64,
+    /// How far the final heading is from `control.goal_heading_deg` (degrees), when set.
     pub goal_heading_error_deg: Option<f64>,
+    /// Whether the follower believed it reached, where its pose was an estimate.
     pub believed_reached: Option<bool>,
+    /// RMS error of the pose the follower was given (m).
     pub estimate_error_rms_m: f64,
+    /// Largest error of the pose the follower was given (m).
     pub estimate_error_max_m: f64,
 }
 

@@ -298,7 +298,10 @@ pub fn write_outputs(dir: &Path, info: &SweepInfo, expected: &[usize]) -> Result
 
 /// What a sweep into a folder wrote, and its document for the figure.
 pub struct SweepFiles {
+    /// `sweep.json`.
     pub json: PathBuf,
+    /// `sweep.csv`.
     pub csv: PathBuf,
+    /// The document both hold.
     pub doc: SweepDoc,
 }
