@@ -9,8 +9,8 @@ and the walls evaluated at every step. The article's heading follower runs in Py
 Prints one JSON line: the time of the steps, physics steps, µs per step and the run's outcome.
 
 Two facts this world needs: velocity actuators with kv = 100 N·m·s/rad (kv = 1000 launches the
-Husky into the air), and an armature (rotor inertia) of 1 kg·m² on the wheel joints: without it
-MuJoCo's soft contacts make skid-steer turns about 3× stiffer than PyBullet's.
+Husky into the air), and an armature (rotor inertia) of 1 kg·m² on the wheel joints: with it a
+commanded 45° turn in place turns the Husky 26.2° (PyBullet 20.5°), without it 103° the wrong way.
 Needs `pip install mujoco==4.1.0 pybullet==3.2.7 numpy` (pybullet only for its husky.urdf).
 """
 import json
