@@ -115,11 +115,11 @@ macro_rules! section {
         }
 
         impl $name {
-            /// This section's keys as (`section.key`, its doc comment, whether it may be absent),
-            /// in declaration order: the source of the key reference in docs/scenarios.md.
-            pub const KEYS: &'static [(&'static str, &'static str, bool)] = &[
-                $((concat!($key, ".", stringify!($field)), concat!($($doc, "\n"),*), false),)*
-                $($((concat!($key, ".", stringify!($opt)), concat!($($opt_doc, "\n"),*), true),)*)?
+            /// This section's keys as (`section.key`, its doc comment), in declaration order:
+            /// the source of the key reference in docs/scenarios.md.
+            pub const KEYS: &'static [(&'static str, &'static str)] = &[
+                $((concat!($key, ".", stringify!($field)), concat!($($doc, "\n"),*)),)*
+                $($((concat!($key, ".", stringify!($opt)), concat!($($opt_doc, "\n"),*)),)*)?
             ];
         }
 
@@ -1232,7 +1232,7 @@ pub fn key_reference() -> Result<Vec<KeyDoc>> {
         RobotParams::KEYS,
     ];
     let mut keys = Vec::new();
-    for &(key, doc, _) in sections.iter().flat_map(|s| s.iter()) {
+    for &(key, doc) in sections.iter().flat_map(|s| s.iter()) {
         let (section, name) = key.split_once('.').unwrap_or((key, ""));
         let default = values
             .get(section)
@@ -1286,8 +1286,8 @@ fn split_default(doc: &str) -> (String, Option<String>) {
 /// The key reference as a Markdown table: key, default, range, meaning.
 pub fn key_table_markdown() -> Result<String> {
     let mut out = String::from("| key | default | range | meaning |\n| --- | --- | --- | --- |\n");
+    let cell = |s: &str| s.replace('|', "\\|");
     for k in key_reference()? {
-        let cell = |s: &str| s.replace('|', "\\|");
         let range = if k.range.is_empty() {
             "–".to_string()
         } else {

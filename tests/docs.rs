@@ -81,15 +81,16 @@ fn section_lines<'a>(text: &'a str, section: &str) -> Vec<&'a str> {
 /// the comment lines below it too.
 fn comment_block(lines: &[&str], at: usize) -> String {
     let is_key = |l: &str| !l.starts_with('#') && l.contains(" = ");
+    let mentioned_only = lines[at].starts_with('#');
     let mut start = at;
-    while start > 0 && is_key(lines[start - 1]) && !lines[at].starts_with('#') {
+    while !mentioned_only && start > 0 && is_key(lines[start - 1]) {
         start -= 1;
     }
     while start > 0 && lines[start - 1].starts_with('#') {
         start -= 1;
     }
     let mut end = at;
-    while lines[at].starts_with('#') && end + 1 < lines.len() && lines[end + 1].starts_with('#') {
+    while mentioned_only && end + 1 < lines.len() && lines[end + 1].starts_with('#') {
         end += 1;
     }
     lines[start..=end].join("\n")
