@@ -15,4 +15,4 @@ bin=target/release/pathreel
 plan=$(mktemp)
 trap 'rm -f "$plan"' EXIT
 "$bin" plan --json >"$plan"
-exec "$venv/bin/python" benches/mujoco/rounds.py "$bin" "$plan" "${ROUNDS:-6}"
+"$venv/bin/python" benches/mujoco/rounds.py "$bin" "$plan" "${ROUNDS:-6}"
