@@ -636,7 +636,12 @@ fn write_gif(
 ) -> Result<()> {
     let temporary = temporary_path(path);
     let result = (|| -> Result<()> {
-        let gif_error = |e: gif::EncodingError| Error::Image(format!("writing the GIF: {e}"));
+        // The file's own I/O errors (a full disk) are I/O failures naming the file; only an
+        // image the format cannot hold is an image error.
+        let gif_error = |e: gif::EncodingError| match e {
+            gif::EncodingError::Io(cause) => Error::io(&temporary, cause),
+            other => Error::Image(format!("writing the GIF: {other}")),
+        };
         let file = std::fs::File::create(&temporary).map_err(|e| Error::io(&temporary, e))?;
         let mut palette = gif_palette::Palette::for_runs(run_colours);
         let mut encoder = gif::Encoder::new(BufWriter::new(file), width, height, palette.rgb())
@@ -681,6 +686,12 @@ fn write_gif(
             last.delay = (centiseconds(index + 1) - centiseconds(index)).saturating_add(hold);
             encoder.write_frame(&last).map_err(gif_error)?;
         }
+        // The trailer and the buffer's last bytes, with their errors: a GIF that did not reach
+        // the disk whole is not renamed into place.
+        let buffered = encoder.into_inner().map_err(|e| Error::io(&temporary, e))?;
+        buffered
+            .into_inner()
+            .map_err(|e| Error::io(&temporary, e.into_error()))?;
         Ok(())
     })();
     match result {

@@ -249,6 +249,28 @@ fn a_full_disk_fails_cleanly() {
         .filter(|p| p.extension().is_some_and(|e| e == "png"))
         .all(|p| image::open(p).is_ok());
     let gif_partial = out.join(".comparison.gif.partial").exists();
+    // The GIF alone onto the disk the frames filled: its writer meets the full disk itself.
+    let gif_out = mount.join("gif-only");
+    let gif_only = pathreel(&[
+        "render",
+        "--out",
+        gif_out.to_str().unwrap(),
+        "--mp4",
+        "off",
+        "--frames",
+        "none",
+        "--quiet",
+        "--ignore-free-space",
+    ]);
+    let gif_only_err = String::from_utf8_lossy(&gif_only.stderr).into_owned();
+    let gif_only_left: Vec<String> = std::fs::read_dir(&gif_out)
+        .map(|entries| {
+            entries
+                .flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
     let _ = Command::new("umount").arg(&mount).status();
     assert_eq!(refused.status.code(), Some(2), "{refused_err}");
     assert!(refused_err.contains("MB free"), "{refused_err}");
@@ -260,4 +282,10 @@ fn a_full_disk_fails_cleanly() {
     );
     assert!(complete_pngs, "every frame left is a whole PNG");
     assert!(!tried_err.contains("panicked"), "{tried_err}");
+    assert_eq!(gif_only.status.code(), Some(1), "{gif_only_err}");
+    assert!(
+        gif_only_err.contains("disk holding it is full"),
+        "{gif_only_err}"
+    );
+    assert!(gif_only_left.is_empty(), "left behind: {gif_only_left:?}");
 }
