@@ -9,7 +9,7 @@ use std::path::Path;
 
 use crate::control::{self, Controller, Hold};
 use crate::error::{Error, Result};
-use crate::plan::{Grid, Plan};
+use crate::plan::{Plan, load_map};
 use crate::planar::{Pose2, WheelSpeeds};
 use crate::scenario::{ControlParams, Mode, RunSpec, Scenario};
 use crate::sensing::{self, Localizer};
@@ -21,12 +21,12 @@ use crate::trace::{Metrics, Sample, SegmentEnd, Trace};
 pub fn load_scenario(path: Option<&Path>, overrides: &[String]) -> Result<Scenario> {
     let scenario = Scenario::load(path, overrides)?;
     let origin = path.map_or("scenario".to_string(), |p| p.display().to_string());
-    Grid::from_map(&scenario.map, &scenario.base_dir).map_err(|e| in_origin(&origin, e))?;
+    load_map(&scenario.map, &scenario.base_dir).map_err(|e| in_origin(&origin, e))?;
     for spec in &scenario.runs {
         let run = spec.scenario(&scenario)?;
         // A run that keeps the scenario's map was checked above (a map file is read once).
         if run.map != scenario.map {
-            Grid::from_map(&run.map, &run.base_dir)
+            load_map(&run.map, &run.base_dir)
                 .map_err(|e| in_origin(&format!("{origin}: [[runs]] `{}`", spec.label), e))?;
         }
     }

@@ -135,7 +135,9 @@ fn p2_p5_and_png_images_give_the_same_grid_and_unknown_can_be_free() {
                 "file = \"map.yaml\"\nstart = [-1.0, 3.0]\ngoal = [1.2, 3.0]",
             );
             let scenario = load(&path).unwrap();
-            Grid::from_map(&scenario.map, &scenario.base_dir).unwrap().0
+            pathreel::plan::load_map(&scenario.map, &scenario.base_dir)
+                .unwrap()
+                .0
         })
         .collect();
     assert_eq!(grids[0], grids[1]);
@@ -147,7 +149,7 @@ fn p2_p5_and_png_images_give_the_same_grid_and_unknown_can_be_free() {
         "file = \"map.yaml\"\nstart = [-1.0, 3.0]\ngoal = [1.2, 3.0]\nunknown = \"free\"",
     );
     let scenario = load(&path).unwrap();
-    let (grid, _) = Grid::from_map(&scenario.map, &scenario.base_dir).unwrap();
+    let (grid, _) = pathreel::plan::load_map(&scenario.map, &scenario.base_dir).unwrap();
     assert_eq!(grid.cell((3, 3)), Cell::Free);
 }
 
@@ -164,7 +166,7 @@ fn an_image_map_takes_dark_pixels_as_walls() {
          goal = [4.75, 2.75]",
     );
     let scenario = load(&path).unwrap();
-    let (grid, size) = Grid::from_map(&scenario.map, &scenario.base_dir).unwrap();
+    let (grid, size) = pathreel::plan::load_map(&scenario.map, &scenario.base_dir).unwrap();
     assert_eq!(size, 0.5);
     assert_eq!(grid.cell((2, 4)), Cell::Wall);
     assert_eq!(grid.cell((2, 5)), Cell::Free);

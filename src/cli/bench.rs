@@ -5,7 +5,7 @@ use anyhow::Result;
 
 use super::write_out;
 use pathreel::plan::bench::{PlanTiming, random_grid, time_plan, wall_share};
-use pathreel::plan::{Clearance, Costmap, Grid};
+use pathreel::plan::{Clearance, Costmap};
 use pathreel::render::{Antialias, Comparison, ComparisonRenderer, RenderOptions};
 use pathreel::run::run_all;
 use pathreel::sim::build_robot;
@@ -259,7 +259,7 @@ fn bench_plan_on(warehouse: &Scenario, repeat: usize, json: bool) -> Result<()> 
         cut,
         repeat,
     ));
-    let (grid, cell_size_m) = Grid::from_map(&warehouse.map, &warehouse.base_dir)?;
+    let (grid, cell_size_m) = pathreel::plan::load_map(&warehouse.map, &warehouse.base_dir)?;
     let (clearance, _) = Clearance::of(&warehouse.planner, true);
     let costs = Costmap::new(&grid, cell_size_m, &clearance);
     timings.extend(time_plan(

@@ -163,7 +163,9 @@ mod tests {
 
     fn article_grid() -> Grid {
         let scenario = Scenario::article().unwrap();
-        Grid::from_map(&scenario.map, &scenario.base_dir).unwrap().0
+        crate::plan::load_map(&scenario.map, &scenario.base_dir)
+            .unwrap()
+            .0
     }
 
     fn astar(grid: &Grid, cut_corners: bool) -> Result<Path> {

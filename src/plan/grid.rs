@@ -1,12 +1,9 @@
 //! The grid map: cells, their costs and where they stand in the world.
 
-use std::path::Path;
 use std::sync::Arc;
 
-use super::map_file;
 use crate::error::{Error, Result};
 use crate::planar::Point;
-use crate::scenario::MapParams;
 
 /// What a grid cell holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -38,32 +35,12 @@ pub struct Grid {
 }
 
 /// Start and goal candidates found while parsing ASCII rows.
-type Markers = (Vec<CellIndex>, Vec<CellIndex>);
+pub(super) type Markers = (Vec<CellIndex>, Vec<CellIndex>);
 
 impl Grid {
-    /// The grid of a scenario's `[map]` (its file resolved against `base_dir`) and its cell size;
-    /// the error names the key, the file or the cell at fault.
-    pub fn from_map(map: &MapParams, base_dir: &Path) -> Result<(Self, f64)> {
-        let (mut grid, markers, cell_size_m) = match map.file_path(base_dir) {
-            Some(path) => {
-                let (grid, cell_size_m) = map_file::load(map, &path)?;
-                (grid, None, cell_size_m)
-            }
-            None => {
-                let (grid, markers) = Self::parse_rows(&map.rows, map.mud_weight)
-                    .map_err(|message| Error::scenario("`map.rows`", message))?;
-                (grid, Some(markers), map.cell_size_m)
-            }
-        };
-        let (starts, goals) = markers.unzip();
-        grid.start = grid.endpoint("map.start", map.start, starts, 'S', cell_size_m)?;
-        grid.goal = grid.endpoint("map.goal", map.goal, goals, 'G', cell_size_m)?;
-        Ok((grid, cell_size_m))
-    }
-
     /// The start or goal cell: the one at `metres` when given, else the one marker of the ASCII
     /// rows (`markers` is `None` for a map file, which has none).
-    fn endpoint(
+    pub(super) fn endpoint(
         &self,
         key: &str,
         metres: Option<Point>,
@@ -199,7 +176,7 @@ impl Grid {
     }
 
     /// The cells of ASCII-art rows, and the S and G cells found (any number of each).
-    fn parse_rows(rows: &[String], mud_weight: f64) -> Result<(Self, Markers), String> {
+    pub(super) fn parse_rows(rows: &[String], mud_weight: f64) -> Result<(Self, Markers), String> {
         let Some(first) = rows.first() else {
             return Err("the map has no rows".into());
         };
@@ -409,9 +386,12 @@ mod tests {
 
     #[test]
     fn wall_cells_merge_into_few_rectangles_covering_exactly_them() {
-        let g = Grid::from_map(&crate::Scenario::article().unwrap().map, Path::new("."))
-            .unwrap()
-            .0;
+        let g = crate::plan::load_map(
+            &crate::Scenario::article().unwrap().map,
+            std::path::Path::new("."),
+        )
+        .unwrap()
+        .0;
         let walls = g.rects_of(Cell::Wall);
         assert_eq!(
             walls,

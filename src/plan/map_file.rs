@@ -27,6 +27,27 @@ use super::grid::{Cell, Grid};
 use crate::error::{Error, Result};
 use crate::scenario::{MAX_MAP_SIDE, MapFormat, MapParams, UnknownCells};
 
+/// The grid of a scenario's `[map]` — its ASCII rows, or the map file it names (resolved against
+/// `base_dir`) — with the start and goal placed, and its cell size; the error names the key, the
+/// file or the cell at fault.
+pub fn load_map(map: &MapParams, base_dir: &Path) -> Result<(Grid, f64)> {
+    let (mut grid, markers, cell_size_m) = match map.file_path(base_dir) {
+        Some(path) => {
+            let (grid, cell_size_m) = load(map, &path)?;
+            (grid, None, cell_size_m)
+        }
+        None => {
+            let (grid, markers) = Grid::parse_rows(&map.rows, map.mud_weight)
+                .map_err(|message| Error::scenario("`map.rows`", message))?;
+            (grid, Some(markers), map.cell_size_m)
+        }
+    };
+    let (starts, goals) = markers.unzip();
+    grid.start = grid.endpoint("map.start", map.start, starts, 'S', cell_size_m)?;
+    grid.goal = grid.endpoint("map.goal", map.goal, goals, 'G', cell_size_m)?;
+    Ok((grid, cell_size_m))
+}
+
 /// Reads the map file `map.file` names (resolved against `base_dir`) in its format: its grid
 /// (start and goal not yet set) and its cell size.
 pub fn load(map: &MapParams, path: &Path) -> Result<(Grid, f64)> {

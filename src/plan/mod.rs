@@ -1,8 +1,10 @@
 //! Grid map, A* and waypoints: pure arithmetic, no physics and no rendering.
 //!
-//! Owns the map → [`Grid`] conversion (ASCII rows, or a map file through [`map_file`]; the
-//! scenario loader calls it to check a map), the clearance from walls ([`Costmap`]), the search,
-//! the waypoints and where every run starts ([`Plan::start_pose`]).
+//! The files are layered one way, each using only those before it: `grid` (cells, ASCII rows,
+//! where a cell stands; it reads nothing) ← `costmap` (the clearance from walls) ← `astar` (the
+//! search) ← [`map_file`] (map files, and [`load_map`]: a scenario's `[map]`, its rows or its
+//! file, as a grid; the scenario loader calls it to check a map). This file turns a search into
+//! the waypoints and says where every run starts ([`Plan::start_pose`]).
 
 mod astar;
 pub mod bench;
@@ -17,6 +19,7 @@ pub use astar::{Path, astar, octile, search};
 pub use costmap::{Clearance, Costmap, line_of_sight, supercover};
 pub use footprint::Footprint;
 pub use grid::{Cell, CellIndex, Grid};
+pub use map_file::load_map;
 
 use crate::error::{Error, Result};
 pub use crate::planar::Point;
@@ -43,7 +46,7 @@ pub struct Plan {
 impl Plan {
     /// Reads the map (a file relative to `base_dir`) and plans on it with the planner's options.
     pub fn new(map: &MapParams, planner: &PlannerParams, base_dir: &FsPath) -> Result<Self> {
-        let (grid, cell_size_m) = Grid::from_map(map, base_dir)?;
+        let (grid, cell_size_m) = load_map(map, base_dir)?;
         let (clearance, smoothing) = Clearance::of(planner, map.file.is_some());
         let inflation_radius_m = clearance.inflation_radius_m;
         let costmap = Costmap::new(&grid, cell_size_m, &clearance);
