@@ -1,7 +1,8 @@
 //! Runs: one loop that drives any controller on any robot with any pose source, and the record
 //! of each run that the table, the figures and the renderer read.
 //!
-//! [`drive`] is the loop; [`execute`] plans and drives one [`RunSpec`] into a [`Record`];
+//! [`drive`] is the loop; [`execute`] plans and drives one [`RunSpec`] into a [`Record`] (in two
+//! steps, [`Prepared::new`] then [`Prepared::execute`], for a caller's own controller);
 //! [`run_all`] does that for many specs on every core. [`load_scenario`] is the loader the
 //! command line uses: the scenario, checked down to its map and every run's overrides.
 
@@ -65,13 +66,6 @@ fn in_origin(origin: &str, error: Error) -> Error {
         Error::Scenario(e) => Error::scenario(format!("{origin}: {}", e.origin), e.message),
         other => other,
     }
-}
-
-/// Drives `robot` along `plan` in `mode` with the pose source the scenario's `[sensing]` names
-/// for a closed-loop run, and records what happened.
-pub fn run_scenario(robot: &mut dyn Robot, plan: &Plan, scenario: &Scenario, mode: Mode) -> Trace {
-    let localizer = sensing::for_run(mode, &scenario.sensing, &scenario.control);
-    drive_mode(robot, plan, &scenario.control, mode, localizer)
 }
 
 /// Drives `robot` along `plan` in `mode` (the mode's controller; the truth, or dead reckoning
@@ -178,6 +172,10 @@ pub fn drive(
     let mut trace = recorder.trace;
     trace.finished = controller.done();
     trace.metrics = Metrics::from_trace(&trace, plan, control);
+    if !controller.done_means_arrived() {
+        // Its being done says it stopped, not that it arrived: judged by where the robot ends.
+        trace.metrics.reached = trace.metrics.goal_error_m < control.goal_tolerance_m;
+    }
     trace
 }
 
@@ -271,25 +269,94 @@ impl Record {
     }
 }
 
-/// Plans and drives one run on `base` with the run's overrides applied.
+/// A run made ready to drive: its own scenario (the base with the run's `set` applied), the plan
+/// it follows and its colour. [`Prepared::execute`] drives it with the controller its mode names
+/// or with a caller's; [`execute`] does both steps.
+#[derive(Debug, Clone)]
+pub struct Prepared {
+    spec: RunSpec,
+    scenario: Scenario,
+    plan: Plan,
+    colour: [u8; 3],
+}
+
+impl Prepared {
+    /// Applies the run's overrides to `base` and plans.
+    pub fn new(spec: &RunSpec, base: &Scenario) -> Result<Prepared> {
+        let scenario = spec.scenario(base)?;
+        let plan = Plan::from_scenario(&scenario)?;
+        Ok(Prepared {
+            colour: base.colour_of(spec)?,
+            spec: spec.clone(),
+            scenario,
+            plan,
+        })
+    }
+
+    /// The run's own scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The plan the run follows.
+    pub fn plan(&self) -> &Plan {
+        &self.plan
+    }
+
+    /// Drives the run into its record: a logged run is replayed; any other is driven by
+    /// `controller`, or without one by the controller of its mode, with the pose source the
+    /// scenario's `[sensing]` names.
+    pub fn execute(self, controller: Option<&mut dyn Controller>) -> Result<Record> {
+        let Prepared {
+            spec,
+            scenario,
+            plan,
+            colour,
+        } = self;
+        let trace = if spec.mode == Mode::Log {
+            if controller.is_some() {
+                return Err(Error::Usage(format!(
+                    "run `{}` replays a log: a logged run has no controller to give",
+                    spec.label
+                )));
+            }
+            crate::logs::replay(&spec, &scenario, &plan)?
+        } else {
+            let mut robot = build_robot(spec.robot, &scenario, &plan)?;
+            let mut localizer = sensing::for_run(spec.mode, &scenario.sensing, &scenario.control);
+            let mut own;
+            let controller = match controller {
+                Some(given) => given,
+                None => {
+                    own = control::for_mode(spec.mode, &plan.waypoints, &scenario.control);
+                    own.as_mut()
+                }
+            };
+            let mut trace = drive(
+                robot.as_mut(),
+                controller,
+                localizer.as_mut(),
+                &plan,
+                &scenario.control,
+                spec.mode,
+            );
+            trace.measure_footprint_contact(&scenario, &plan);
+            trace
+        };
+        Ok(Record {
+            spec,
+            scenario,
+            plan,
+            trace,
+            colour,
+        })
+    }
+}
+
+/// Plans and drives one run on `base` with the run's overrides applied, by the controller of its
+/// mode.
 pub fn execute(spec: &RunSpec, base: &Scenario) -> Result<Record> {
-    let scenario = spec.scenario(base)?;
-    let plan = Plan::from_scenario(&scenario)?;
-    let trace = if spec.mode == Mode::Log {
-        crate::logs::replay(spec, &scenario, &plan)?
-    } else {
-        let mut robot = build_robot(spec.robot, &scenario, &plan)?;
-        let mut trace = run_scenario(robot.as_mut(), &plan, &scenario, spec.mode);
-        trace.measure_footprint_contact(&scenario, &plan);
-        trace
-    };
-    Ok(Record {
-        colour: base.colour_of(spec)?,
-        spec: spec.clone(),
-        scenario,
-        plan,
-        trace,
-    })
+    Prepared::new(spec, base)?.execute(None)
 }
 
 /// Runs every spec, spread over the available cores; results keep the specs' order and do not

@@ -425,23 +425,26 @@ impl Controller for PythonController {
     fn done(&self) -> bool {
         self.done
     }
+
+    /// Its None says it is done, not that it arrived.
+    fn done_means_arrived(&self) -> bool {
+        false
+    }
 }
 
-/// A closed-loop run driven by a Python controller, by the same run loop as the built-in
-/// followers, and its record.
+/// A closed-loop run driven by a Python controller, by the library's run loop (the one every
+/// built-in follower runs in), and its record.
 fn drive_python(
     py: Python<'_>,
     spec: &RunSpec,
     base: &pathreel::Scenario,
     controller: Py<PyAny>,
 ) -> PyResult<Record> {
-    let scenario = spec.scenario(base).map_err(|e| to_py(e.into()))?;
-    let plan = pathreel::Plan::from_scenario(&scenario).map_err(to_py)?;
-    let mut robot = pathreel::sim::build_robot(spec.robot, &scenario, &plan).map_err(to_py)?;
+    let prepared = pathreel::run::Prepared::new(spec, base).map_err(to_py)?;
     let plan_object = Py::new(
         py,
         Plan {
-            inner: plan.clone(),
+            inner: prepared.plan().clone(),
         },
     )?;
     let target = controller.bind(py);
@@ -459,19 +462,11 @@ fn drive_python(
         target: controller,
         plan: plan_object,
         has_step,
-        v_max: scenario.control.v_max,
+        v_max: prepared.scenario().control.v_max,
         done: false,
         raised: None,
     };
-    let mut localizer = pathreel::sensing::for_run(spec.mode, &scenario.sensing, &scenario.control);
-    let mut trace = pathreel::run::drive(
-        robot.as_mut(),
-        &mut python,
-        localizer.as_mut(),
-        &plan,
-        &scenario.control,
-        spec.mode,
-    );
+    let record = prepared.execute(Some(&mut python)).map_err(to_py)?;
     if let Some((t_s, error)) = python.raised.take() {
         let note = format!(
             "in the controller of run `{}` at t = {t_s:.2} s",
@@ -481,18 +476,7 @@ fn drive_python(
         let _ = error.value(py).call_method1("add_note", (note,));
         return Err(error);
     }
-    trace.measure_footprint_contact(&scenario, &plan);
-    // Its None says the controller is done, not that it arrived: a Python controller's run is
-    // reached where it truly ends within the goal tolerance.
-    let metrics = &mut trace.metrics;
-    metrics.reached = metrics.goal_error_m < scenario.control.goal_tolerance_m;
-    Ok(Record {
-        colour: base.colour_of(spec).map_err(|e| to_py(e.into()))?,
-        spec: spec.clone(),
-        scenario,
-        plan,
-        trace,
-    })
+    Ok(record)
 }
 
 /// Runs side by side: chase panels, the map, the plot, as `pathreel render` draws them.

@@ -74,6 +74,13 @@ pub trait Controller {
     /// True once it has finished: at the goal, or with its plan played out.
     fn done(&self) -> bool;
 
+    /// Whether being [`done`](Controller::done) means it arrived, as every built-in follower
+    /// stops only at its goal. A controller that may stop anywhere says no, and its run is
+    /// reached only where the robot truly ends within the goal tolerance.
+    fn done_means_arrived(&self) -> bool {
+        true
+    }
+
     /// The waypoint it is heading for, where it steers for one.
     fn target(&self) -> Option<usize> {
         None
