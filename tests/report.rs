@@ -1,40 +1,15 @@
 //! The HTML report as a reader sees it, in a real browser: headless Chromium (Debian's
-//! `chromium`, driven by the headless_chrome crate, never a browser it downloads). Every image
+//! `chromium`, driven over its DevTools pipe, never a browser a crate downloads). Every image
 //! decodes, the clip plays (or its GIF shows), the table has a row per run, the console stays
 //! clean, and screenshots at desktop and phone width are kept for a person to look at. Without
 //! Chromium the test says it did not run; under CI (where `.ci/run` installs it) it fails.
 
-use std::ffi::OsStr;
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::sync::{Arc, Mutex};
 
-use headless_chrome::protocol::cdp::Emulation;
-use headless_chrome::protocol::cdp::Page::CaptureScreenshotFormatOption;
-use headless_chrome::protocol::cdp::types::Event;
-use headless_chrome::{Browser, LaunchOptions};
-
-fn chromium() -> Option<PathBuf> {
-    [
-        "/usr/bin/chromium",
-        "/usr/bin/chromium-browser",
-        "/usr/bin/google-chrome",
-    ]
-    .iter()
-    .map(PathBuf::from)
-    .find(|p| p.is_file())
-}
-
-fn browser_or_skip(test: &str) -> Option<PathBuf> {
-    let found = chromium();
-    if found.is_none() {
-        if std::env::var_os("CI").is_some() {
-            panic!("{test}: Chromium is not installed, and CI is set: this test must run there");
-        }
-        eprintln!("note: {test} did not run: Chromium (Debian's `chromium`) is not installed");
-    }
-    found
-}
+use common::browser::{Browser, chromium_or_skip};
 
 fn report(args: &[&str], out: &Path) {
     let output = Command::new(env!("CARGO_BIN_EXE_pathreel"))
@@ -77,74 +52,21 @@ const CHECKS: &str = r#"(async () => {
 
 /// Opens `page` at `width` × `height`, checks it, and saves a screenshot as `shot`.
 fn check_page(chromium: &Path, page: &Path, size: (u32, u32), shot: &Path) -> serde_json::Value {
-    let options = LaunchOptions::default_builder()
-        .path(Some(chromium.to_path_buf()))
-        .headless(true)
-        .sandbox(false)
-        .window_size(Some(size))
-        .args(vec![
-            OsStr::new("--disable-gpu"),
-            OsStr::new("--disable-background-networking"),
-            OsStr::new("--disable-component-update"),
-            OsStr::new("--no-first-run"),
-            OsStr::new("--autoplay-policy=no-user-gesture-required"),
-        ])
-        .build()
-        .unwrap();
-    let browser = Browser::new(options).expect("Chromium starts");
-    let tab = browser.new_tab().unwrap();
-    let errors = Arc::new(Mutex::new(Vec::<String>::new()));
-    let seen = errors.clone();
-    tab.enable_log().unwrap();
-    tab.add_event_listener(Arc::new(move |event: &Event| {
-        let message = match event {
-            Event::LogEntryAdded(e) if format!("{:?}", e.params.entry.level).contains("Error") => {
-                Some(e.params.entry.text.clone())
-            }
-            Event::RuntimeExceptionThrown(e) => Some(e.params.exception_details.text.clone()),
-            _ => None,
-        };
-        if let Some(message) = message {
-            seen.lock().unwrap().push(message);
-        }
-    }))
-    .unwrap();
+    let mut browser = Browser::start(chromium, size);
     // A phone's width, emulated: a headless window is never narrower than 500 pixels.
     if size.0 < 500 {
-        tab.call_method(Emulation::SetDeviceMetricsOverride {
-            width: size.0,
-            height: size.1,
-            device_scale_factor: 1.0,
-            mobile: true,
-            scale: None,
-            screen_width: None,
-            screen_height: None,
-            position_x: None,
-            position_y: None,
-            dont_set_visible_size: None,
-            screen_orientation: None,
-            viewport: None,
-            display_feature: None,
-            device_posture: None,
-        })
-        .unwrap();
+        browser.call(
+            "Emulation.setDeviceMetricsOverride",
+            serde_json::json!({
+                "width": size.0, "height": size.1, "deviceScaleFactor": 1.0, "mobile": true
+            }),
+        );
     }
-    let url = format!("file://{}", page.display());
-    tab.navigate_to(&url)
-        .unwrap()
-        .wait_until_navigated()
-        .unwrap();
-    let result = tab.evaluate(CHECKS, true).unwrap();
-    let text = result
-        .value
-        .and_then(|v| v.as_str().map(String::from))
-        .unwrap();
-    let png = tab
-        .capture_screenshot(CaptureScreenshotFormatOption::Png, None, None, true)
-        .unwrap();
-    std::fs::write(shot, png).unwrap();
-    let mut checks: serde_json::Value = serde_json::from_str(&text).unwrap();
-    checks["errors"] = serde_json::json!(*errors.lock().unwrap());
+    browser.open(page);
+    let text = browser.evaluate(CHECKS);
+    std::fs::write(shot, browser.screenshot()).unwrap();
+    let mut checks: serde_json::Value = serde_json::from_str(text.as_str().unwrap()).unwrap();
+    checks["errors"] = serde_json::json!(browser.errors);
     checks
 }
 
@@ -183,7 +105,7 @@ fn shots_dir() -> PathBuf {
 #[test]
 fn the_report_reads_in_a_browser_at_desktop_and_phone_width() {
     let Some(chromium) =
-        browser_or_skip("the_report_reads_in_a_browser_at_desktop_and_phone_width")
+        chromium_or_skip("the_report_reads_in_a_browser_at_desktop_and_phone_width")
     else {
         return;
     };
@@ -215,7 +137,7 @@ fn the_report_reads_in_a_browser_at_desktop_and_phone_width() {
 
 #[test]
 fn a_self_contained_report_works_moved_alone() {
-    let Some(chromium) = browser_or_skip("a_self_contained_report_works_moved_alone") else {
+    let Some(chromium) = chromium_or_skip("a_self_contained_report_works_moved_alone") else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
@@ -333,4 +255,31 @@ fn the_report_shows_a_sweep_and_the_snapshots_that_changed() {
     ] {
         assert!(out.join(file).is_file(), "{file}");
     }
+}
+
+/// The harness itself: a page's console error and uncaught exception reach `errors`, and its
+/// script's value comes back.
+#[test]
+fn the_browser_harness_hears_a_pages_errors() {
+    let Some(chromium) = chromium_or_skip("the_browser_harness_hears_a_pages_errors") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let page = dir.path().join("noisy.html");
+    std::fs::write(
+        &page,
+        "<!doctype html><title>noisy</title><script>console.error('said aloud');\
+         setTimeout(() => { throw new Error('thrown late'); }, 0);</script>",
+    )
+    .unwrap();
+    let mut browser = Browser::start(&chromium, (800, 600));
+    browser.open(&page);
+    let title = browser.evaluate("new Promise(r => setTimeout(() => r(document.title), 50))");
+    assert_eq!(title, "noisy");
+    let errors = browser.errors.join(" | ");
+    assert!(
+        errors.contains("said aloud") && errors.contains("thrown late"),
+        "{errors}"
+    );
+    assert!(!browser.screenshot().is_empty());
 }

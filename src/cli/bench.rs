@@ -232,11 +232,12 @@ struct WorldCost {
 /// ROS warehouse map (with the clearance costs a file map plans with), then the article's world
 /// against the warehouse's in physics steps a second and frame time.
 pub(super) fn bench_plan(repeat: usize, json: bool) -> Result<()> {
-    let dir = tempfile_dir()?;
-    let warehouse = warehouse_scenario(&dir);
-    let result = warehouse.and_then(|warehouse| bench_plan_on(&warehouse, repeat, json));
-    let _ = std::fs::remove_dir_all(&dir);
-    result
+    // A scratch folder of its own, removed however the bench ends.
+    let dir = tempfile::Builder::new()
+        .prefix("pathreel-bench-")
+        .tempdir()?;
+    let warehouse = warehouse_scenario(dir.path())?;
+    bench_plan_on(&warehouse, repeat, json)
 }
 
 fn bench_plan_on(warehouse: &Scenario, repeat: usize, json: bool) -> Result<()> {
@@ -369,16 +370,10 @@ fn world_cost(name: &str, scenario: &Scenario, repeat: usize) -> Result<WorldCos
     })
 }
 
-/// A fresh folder of our own under the system's temporary one.
-fn tempfile_dir() -> Result<std::path::PathBuf> {
-    let dir = std::env::temp_dir().join(format!("pathreel-bench-{}", std::process::id()));
-    std::fs::create_dir_all(dir.join("scenarios"))?;
-    std::fs::create_dir_all(dir.join("maps"))?;
-    Ok(dir)
-}
-
 /// The compiled-in warehouse, written where its scenario finds its map, and loaded.
 fn warehouse_scenario(dir: &std::path::Path) -> Result<Scenario> {
+    std::fs::create_dir_all(dir.join("scenarios"))?;
+    std::fs::create_dir_all(dir.join("maps"))?;
     std::fs::write(dir.join("maps/warehouse.yaml"), WAREHOUSE_YAML)?;
     std::fs::write(dir.join("maps/warehouse.pgm"), WAREHOUSE_PGM)?;
     let path = dir.join("scenarios/warehouse.toml");

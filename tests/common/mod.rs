@@ -28,3 +28,4 @@ pub fn fails(code: i32, args: &[&str]) -> String {
 pub fn input_error(args: &[&str]) -> String {
     fails(2, args)
 }
+pub mod browser;
