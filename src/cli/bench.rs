@@ -396,3 +396,15 @@ fn cpu_seconds() -> Option<f64> {
         .collect::<Option<_>>()?;
     (ticks.len() == 4).then(|| ticks.iter().sum::<f64>() / 100.0)
 }
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub(super) enum BenchTarget {
+    /// The Husky closed-loop run, contact counting included.
+    Physics,
+    /// One comparison frame split into render, readback, labels and PNG encode; then the whole
+    /// default clip.
+    Render,
+    /// A* against the `pathfinding` crate on a 2048² random map and a ROS map; the warehouse
+    /// world's physics and frame cost against the article's.
+    Plan,
+}

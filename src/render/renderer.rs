@@ -1,0 +1,584 @@
+//! [`ComparisonRenderer`]: opens the GPU on a [`Comparison`], then renders the frame at any sim
+//! time: uploads the time's poses and ribbons, encodes the passes, reads the frame back; the
+//! [`PendingFrame`] is finished (FXAA, labels, plots) on the CPU.
+
+use std::time::{Duration, Instant};
+
+use rapier3d::glamx::glam::Mat4;
+use rapier3d::math::Vector;
+
+use crate::error::{Error, Result};
+
+use super::geometry::{self, MAP_LINE_PX, MeshBuilder, Vertex, layer, palette, pose_robot};
+use super::labels::believed_pose;
+use super::pipeline::{
+    CameraUniform, FrameTargets, PassKind, ScenePipeline, UNIFORM_STRIDE, draw_ribbon, scene_pass,
+    sphere_visible,
+};
+use super::scene::{MapDrawing, SceneDrawing, grid_spacing_m, link_poses_at};
+use super::*;
+
+/// Where the per-frame vertices of one draw went in the robot buffer.
+pub(super) type Range = std::ops::Range<u32>;
+
+/// Renders frames of one comparison.
+pub struct ComparisonRenderer<'a> {
+    pub(super) gpu: Gpu,
+    pub(super) comparison: &'a Comparison,
+    pub(super) options: RenderOptions,
+    pub(super) samples: u32,
+    pub(super) pipeline: ScenePipeline,
+    pub(super) targets: FrameTargets,
+    pub(super) scene: SceneDrawing,
+    /// One per map panel, in panel order.
+    pub(super) maps: Vec<MapDrawing>,
+    pub(super) plot: Option<plot::PlotData>,
+    pub(super) robot_scratch: Vec<Vertex>,
+    /// Per run: its vertex range in the robot buffer and its bounding sphere (centre, radius m).
+    pub(super) robot_ranges: Vec<(Range, Vector, f32)>,
+    /// The chase views' run arrows and trace tails.
+    pub(super) chase_range: Range,
+    /// Per map panel: its arrows, tails and end marks.
+    pub(super) map_ranges: Vec<Range>,
+    /// Per panel: its view-projection matrix for the current frame.
+    pub(super) view_projs: Vec<Mat4>,
+    pub(super) panels: Vec<(PanelKind, [u32; 4])>,
+}
+
+impl<'a> ComparisonRenderer<'a> {
+    /// Opens the adapter and uploads the comparison's static geometry.
+    pub fn new(comparison: &'a Comparison, options: RenderOptions) -> Result<Self> {
+        if options.width == 0 || options.height == 0 {
+            return Err(Error::Usage(format!(
+                "frame size {}×{}: both sides must be at least 1 pixel",
+                options.width, options.height
+            )));
+        }
+        let rows = comparison.rows(&options.layout);
+        let wanted = Layout::chase_panels(&rows);
+        if wanted > comparison.chase {
+            return Err(Error::Usage(format!(
+                "the layout has {wanted} chase panels but {} of the runs have one (--chase picks \
+                 them; at most {MAX_CHASE_PANELS})",
+                comparison.chase
+            )));
+        }
+        let panels = layout::place(
+            &rows,
+            options.width,
+            options.height,
+            layout::map_weight(comparison.map_aspect()),
+        );
+        let gpu = Gpu::new(options.adapter)?;
+        let max = gpu.device.limits().max_texture_dimension_2d;
+        if options.width > max || options.height > max {
+            return Err(Error::Usage(format!(
+                "frame size {}×{} is beyond this adapter's texture limit of {max} pixels a side",
+                options.width, options.height
+            )));
+        }
+        let samples = match options.antialias {
+            Antialias::Msaa => gpu.sample_count(COLOUR_FORMAT, 4),
+            Antialias::Fxaa | Antialias::Off => 1,
+        };
+        let maps: Vec<MapDrawing> = panels
+            .iter()
+            .filter(|(kind, _)| *kind == PanelKind::Map)
+            .map(|&(_, [_, _, w, h])| MapDrawing::new(&gpu.device, comparison, [w, h]))
+            .collect();
+        let plot = panels
+            .iter()
+            .any(|(kind, _)| matches!(kind, PanelKind::Plot(_)))
+            .then(|| plot::PlotData::new(comparison));
+        let pipeline = ScenePipeline::new(&gpu.device, samples, panels.len());
+        // The backdrop, with one sample a pixel only (multisampled copies are left alone). It
+        // costs two copies of the whole frame and pays where the map panels are a good share of
+        // it (lavapipe, measured: 2 runs at 1440 × 480, the map a third of the frame, 1.5 ms a
+        // frame less; 4 runs at 1440 × 960, a sixth, 3 ms more). The GL backend copies textures
+        // through a colour framebuffer, so it cannot copy a depth texture: there every frame
+        // draws its maps' world itself (a draw writing the backdrop's colour and depth into the
+        // map panels instead was measured no faster on llvmpipe: 27.9 against 27.8 ms).
+        let map_area: u64 = panels
+            .iter()
+            .filter(|(kind, _)| *kind == PanelKind::Map)
+            .map(|&(_, [_, _, w, h])| u64::from(w) * u64::from(h))
+            .sum();
+        let frame_area = u64::from(options.width) * u64::from(options.height);
+        let backdrop = options.backdrop
+            && samples == 1
+            && map_area * BACKDROP_MIN_SHARE >= frame_area
+            && gpu.info.backend != wgpu::Backend::Gl;
+        let targets = FrameTargets::new(
+            &gpu.device,
+            options.width,
+            options.height,
+            samples,
+            backdrop,
+        );
+        let scene = SceneDrawing::new(&gpu.device, comparison, options.chase, maps.len());
+        for warning in &scene.warnings {
+            eprintln!("warning: {warning}");
+        }
+        let mut renderer = ComparisonRenderer {
+            robot_scratch: Vec::with_capacity(scene.robot_vertices),
+            panels,
+            gpu,
+            comparison,
+            samples,
+            pipeline,
+            targets,
+            scene,
+            maps,
+            plot,
+            robot_ranges: Vec::new(),
+            chase_range: 0..0,
+            map_ranges: Vec::new(),
+            view_projs: Vec::new(),
+            options,
+        };
+        renderer.draw_backdrop()?;
+        Ok(renderer)
+    }
+
+    /// The panels of this renderer's frames: what each shows and where (x, y, w, h).
+    pub fn panels(&self) -> &[(PanelKind, [u32; 4])] {
+        &self.panels
+    }
+
+    /// Meshes that could not be read (drawn as placeholders).
+    pub fn warnings(&self) -> &[String] {
+        &self.scene.warnings
+    }
+
+    /// The adapter in use.
+    pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
+        &self.gpu.info
+    }
+
+    /// MSAA samples in use.
+    pub fn sample_count(&self) -> u32 {
+        self.samples
+    }
+
+    /// Whether frames start from the backdrop ([`RenderOptions::backdrop`], where it is used).
+    pub fn uses_backdrop(&self) -> bool {
+        self.targets.backdrop.is_some()
+    }
+
+    /// The frame at sim time `t_s`.
+    pub fn render(&mut self, t_s: f64) -> Result<Frame> {
+        self.render_timed(t_s).map(|(frame, _)| frame)
+    }
+
+    /// The frame at sim time `t_s`, with where the time went.
+    pub fn render_timed(&mut self, t_s: f64) -> Result<(Frame, FrameTiming)> {
+        let (pending, mut timing) = self.render_pending_timed(t_s)?;
+        let started = Instant::now();
+        let frame = pending.finish();
+        timing.finish = started.elapsed();
+        Ok((frame, timing))
+    }
+
+    /// The adapter's part of the frame at `t_s`; [`PendingFrame::finish`] (smoothing and labels,
+    /// on the CPU) may run on another thread while the next frame renders.
+    pub fn render_pending(&mut self, t_s: f64) -> Result<PendingFrame> {
+        self.render_pending_timed(t_s).map(|(pending, _)| pending)
+    }
+
+    fn render_pending_timed(&mut self, t_s: f64) -> Result<(PendingFrame, FrameTiming)> {
+        let started = Instant::now();
+        self.upload(t_s);
+        let device = &self.gpu.device;
+        let mut encoder = device.create_command_encoder(&Default::default());
+        let backdrop = self.targets.backdrop.as_ref();
+        if let Some(backdrop) = backdrop {
+            let size = backdrop.colour.size();
+            encoder.copy_texture_to_texture(
+                backdrop.colour.as_image_copy(),
+                self.targets.resolve_texture.as_image_copy(),
+                size,
+            );
+            encoder.copy_texture_to_texture(
+                backdrop.depth.as_image_copy(),
+                self.targets.depth_texture.as_image_copy(),
+                size,
+            );
+        }
+        {
+            let (view, resolve_target) = match &self.targets.msaa_view {
+                Some(msaa) => (msaa, Some(&self.targets.resolve_view)),
+                None => (&self.targets.resolve_view, None),
+            };
+            let kind = match backdrop {
+                Some(_) => PassKind::OnBackdrop,
+                None => PassKind::Cleared,
+            };
+            let mut pass = scene_pass(
+                &mut encoder,
+                (view, resolve_target),
+                &self.targets.depth_view,
+                kind,
+            );
+            pass.set_pipeline(&self.pipeline.pipeline);
+            let mut map_index = 0;
+            for (i, &(kind, [x, y, w, h])) in self.panels.iter().enumerate() {
+                if matches!(kind, PanelKind::Plot(_)) {
+                    continue;
+                }
+                pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
+                pass.set_scissor_rect(x, y, w, h);
+                pass.set_bind_group(
+                    0,
+                    &self.pipeline.camera_bind_group,
+                    &[(i as u64 * UNIFORM_STRIDE) as u32],
+                );
+                let (world, world_vertices, ribbons, moving) = match kind {
+                    PanelKind::Map => {
+                        let map = &self.maps[map_index];
+                        let range = self.map_ranges[map_index].clone();
+                        map_index += 1;
+                        (&map.world_buffer, map.world_vertices, &map.ribbons, range)
+                    }
+                    _ => (
+                        &self.scene.world_buffer,
+                        self.scene.world_vertices,
+                        &self.scene.chase_ribbons,
+                        self.chase_range.clone(),
+                    ),
+                };
+                if kind == PanelKind::Map {
+                    // A map panel's world is in the backdrop, where there is one.
+                    if backdrop.is_none() {
+                        pass.set_pipeline(&self.pipeline.world_pipeline);
+                        pass.set_vertex_buffer(0, world.slice(..));
+                        pass.draw(0..world_vertices, 0..1);
+                        pass.set_pipeline(&self.pipeline.pipeline);
+                    }
+                    let (buffer, times) = &self.maps[map_index - 1].fixes;
+                    let shown = times.partition_point(|&t| t <= t_s) as u32;
+                    if shown > 0 {
+                        pass.set_vertex_buffer(0, buffer.slice(..));
+                        pass.draw(0..shown * 6, 0..1);
+                    }
+                    for ribbon in ribbons {
+                        draw_ribbon(&mut pass, ribbon, t_s);
+                    }
+                } else {
+                    // Front to back: the traces, last run first, then the world (its buffer
+                    // is in reverse order), each passing only where strictly nearer.
+                    pass.set_pipeline(&self.pipeline.reversed_pipeline);
+                    for ribbon in ribbons.iter().rev() {
+                        draw_ribbon(&mut pass, ribbon, t_s);
+                    }
+                    pass.set_pipeline(&self.pipeline.world_pipeline);
+                    pass.set_vertex_buffer(0, world.slice(..));
+                    pass.draw(0..world_vertices, 0..1);
+                    pass.set_pipeline(&self.pipeline.pipeline);
+                }
+                pass.set_vertex_buffer(0, self.scene.robot_buffer.slice(..));
+                for (range, centre, radius) in &self.robot_ranges {
+                    if !range.is_empty() && sphere_visible(&self.view_projs[i], *centre, *radius) {
+                        pass.draw(range.clone(), 0..1);
+                    }
+                }
+                if !moving.is_empty() {
+                    pass.draw(moving, 0..1);
+                }
+            }
+        }
+        // The copy to the read-back buffer rides in the same submission: one wait per frame.
+        self.encode_copy(&mut encoder);
+        let index = self.gpu.queue.submit([encoder.finish()]);
+        let slice = self.targets.readback.slice(..);
+        let (sender, receiver) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |result| {
+            let _ = sender.send(result);
+        });
+        self.wait(index)?;
+        receiver
+            .recv()
+            .map_err(|_| Error::Render("the frame read-back was dropped".into()))?
+            .map_err(|e| Error::Render(format!("reading the frame back: {e}")))?;
+        let render = started.elapsed();
+
+        let started = Instant::now();
+        let rgba = self.unpad_mapped()?;
+        let readback = started.elapsed();
+        let pending = PendingFrame {
+            frame: Frame {
+                width: self.options.width,
+                height: self.options.height,
+                rgba,
+            },
+            fxaa: self.options.antialias == Antialias::Fxaa,
+            labels: self.labels(t_s),
+            plots: self.plots(t_s),
+        };
+        Ok((
+            pending,
+            FrameTiming {
+                render,
+                readback,
+                finish: Duration::ZERO,
+            },
+        ))
+    }
+
+    /// Draws the backdrop, where the frame has one: the sky, and each map panel's world.
+    fn draw_backdrop(&mut self) -> Result<()> {
+        let Some(backdrop) = self.targets.backdrop.take() else {
+            return Ok(());
+        };
+        // The map panels' cameras do not change with time; any frame's upload sets them.
+        self.upload(0.0);
+        let device = &self.gpu.device;
+        let mut encoder = device.create_command_encoder(&Default::default());
+        {
+            let colour = backdrop.colour.create_view(&Default::default());
+            let depth = backdrop.depth.create_view(&Default::default());
+            let mut pass = scene_pass(&mut encoder, (&colour, None), &depth, PassKind::Backdrop);
+            pass.set_pipeline(&self.pipeline.world_pipeline);
+            let maps = self
+                .panels
+                .iter()
+                .enumerate()
+                .filter(|(_, (kind, _))| *kind == PanelKind::Map);
+            for ((i, &(_, [x, y, w, h])), map) in maps.zip(&self.maps) {
+                pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
+                pass.set_scissor_rect(x, y, w, h);
+                pass.set_bind_group(
+                    0,
+                    &self.pipeline.camera_bind_group,
+                    &[(i as u64 * UNIFORM_STRIDE) as u32],
+                );
+                pass.set_vertex_buffer(0, map.world_buffer.slice(..));
+                pass.draw(0..map.world_vertices, 0..1);
+            }
+        }
+        let index = self.gpu.queue.submit([encoder.finish()]);
+        self.targets.backdrop = Some(backdrop);
+        self.wait(index)
+    }
+
+    fn wait(&self, index: wgpu::SubmissionIndex) -> Result<()> {
+        self.gpu
+            .device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(index),
+                timeout: None,
+            })
+            .map(|_| ())
+            .map_err(|e| Error::Render(format!("waiting for the adapter: {e}")))
+    }
+
+    /// Poses both robots and writes the cameras for time `t_s`.
+    fn upload(&mut self, t_s: f64) {
+        self.robot_scratch.clear();
+        self.robot_ranges.clear();
+        for (run, drawing) in self.comparison.runs.iter().zip(&self.scene.runs) {
+            let poses = link_poses_at(run, &drawing.rest_poses, t_s);
+            let start = self.robot_scratch.len() as u32;
+            pose_robot(&drawing.parts, &poses, &mut self.robot_scratch);
+            let end = self.robot_scratch.len() as u32;
+            let centre = poses
+                .get(run.model.root)
+                .map_or(Vector::ZERO, |p| p.translation);
+            let radius = self.robot_scratch[start as usize..end as usize]
+                .iter()
+                .map(|v| Vector::from_array(v.position).distance(centre))
+                .fold(0.0, f32::max);
+            self.robot_ranges.push((start..end, centre, radius));
+        }
+        // The chase views' run arrows under the robots and the traces' growing tails.
+        let start = self.robot_scratch.len() as u32;
+        let mut b = MeshBuilder::default();
+        for ((run, drawing), ribbon) in self
+            .comparison
+            .runs
+            .iter()
+            .zip(&self.scene.runs)
+            .zip(&self.scene.chase_ribbons)
+        {
+            let pose = run.record.trace.pose_at(t_s);
+            let at = [pose.x as f32, pose.y as f32, pose.yaw as f32];
+            geometry::arrow(&mut b, at, RUN_ARROW_M, layer::RUN_MARKER, drawing.colour);
+            geometry::flag(&mut b, at, drawing.colour);
+            ribbon.tail(&run.record.trace, t_s, &mut b.vertices);
+            if let Some(belief) = believed_pose(&run.record.trace, t_s) {
+                let z = layer::RUN_MARKER + 0.01;
+                geometry::outline(&mut b, belief, drawing.footprint, 0.06, z, drawing.colour);
+            }
+        }
+        self.robot_scratch.append(&mut b.vertices);
+        self.chase_range = start..self.robot_scratch.len() as u32;
+        // Each map panel: arrows of a least size, tails at its line width, end marks.
+        self.map_ranges.clear();
+        for map in &self.maps {
+            let start = self.robot_scratch.len() as u32;
+            let mut b = MeshBuilder::default();
+            for ((run, drawing), ribbon) in self
+                .comparison
+                .runs
+                .iter()
+                .zip(&self.scene.runs)
+                .zip(&map.ribbons)
+            {
+                let trace = &run.record.trace;
+                let pose = trace.pose_at(t_s);
+                let at = [pose.x as f32, pose.y as f32, pose.yaw as f32];
+                let length = RUN_ARROW_M.max(MAP_ROBOT_PX * map.m_per_px);
+                let lift = geometry::map_lift(WALL_HEIGHT_M);
+                // Marks lie under the traces, so a trace stays one line through them.
+                geometry::arrow(&mut b, at, length, lift + 0.014, drawing.colour);
+                ribbon.tail(trace, t_s, &mut b.vertices);
+                if let Some(belief) = believed_pose(trace, t_s) {
+                    let width = (2.0 * map.m_per_px).max(0.06);
+                    let size = drawing
+                        .footprint
+                        .map(|v| v.max(MAP_ROBOT_PX * map.m_per_px * 0.7));
+                    let z = lift + 0.02 + 0.004 * MAX_RUNS as f32;
+                    geometry::outline(&mut b, belief, size, width, z, drawing.colour);
+                }
+                if t_s >= trace.duration_s() {
+                    let size = (1.2 * RUN_ARROW_M).max(1.2 * MAP_ROBOT_PX * map.m_per_px);
+                    let width = (MAP_LINE_PX * map.m_per_px).max(TRACE_WIDTH_M);
+                    let z = lift + 0.0125;
+                    let dark = geometry::tagged(palette::EDGE, geometry::UNLIT);
+                    geometry::cross(&mut b, pose.position(), size, width * 1.8, z, dark);
+                    geometry::cross(
+                        &mut b,
+                        pose.position(),
+                        size,
+                        width,
+                        z + 0.0003,
+                        drawing.colour,
+                    );
+                }
+            }
+            self.robot_scratch.append(&mut b.vertices);
+            self.map_ranges.push(start..self.robot_scratch.len() as u32);
+        }
+        if !self.robot_scratch.is_empty() {
+            self.gpu.queue.write_buffer(
+                &self.scene.robot_buffer,
+                0,
+                bytemuck::cast_slice(&self.robot_scratch),
+            );
+        }
+        let mut uniforms = vec![0u8; UNIFORM_STRIDE as usize * self.panels.len().max(1)];
+        self.view_projs.clear();
+        let mut maps = self.maps.iter();
+        for (i, &(kind, [_, _, w, h])) in self.panels.iter().enumerate() {
+            let aspect = w as f32 / h as f32;
+            let cell = grid_spacing_m(self.comparison.plan.cell_size_m);
+            let [ox, oy] = self.comparison.plan.grid.origin_m().map(|v| v as f32);
+            let (view_proj, ambient, grid) = match kind {
+                PanelKind::Chase(run) => (
+                    self.scene.runs[run].chase.view_proj(t_s, aspect),
+                    0.45,
+                    [cell, 0.03, 0.9, 0.0],
+                ),
+                PanelKind::Map => match maps.next() {
+                    Some(map) => (map.view_proj, 0.75, [cell, 0.03, map.grid_darkness, 0.0]),
+                    None => (Mat4::IDENTITY, 0.75, [cell, 0.03, 1.0, 0.0]),
+                },
+                PanelKind::Plot(_) => (Mat4::IDENTITY, 1.0, [cell, 0.0, 1.0, 0.0]),
+            };
+            self.view_projs.push(view_proj);
+            let light = Vector::new(0.35, 0.25, 1.0).normalize();
+            let uniform = CameraUniform {
+                view_proj: view_proj.to_cols_array_2d(),
+                light: [light.x, light.y, light.z, ambient],
+                grid,
+                grid_origin: [ox, oy, 0.0, 0.0],
+            };
+            let offset = i * UNIFORM_STRIDE as usize;
+            uniforms[offset..offset + std::mem::size_of::<CameraUniform>()]
+                .copy_from_slice(bytemuck::bytes_of(&uniform));
+        }
+        self.gpu
+            .queue
+            .write_buffer(&self.pipeline.camera_buffer, 0, &uniforms);
+    }
+
+    /// Records the copy of the finished frame into the read-back buffer.
+    fn encode_copy(&self, encoder: &mut wgpu::CommandEncoder) {
+        let (width, height) = (self.options.width, self.options.height);
+        encoder.copy_texture_to_buffer(
+            self.targets.resolve_texture.as_image_copy(),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.targets.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.targets.padded_row),
+                    rows_per_image: Some(height),
+                },
+            },
+            wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+        );
+    }
+
+    /// The mapped read-back buffer without its row padding; unmaps it.
+    fn unpad_mapped(&self) -> Result<Vec<u8>> {
+        let width = self.options.width;
+        let mut rgba = Vec::with_capacity((width * self.options.height * 4) as usize);
+        {
+            let mapped = self
+                .targets
+                .readback
+                .slice(..)
+                .get_mapped_range()
+                .map_err(|e| Error::Render(format!("reading the frame back: {e}")))?;
+            for row in mapped.chunks_exact(self.targets.padded_row as usize) {
+                rgba.extend_from_slice(&row[..(width * 4) as usize]);
+            }
+        }
+        self.targets.readback.unmap();
+        Ok(rgba)
+    }
+}
+
+/// A frame read back from the adapter that still needs its CPU steps: FXAA, then the labels.
+#[derive(Debug, Clone)]
+pub struct PendingFrame {
+    frame: Frame,
+    fxaa: bool,
+    labels: Vec<PanelLabel>,
+    /// Plot panels drawn on the CPU: (x, y, w, h) and their RGB pixels.
+    plots: Vec<([u32; 4], Vec<u8>)>,
+}
+
+impl PendingFrame {
+    /// Smooths edges (when FXAA was asked for) and draws the labels.
+    pub fn finish(mut self) -> Frame {
+        let Frame { width, height, .. } = self.frame;
+        if self.fxaa {
+            fxaa::fxaa(&mut self.frame.rgba, width, height);
+        }
+        for ([x, y, w, h], rgb) in &self.plots {
+            for row in 0..*h {
+                let from = (row * w * 3) as usize;
+                let to = (((y + row) * width + x) * 4) as usize;
+                let pixels = self.frame.rgba[to..to + (*w * 4) as usize].chunks_exact_mut(4);
+                for (pixel, src) in pixels.zip(rgb[from..from + (*w * 3) as usize].chunks_exact(3))
+                {
+                    pixel[..3].copy_from_slice(src);
+                }
+            }
+        }
+        let font = text::font();
+        let mut canvas = text::Canvas {
+            pixels: &mut self.frame.rgba,
+            width,
+            height,
+        };
+        for label in &self.labels {
+            canvas.label(&font, &label.lines, label.x, label.y, label.size_px);
+        }
+        self.frame
+    }
+}

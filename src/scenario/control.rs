@@ -1,0 +1,89 @@
+//! `[control]`: the kinematics and the controllers' parameters, and which follower drives.
+
+use serde::{Deserialize, Serialize};
+
+use super::{Result, ScenarioError};
+
+section! {
+    /// `[control]`: the kinematics and the controllers, shared by every robot.
+    ControlParams, ControlPatch, "control" {
+        /// Distance between the left and right wheel contact lines (m). Default 0.555.
+        tread_m: f64,
+        /// Wheel surface-speed limit (m/s). Default 1.0.
+        v_max: f64,
+        /// Forward speed on straights (m/s). Default 0.8.
+        v_cruise: f64,
+        /// Open-loop in-place turn rate (rad/s). Default 1.0.
+        omega_turn: f64,
+        /// Follower yaw-rate gain on the heading error (1/s). Default 2.0.
+        k_omega: f64,
+        /// Follower drives forward only below this heading error (degrees). Default 30.
+        angle_gate_deg: f64,
+        /// Follower waypoint switch radius (m). Default 0.5.
+        r_switch_m: f64,
+        /// Goal tolerance (m). Default 0.1.
+        goal_tolerance_m: f64,
+        /// A follower fed an uncertain pose stops once within the goal tolerance less this many
+        /// of the pose source's position σ (never less than half the tolerance). Default 1.
+        arrival_margin_sigma: f64,
+        /// Control and pose-measurement rate (Hz). Default 20.
+        rate_hz: f64,
+        /// Closed-loop run timeout (s). Default 120.
+        timeout_s: f64,
+        /// The closed-loop path follower: `heading` (the article's), `pure_pursuit` or `stanley`.
+        /// Default heading.
+        follower: FollowerKind,
+        /// Pure pursuit: distance along the path from the robot's progress to the point it
+        /// steers for (m). Default 0.4.
+        lookahead_m: f64,
+        /// Pure pursuit: rotate in place while the lookahead point is further off the heading
+        /// than this (degrees; Nav2's is 45). Default 30.
+        rotate_to_heading_deg: f64,
+        /// Pure pursuit: slow down where the path's radius of curvature to the lookahead point
+        /// is below this (m; Nav2's 0.9). Default 0.9.
+        regulated_min_radius_m: f64,
+        /// Pure pursuit and Stanley: slow down linearly within this distance of the goal (m;
+        /// Nav2's 0.6). Default 0.6.
+        approach_distance_m: f64,
+        /// Pure pursuit and Stanley: the slowest forward speed of the slow-downs (m/s).
+        /// Default 0.1.
+        min_speed: f64,
+        /// Stanley: gain on the cross-track error in atan(k·e / (v + ε)) (1/s). Default 2.0.
+        k_cross: f64,
+        /// Stanley: slow down within this distance of a corner that needs an in-place turn (m).
+        /// Default 1.0.
+        corner_slowdown_m: f64,
+        /// Stanley: take the next segment as the line this far before its corner (m). Default
+        /// 0.15.
+        corner_switch_m: f64,
+        /// Goal heading: done once within this of `goal_heading_deg` (degrees). Default 2.
+        heading_tolerance_deg: f64,
+    } optional {
+        /// Heading to turn to, closed loop and in place, once at the goal (degrees
+        /// counter-clockwise from +x). Absent (the default): the article's behaviour, no final turn.
+        goal_heading_deg: f64,
+    }
+}
+
+/// Which path follower a closed-loop run uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FollowerKind {
+    /// The article's: steer at the next waypoint, switch within `r_switch_m`.
+    Heading,
+    /// Regulated pure pursuit of a lookahead point on the path.
+    PurePursuit,
+    /// Stanley: heading error to the segment plus atan of the cross-track error.
+    Stanley,
+}
+
+impl FollowerKind {
+    /// The name used in scenario files.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            FollowerKind::Heading => "heading",
+            FollowerKind::PurePursuit => "pure_pursuit",
+            FollowerKind::Stanley => "stanley",
+        }
+    }
+}

@@ -1,0 +1,21 @@
+//! `[robot]`: the robot description and its footprint.
+
+use serde::{Deserialize, Serialize};
+
+use super::{Result, ScenarioError};
+
+section! {
+    /// `[robot]`: the robot description.
+    RobotParams, RobotPatch, "robot" {
+        /// `builtin:husky` or a URDF path, relative to the scenario file's folder.
+        urdf: String,
+        /// Length and width of the box that stands for the ideal robot in wall-contact checks, and
+        /// for every run in `footprint_contact_s` (m; the Husky's outline). Default [1.0, 0.69].
+        footprint_m: [f64; 2],
+        /// Joint names of the left drive wheels; empty (the default) finds them from the URDF's
+        /// continuous joints by the sign of their y offset.
+        left_wheels: Vec<String>,
+        /// Joint names of the right drive wheels; empty by default, as `left_wheels`.
+        right_wheels: Vec<String>,
+    }
+}
