@@ -108,7 +108,7 @@ pub(super) fn exec(scenario: &Scenario, args: &SweepArgs) -> Result<()> {
             Ok(())
         };
         let png = dir.join("sweep.png");
-        write_atomic(&png, &pathreel::figures::sweep_plot(&written.doc)?)?;
+        write_atomic(&png, &pathreel::figures::sweep_plot(&written.rows)?)?;
         if args.output.json {
             return print(&written.json);
         }

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use rows::RowsFile;
-pub use rows::{ROWS_FILE, SweepFiles};
+pub use rows::{ROWS_FILE, StreamedRows, SweepFiles};
 
 use std::path::Path;
 
@@ -246,6 +246,69 @@ impl Shard {
     }
 }
 
+/// The rows one run of a sweep covers, in index order, without listing them: every row, or
+/// those of one shard. A row's slot is its place among them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RowSet {
+    /// Rows of the whole sweep.
+    pub total: usize,
+    /// The shard, or `None` for every row.
+    pub shard: Option<Shard>,
+}
+
+impl RowSet {
+    /// How many rows the set holds.
+    pub fn len(&self) -> usize {
+        match self.shard {
+            None => self.total,
+            Some(s) if self.total >= s.k => (self.total - s.k) / s.n + 1,
+            Some(_) => 0,
+        }
+    }
+
+    /// Whether the set holds no row.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The place of row `index` among the set's rows, if it is one of them.
+    pub fn slot(&self, index: usize) -> Option<usize> {
+        if index >= self.total {
+            return None;
+        }
+        match self.shard {
+            None => Some(index),
+            Some(s) => s.holds(index).then_some(index / s.n),
+        }
+    }
+
+    /// The set's row indices, in order.
+    pub fn indices(&self) -> impl Iterator<Item = usize> + Send + use<> {
+        let (first, step) = self.shard.map_or((0, 1), |s| (s.k - 1, s.n));
+        (first..self.total).step_by(step)
+    }
+}
+
+/// A sweep's rows in row order, read as often as a consumer needs (the figure reads them
+/// twice): a document in memory, or the rows streamed from a sweep's rows file.
+pub trait SweepRows {
+    /// What was swept.
+    fn info(&self) -> &SweepInfo;
+
+    /// Hands every row to `each`, in row order; the first error stops and is returned.
+    fn for_each_row(&self, each: &mut dyn FnMut(&RowResult) -> Result<()>) -> Result<()>;
+}
+
+impl SweepRows for SweepDoc {
+    fn info(&self) -> &SweepInfo {
+        &self.sweep
+    }
+
+    fn for_each_row(&self, each: &mut dyn FnMut(&RowResult) -> Result<()>) -> Result<()> {
+        self.rows.iter().try_for_each(each)
+    }
+}
+
 /// What a sweep (or a shard of it) produced: the JSON document.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepDoc {
@@ -342,13 +405,24 @@ pub fn run(
     if let Some(dir) = traces {
         crate::output::ensure_writable_dir(dir)?;
     }
-    let rows = shard_rows(spec, shard);
-    let mut results = Vec::with_capacity(rows.len());
-    for_each_finished(scenario, spec, &rows, jobs, traces, |row| {
-        results.push(row);
-        progress(results.len(), rows.len());
-        Ok(())
-    })?;
+    let set = RowSet {
+        total: spec.row_count(),
+        shard,
+    };
+    let mut results = Vec::with_capacity(set.len());
+    for_each_finished(
+        scenario,
+        spec,
+        set.indices(),
+        set.len(),
+        jobs,
+        traces,
+        |row| {
+            results.push(row);
+            progress(results.len(), set.len());
+            Ok(())
+        },
+    )?;
     results.sort_by_key(|r| r.row.index);
     let doc = SweepDoc {
         sweep: info(scenario, spec, shard),
@@ -362,9 +436,10 @@ pub fn run(
 }
 
 /// [`run`] into the folder `out`: each row appended to `out/rows.jsonl` as it finishes
-/// (flushed and synced), then `sweep.json` and `sweep.csv` written from it in row order. With
+/// (flushed and synced), then `sweep.json` and `sweep.csv` streamed from it in row order. With
 /// `resume`, the rows the file already holds are not run again (a file of another sweep is
-/// refused, naming what differs). Returns the files written and the document, for the figure.
+/// refused, naming what differs). Returns the files written and the rows, streamed from the
+/// file, for the figure. What it holds per row is the offset of the row's line.
 #[allow(clippy::too_many_arguments)] // the sweep command's options, one each
 pub fn run_into(
     out: &Path,
@@ -380,32 +455,37 @@ pub fn run_into(
         crate::output::ensure_writable_dir(dir)?;
     }
     let sweep = info(scenario, spec, shard);
-    let rows = shard_rows(spec, shard);
-    let (mut file, done) = RowsFile::open(out, &sweep, resume)?;
-    let todo: Vec<usize> = rows.iter().copied().filter(|i| !done.contains(i)).collect();
-    drop(done);
-    let mut finished = rows.len() - todo.len();
-    progress(finished, rows.len());
-    for_each_finished(scenario, spec, &todo, jobs, traces, |row| {
-        file.append(&row)?;
-        finished += 1;
-        progress(finished, rows.len());
-        Ok(())
-    })?;
+    let set = RowSet {
+        total: sweep.rows_total,
+        shard,
+    };
+    let (mut file, done) = RowsFile::open(out, &sweep, set, resume)?;
+    let mut finished = done.count();
+    let todo = set
+        .indices()
+        .filter(move |&i| set.slot(i).is_none_or(|slot| !done.has(slot)));
+    progress(finished, set.len());
+    for_each_finished(
+        scenario,
+        spec,
+        todo,
+        set.len() - finished,
+        jobs,
+        traces,
+        |row| {
+            file.append(&row)?;
+            finished += 1;
+            progress(finished, set.len());
+            Ok(())
+        },
+    )?;
     drop(file);
-    let written = rows::write_outputs(out, &sweep, &rows)?;
+    let written = rows::write_outputs(out, sweep, set)?;
     if let Some(dir) = traces {
         let json = std::fs::read(&written.json).map_err(|e| Error::io(&written.json, e))?;
         write_atomic(&dir.join(TRACES_DOC), &json)?;
     }
     Ok(written)
-}
-
-/// The indices of the rows of `shard` (every row without one), in order.
-fn shard_rows(spec: &SweepSpec, shard: Option<Shard>) -> Vec<usize> {
-    (0..spec.row_count())
-        .filter(|&index| shard.is_none_or(|s| s.holds(index)))
-        .collect()
 }
 
 /// What names a sweep (or a shard of it) in its documents.
@@ -438,21 +518,23 @@ fn run_row(
     })
 }
 
-/// Runs the rows of `indices` on `jobs` threads (0: one per core) and hands each result to
-/// `each`, on this thread, as it finishes. The first error (a row's, or `each`'s) stops the rows not yet
-/// started and is returned once the running ones end; a row that panics is an error naming it.
+/// Runs the `count` rows of `indices` on `jobs` threads (0: one per core) and hands each result
+/// to `each`, on this thread, as it finishes. The first error (a row's, or `each`'s) stops the
+/// rows not yet started and is returned once the running ones end; a row that panics is an
+/// error naming it.
 fn for_each_finished(
     scenario: &Scenario,
     spec: &SweepSpec,
-    indices: &[usize],
+    indices: impl Iterator<Item = usize> + Send,
+    count: usize,
     jobs: usize,
     traces: Option<&Path>,
     mut each: impl FnMut(RowResult) -> Result<()>,
 ) -> Result<()> {
-    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    use std::sync::atomic::{AtomicBool, Ordering};
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let threads = if jobs == 0 { cores } else { jobs }.min(indices.len().max(1));
-    let (next, stop) = (AtomicUsize::new(0), AtomicBool::new(false));
+    let threads = if jobs == 0 { cores } else { jobs }.min(count.max(1));
+    let (next, stop) = (std::sync::Mutex::new(indices), AtomicBool::new(false));
     // Bounded: a writer slower than the rows (a synced line each) holds the workers back
     // instead of letting finished rows pile up in memory.
     let (sender, receiver) = std::sync::mpsc::sync_channel::<Result<RowResult>>(threads * 2);
@@ -462,7 +544,9 @@ fn for_each_finished(
             let (next, stop) = (&next, &stop);
             scope.spawn(move || {
                 while !stop.load(Ordering::Relaxed) {
-                    let Some(&index) = indices.get(next.fetch_add(1, Ordering::Relaxed)) else {
+                    // A worker that panicked holding the lock left the iterator as it was.
+                    let index = next.lock().unwrap_or_else(|e| e.into_inner()).next();
+                    let Some(index) = index else {
                         break;
                     };
                     let row = &spec.row(index);

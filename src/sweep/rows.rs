@@ -2,28 +2,27 @@
 //! then one JSON line per finished row in finishing order, each flushed and synced before the
 //! next. A killed sweep loses at most the rows that were running; `--resume` reads the file,
 //! drops a torn last line, and runs only the rows it lacks. `sweep.json`, `sweep.csv` and
-//! `sweep.png` are written from the file at the end, in row order, streamed, so the rows are
-//! never all in memory as documents.
+//! `sweep.png` are written from the file at the end, in row order, streamed: what a sweep keeps
+//! per row is the offset of the row's line, eight bytes.
 
-use std::collections::HashSet;
 use std::fs::{File, OpenOptions};
-use std::io::{BufRead, BufReader, BufWriter, Read, Seek, SeekFrom, Write};
+use std::io::{BufRead, BufReader, BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::{RowResult, SweepDoc, SweepInfo, csv_header, csv_row};
+use super::{RowResult, RowSet, SweepInfo, SweepRows, csv_header, csv_row};
 use crate::error::{Error, Result};
 use crate::output::temporary_path;
 
 /// The rows file in a sweep's output folder.
 pub const ROWS_FILE: &str = "rows.jsonl";
 
-/// The first line of a rows file.
+/// The first line of a rows file: read with the sweep it names, written borrowing it.
 #[derive(Debug, Serialize, Deserialize)]
-struct Header {
+struct Header<S = SweepInfo> {
     pathreel_sweep_rows: u32,
-    sweep: SweepInfo,
+    sweep: S,
 }
 
 /// An open rows file, appended to as rows finish.
@@ -77,12 +76,30 @@ fn shard_name(info: &SweepInfo) -> String {
     })
 }
 
-/// Where a row's line is in the rows file: (row index, offset, length).
-type Line = (usize, u64, usize);
+/// Where each row of a [`RowSet`] is in a rows file: the offset of its line, by the row's slot.
+/// Eight bytes a row, the only thing a sweep keeps per row.
+pub(super) struct RowIndex {
+    offsets: Vec<u64>,
+    count: usize,
+}
 
-/// The rows of an existing rows file: each complete line's row index, offset and length, and
-/// where the last complete line ends.
-fn scan(path: &Path) -> Result<(Header, Vec<Line>, u64)> {
+impl RowIndex {
+    const MISSING: u64 = u64::MAX;
+
+    /// Whether the row in `slot` is in the file.
+    pub(super) fn has(&self, slot: usize) -> bool {
+        self.offsets.get(slot).is_some_and(|&o| o != Self::MISSING)
+    }
+
+    /// How many of the set's rows the file holds.
+    pub(super) fn count(&self) -> usize {
+        self.count
+    }
+}
+
+/// Reads an existing rows file: its header, where each row of `set` is (the first line of a
+/// row repeated wins), and where the last complete line ends.
+fn scan(path: &Path, set: RowSet) -> Result<(Header, RowIndex, u64)> {
     let file = File::open(path).map_err(io(path))?;
     let mut reader = BufReader::new(file);
     let mut line = String::new();
@@ -99,7 +116,10 @@ fn scan(path: &Path) -> Result<(Header, Vec<Line>, u64)> {
         }
     };
     at += read as u64;
-    let mut rows = Vec::new();
+    let mut index = RowIndex {
+        offsets: vec![RowIndex::MISSING; set.len()],
+        count: 0,
+    };
     loop {
         line.clear();
         let read = reader.read_line(&mut line).map_err(io(path))?;
@@ -113,21 +133,31 @@ fn scan(path: &Path) -> Result<(Header, Vec<Line>, u64)> {
         if !line.ends_with('\n') {
             break;
         }
-        rows.push((row.row.index, at, read));
+        if let Some(slot) = set.slot(row.row.index)
+            && index.offsets[slot] == RowIndex::MISSING
+        {
+            index.offsets[slot] = at;
+            index.count += 1;
+        }
         at += read as u64;
     }
-    Ok((header, rows, at))
+    Ok((header, index, at))
 }
 
 impl RowsFile {
-    /// Opens `dir/rows.jsonl` for the sweep `info`: with `resume`, the rows it already holds
-    /// (refusing another sweep's file, dropping a torn last line); without, a new file.
-    pub fn open(dir: &Path, info: &SweepInfo, resume: bool) -> Result<(RowsFile, HashSet<usize>)> {
+    /// Opens `dir/rows.jsonl` for the sweep `info`, whose rows are `set`: with `resume`, the
+    /// rows it already holds (refusing another sweep's file, dropping a torn last line);
+    /// without, a new file.
+    pub(super) fn open(
+        dir: &Path,
+        info: &SweepInfo,
+        set: RowSet,
+        resume: bool,
+    ) -> Result<(RowsFile, RowIndex)> {
         crate::output::ensure_writable_dir(dir)?;
         let path = dir.join(ROWS_FILE);
-        let mut done = HashSet::new();
         if resume && path.exists() {
-            let (header, rows, end) = scan(&path)?;
+            let (header, done, end) = scan(&path, set)?;
             if header.sweep.digest != info.digest || header.sweep.shard != info.shard {
                 return Err(Error::Usage(format!(
                     "--resume: {} holds rows of another sweep: {}",
@@ -141,20 +171,23 @@ impl RowsFile {
                 .map_err(io(&path))?;
             file.set_len(end).map_err(io(&path))?;
             file.sync_all().map_err(io(&path))?;
-            done.extend(rows.iter().map(|r| r.0));
             let mut file = file;
             file.seek(SeekFrom::End(0)).map_err(io(&path))?;
             return Ok((RowsFile { file, path }, done));
         }
         let header = serde_json::to_string(&Header {
             pathreel_sweep_rows: 1,
-            sweep: info.clone(),
+            sweep: info,
         })
         .map_err(|e| Error::Usage(e.to_string()))?;
         let mut file = File::create(&path).map_err(io(&path))?;
         file.write_all(format!("{header}\n").as_bytes())
             .and_then(|()| file.sync_all())
             .map_err(io(&path))?;
+        let done = RowIndex {
+            offsets: Vec::new(),
+            count: 0,
+        };
         Ok((RowsFile { file, path }, done))
     }
 
@@ -168,40 +201,63 @@ impl RowsFile {
     }
 }
 
-/// The rows of `dir/rows.jsonl`, read back one at a time in row order.
-struct Rows {
-    file: File,
-    /// Sorted by row index.
-    lines: Vec<Line>,
+/// A sweep's rows read back from its rows file one at a time, in row order, as often as asked:
+/// what a sweep into a folder hands to the figure instead of a document in memory.
+pub struct StreamedRows {
+    info: SweepInfo,
+    index: RowIndex,
     path: PathBuf,
 }
 
-impl Rows {
-    fn read(&self, (_, offset, len): Line) -> Result<RowResult> {
-        let mut buffer = vec![0; len];
-        let mut file = &self.file;
-        file.seek(SeekFrom::Start(offset))
-            .and_then(|_| file.read_exact(&mut buffer))
-            .map_err(io(&self.path))?;
-        serde_json::from_slice(&buffer).map_err(|e| {
-            Error::Usage(format!(
-                "{}: a row cannot be read back: {e}",
-                self.path.display()
-            ))
-        })
+impl SweepRows for StreamedRows {
+    fn info(&self) -> &SweepInfo {
+        &self.info
+    }
+
+    fn for_each_row(&self, each: &mut dyn FnMut(&RowResult) -> Result<()>) -> Result<()> {
+        let file = File::open(&self.path).map_err(io(&self.path))?;
+        let mut reader = BufReader::new(file);
+        let (mut at, mut line) = (0u64, String::new());
+        for &offset in &self.index.offsets {
+            // Rows finish nearly in order: most lines follow the one before, in the buffer.
+            if offset != at {
+                let jump = offset as i64 - at as i64;
+                reader.seek_relative(jump).map_err(io(&self.path))?;
+            }
+            line.clear();
+            let read = reader.read_line(&mut line).map_err(io(&self.path))?;
+            at = offset + read as u64;
+            let row = serde_json::from_str(line.trim_end()).map_err(|e| {
+                Error::Usage(format!(
+                    "{}: a row cannot be read back: {e}",
+                    self.path.display()
+                ))
+            })?;
+            each(&row)?;
+        }
+        Ok(())
     }
 }
 
-impl Serialize for Rows {
+impl Serialize for StreamedRows {
     fn serialize<S: serde::Serializer>(
         &self,
         serializer: S,
     ) -> std::result::Result<S::Ok, S::Error> {
         use serde::ser::{Error as _, SerializeSeq};
-        let mut seq = serializer.serialize_seq(Some(self.lines.len()))?;
-        for &line in &self.lines {
-            seq.serialize_element(&self.read(line).map_err(S::Error::custom)?)?;
+        let mut seq = serializer.serialize_seq(Some(self.index.count))?;
+        let mut failed = None;
+        let read = self.for_each_row(&mut |row| {
+            seq.serialize_element(row).map_err(|e| {
+                let message = e.to_string();
+                failed = Some(e);
+                Error::Usage(message)
+            })
+        });
+        if let Some(e) = failed {
+            return Err(e);
         }
+        read.map_err(S::Error::custom)?;
         seq.end()
     }
 }
@@ -210,7 +266,7 @@ impl Serialize for Rows {
 #[derive(Serialize)]
 struct StreamedDoc<'a> {
     sweep: &'a SweepInfo,
-    rows: &'a Rows,
+    rows: &'a StreamedRows,
 }
 
 /// Writes `path` whole through a temporary file: what `write` puts in a buffered writer.
@@ -235,36 +291,26 @@ fn write_streamed(
 }
 
 /// Writes `sweep.json` and `sweep.csv` into `dir` from its rows file, in row order,
-/// byte-identical to writing the whole document (every row of `expected` must be there), and
-/// returns the document for the figure (`sweep.png`, which the caller draws).
-pub fn write_outputs(dir: &Path, info: &SweepInfo, expected: &[usize]) -> Result<SweepFiles> {
+/// byte-identical to writing the whole document (every row of `set` must be there), and returns
+/// the rows, streamed from the file, for the figure (`sweep.png`, which the caller draws).
+pub(super) fn write_outputs(dir: &Path, info: SweepInfo, set: RowSet) -> Result<SweepFiles> {
     let path = dir.join(ROWS_FILE);
-    let (_, mut lines, _) = scan(&path)?;
-    lines.sort_by_key(|l| l.0);
-    lines.dedup_by_key(|l| l.0);
-    let have: Vec<usize> = lines.iter().map(|l| l.0).collect();
-    if have != expected {
-        let missing = expected
-            .iter()
-            .filter(|i| have.binary_search(i).is_err())
-            .count();
+    let (_, index, _) = scan(&path, set)?;
+    if index.count() != set.len() {
         return Err(Error::Usage(format!(
-            "{}: {missing} of the sweep's {} rows are missing",
+            "{}: {} of the sweep's {} rows are missing",
             path.display(),
-            expected.len()
+            set.len() - index.count(),
+            set.len()
         )));
     }
-    let rows = Rows {
-        file: File::open(&path).map_err(io(&path))?,
-        lines,
-        path: path.clone(),
-    };
+    let rows = StreamedRows { info, index, path };
     let json = dir.join("sweep.json");
     write_streamed(&json, |w| {
         serde_json::to_writer_pretty(
             &mut *w,
             &StreamedDoc {
-                sweep: info,
+                sweep: &rows.info,
                 rows: &rows,
             },
         )
@@ -273,35 +319,19 @@ pub fn write_outputs(dir: &Path, info: &SweepInfo, expected: &[usize]) -> Result
     })?;
     let csv = dir.join("sweep.csv");
     write_streamed(&csv, |w| {
-        w.write_all(csv_header(&info.spec).as_bytes())
+        w.write_all(csv_header(&rows.info.spec).as_bytes())
             .map_err(io(&csv))?;
-        for &line in &rows.lines {
-            w.write_all(csv_row(&rows.read(line)?).as_bytes())
-                .map_err(io(&csv))?;
-        }
-        Ok(())
+        rows.for_each_row(&mut |row| w.write_all(csv_row(row).as_bytes()).map_err(io(&csv)))
     })?;
-    // The figure needs every row at once (its values and metrics, a few hundred bytes each).
-    let mut all = Vec::with_capacity(rows.lines.len());
-    for &line in &rows.lines {
-        all.push(rows.read(line)?);
-    }
-    Ok(SweepFiles {
-        json,
-        csv,
-        doc: SweepDoc {
-            sweep: info.clone(),
-            rows: all,
-        },
-    })
+    Ok(SweepFiles { json, csv, rows })
 }
 
-/// What a sweep into a folder wrote, and its document for the figure.
+/// What a sweep into a folder wrote, and its rows for the figure.
 pub struct SweepFiles {
     /// `sweep.json`.
     pub json: PathBuf,
     /// `sweep.csv`.
     pub csv: PathBuf,
-    /// The document both hold.
-    pub doc: SweepDoc,
+    /// The rows both hold, streamed from `rows.jsonl`.
+    pub rows: StreamedRows,
 }
