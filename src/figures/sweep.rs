@@ -273,6 +273,9 @@ fn sweep_lines(
     legend(&mut chart, SeriesLabelPosition::UpperRight, 12)
 }
 
+/// A point as it came: (its place in the order they came, the point).
+type Seen = (usize, (f64, f64));
+
 /// A line's points as they stream by: all of them while it has at most [`LINE_POINTS_MAX`],
 /// else, per stretch of x, the first, lowest, highest and last (in the order they came).
 enum LinePoints {
@@ -280,7 +283,7 @@ enum LinePoints {
     Reduced {
         x_range: (f64, f64),
         /// Per stretch: (arrival, point) of its first, lowest, highest and last point.
-        bins: Vec<Option<[(usize, (f64, f64)); 4]>>,
+        bins: Vec<Option<[Seen; 4]>>,
         arrived: usize,
     },
 }
@@ -330,8 +333,7 @@ impl LinePoints {
         match self {
             LinePoints::All(points) => points,
             LinePoints::Reduced { bins, .. } => {
-                let mut kept: Vec<(usize, (f64, f64))> =
-                    bins.into_iter().flatten().flatten().collect();
+                let mut kept: Vec<Seen> = bins.into_iter().flatten().flatten().collect();
                 kept.sort_by_key(|&(arrival, _)| arrival);
                 kept.dedup_by_key(|&mut (arrival, _)| arrival);
                 kept.into_iter().map(|(_, p)| p).collect()
