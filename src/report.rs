@@ -30,7 +30,7 @@ pub struct ReportOptions {
     /// A folder of snapshot goldens to search for failed comparisons (`*-actual.png` and
     /// `*-diff.png` beside a golden). Default none.
     pub snapshots: Option<PathBuf>,
-    /// Whether to make an MP4 (with ffmpeg). Default auto.
+    /// Whether to make an MP4. Default auto (= on).
     pub mp4: Mp4,
 }
 

@@ -81,14 +81,7 @@ fn a_failed_render_creates_no_folders() {
     let out = out.to_str().unwrap();
     fails(2, &["render", "--width", "0", "--out", out]);
     fails(2, &["render", "--left", "zz", "--out", out]);
-    let no_ffmpeg = Command::new(env!("CARGO_BIN_EXE_pathreel"))
-        .args(["render", "--mp4", "on", "--out", out])
-        .env("PATH", "/nonexistent")
-        .env("NODEVICE_SELECT", "1")
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    assert_eq!(no_ffmpeg.status.code(), Some(2));
+    fails(2, &["render", "--fps", "0", "--mp4", "on", "--out", out]);
     assert!(!Path::new(out).exists(), "no empty frames/ left behind");
 }
 

@@ -425,22 +425,84 @@ fn compare_command_exit_codes_and_failure_images() {
     assert!(e.contains("no-such.png"), "{e}");
 }
 
+/// Without ffmpeg anywhere: the MP4 is made in-process, every PNG frame (the hold's copies too) is
+/// a sample, its duration is frames / fps, and each frame decodes within 2 dB PSNR of what the
+/// same frame loses by 4:2:0 alone.
 #[test]
-fn mp4_on_without_ffmpeg_fails_before_rendering() {
+fn the_mp4_is_made_without_ffmpeg_and_decodes_to_its_frames() {
     let dir = tempfile::tempdir().unwrap();
     let empty_path = tempfile::tempdir().unwrap();
-    let out = dir.path().join("clip").display().to_string();
+    let out = dir.path().join("clip");
     let output = pathreel(
         &[
-            "render", "--mp4", "on", "--width", "60", "--height", "20", "--out", &out, "--quiet",
+            "render",
+            "--mp4",
+            "on",
+            "--width",
+            "301",
+            "--height",
+            "101",
+            "--fps",
+            "6",
+            "--speed",
+            "30",
+            "--hold",
+            "0.5",
+            "--gif",
+            "off",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
         ],
         &[("PATH", &empty_path.path().display().to_string())],
     );
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    assert_eq!(output.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("ffmpeg is not on the PATH"), "{stderr}");
-    let frames = std::fs::read_dir(dir.path().join("clip/frames")).map_or(0, |d| d.count());
-    assert_eq!(frames, 0, "nothing rendered");
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let pngs = std::fs::read_dir(out.join("frames")).unwrap().count();
+    let png = |k: usize| {
+        let image = image::open(out.join("frames").join(format!("frame_{k:05}.png")))
+            .unwrap()
+            .to_rgba8();
+        pathreel::render::Frame {
+            width: image.width(),
+            height: image.height(),
+            rgba: image.into_raw(),
+        }
+    };
+    let checked = [0, pngs / 2, pngs - 1];
+    let mut shown = Vec::new();
+    let info = pathreel::video::decode_mp4(&out.join("comparison.mp4"), |k, frame| {
+        if checked.contains(&k) {
+            shown.push((k, pathreel::video::psnr(&png(k), frame)));
+        }
+        Ok(())
+    })
+    .unwrap();
+    assert_eq!(
+        (info.width, info.height),
+        (302, 102),
+        "odd sides padded to even"
+    );
+    assert_eq!(info.frames, pngs, "one frame a PNG frame");
+    assert!(
+        (info.duration_s - pngs as f64 / 6.0).abs() < 1e-3,
+        "{} s for {pngs} frames at 6 fps",
+        info.duration_s
+    );
+    assert_eq!(shown.len(), checked.len());
+    for (k, shown) in shown {
+        let frame = png(k);
+        let mut planes = pathreel::video::Yuv420::new(frame.width, frame.height);
+        planes.convert(&frame).unwrap();
+        let ceiling = pathreel::video::psnr(&frame, &planes.to_frame().unwrap());
+        assert!(
+            shown > ceiling - 2.0,
+            "frame {k}: {shown:.2} dB against the 4:2:0 ceiling {ceiling:.2} dB"
+        );
+    }
 }
 
 /// Pixels of `frame` inside `rect` (x, y, w, h) within `tolerance` of `rgb` in every channel.

@@ -283,3 +283,71 @@ fn the_browser_harness_hears_a_pages_errors() {
     );
     assert!(!browser.screenshot().is_empty());
 }
+
+/// The clip's MP4 in Chromium's own player: it loads, lasts its frames / fps, and seeks.
+#[test]
+fn chromium_plays_and_seeks_the_mp4() {
+    let Some(chromium) = chromium_or_skip("chromium_plays_and_seeks_the_mp4") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("clip");
+    let output = Command::new(env!("CARGO_BIN_EXE_pathreel"))
+        .args([
+            "render", "--width", "360", "--height", "120", "--fps", "10", "--speed", "10", "--gif",
+            "off", "--quiet", "--out",
+        ])
+        .arg(&out)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("NODEVICE_SELECT", "1")
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let frames = std::fs::read_dir(out.join("frames")).unwrap().count();
+    let page = out.join("play.html");
+    std::fs::write(
+        &page,
+        "<!doctype html><video id=v src=comparison.mp4 muted preload=auto></video>",
+    )
+    .unwrap();
+    let mut browser = Browser::start(&chromium, (800, 600));
+    browser.open(&page);
+    let played = browser.evaluate(
+        r#"(async () => {
+  const v = document.getElementById('v');
+  const when = (event) => new Promise(r => {
+    v.addEventListener(event, () => r(event), { once: true });
+    v.addEventListener('error', () => r('error'), { once: true });
+    setTimeout(() => r('timeout'), 10000);
+  });
+  if (v.readyState < 2) await when('loadeddata');
+  const loaded = v.readyState;
+  const duration = v.duration;
+  v.currentTime = duration / 2;
+  const seek = await when('seeked');
+  return JSON.stringify({ loaded, duration, seek, at: v.currentTime, ready: v.readyState,
+                          error: v.error ? v.error.message || String(v.error.code) : null });
+})()"#,
+    );
+    let played: serde_json::Value = serde_json::from_str(played.as_str().unwrap()).unwrap();
+    assert!(
+        played["error"].is_null(),
+        "Chromium's media error: {played}"
+    );
+    assert!(played["loaded"].as_i64().unwrap() >= 2, "{played}");
+    let duration = played["duration"].as_f64().unwrap();
+    assert!(
+        (duration - frames as f64 / 10.0).abs() < 0.1 + 1e-9,
+        "{duration} s for {frames} frames at 10 fps: {played}"
+    );
+    assert_eq!(played["seek"], "seeked", "{played}");
+    assert!(
+        (played["at"].as_f64().unwrap() - duration / 2.0).abs() < 0.2,
+        "{played}"
+    );
+    assert!(browser.errors.is_empty(), "{:?}", browser.errors);
+}

@@ -10,12 +10,12 @@ export NODEVICE_SELECT=1
 ours=$("$bin" bench render --repeat 2)
 echo "$ours"
 frame_ms=$(echo "$ours" | awk '/^  frame/ {print $2}')
-# The whole command's wall time per frame, without and with the MP4 (where ffmpeg is found).
+# The whole command's wall time per frame, without and with the MP4.
 clip_ms=$(echo "$ours" | awk '/^whole clip, PNG \+ GIF:/ {for (i = 1; i <= NF; i++) if ($i ~ /ms\/frame/) print $(i - 1)}' | tr -d '=')
 mp4_ms=$(echo "$ours" | awk '/^whole clip, PNG \+ GIF \+ MP4:/ {for (i = 1; i <= NF; i++) if ($i ~ /ms\/frame/) print $(i - 1)}' | tr -d '=')
 theirs=$("$bin" plan --json | python3 benches/pybullet/camera.py | grep -o "{.*}" | tail -n 1)
 echo "pybullet tinyrenderer: $theirs"
-python3 - "$frame_ms" "$theirs" "$clip_ms" "${mp4_ms:-}" <<'PY'
+python3 - "$frame_ms" "$theirs" "$clip_ms" "$mp4_ms" <<'PY'
 import json, sys
 ours = float(sys.argv[1])
 theirs = json.loads(sys.argv[2])["median_ms"]
@@ -23,9 +23,6 @@ print(f"pybullet, two 480x480 chase views: {theirs:.1f} ms")
 print(f"pathreel, full 1440x480 comparison frame (render + readback + FXAA + labels + PNG, one after another): {ours:.1f} ms: {theirs / ours:.1f}x")
 clip = float(sys.argv[3])
 print(f"pathreel, the whole render command per frame (PNG + GIF, both cores): {clip:.1f} ms: {theirs / clip:.1f}x")
-if sys.argv[4]:
-    mp4 = float(sys.argv[4])
-    print(f"pathreel, the whole render command per frame (PNG + GIF + MP4): {mp4:.1f} ms: {theirs / mp4:.1f}x")
-else:
-    print("pathreel with the MP4: not measured (ffmpeg is not on the PATH)")
+mp4 = float(sys.argv[4])
+print(f"pathreel, the whole render command per frame (PNG + GIF + MP4): {mp4:.1f} ms: {theirs / mp4:.1f}x")
 PY

@@ -1,6 +1,6 @@
 """Three runs of the Husky side by side, one of them steered by a controller written here in a
 dozen lines: turn to face the next waypoint, then drive at it. Plots a trace with matplotlib when it is installed, and renders
-the clip (GIF, and MP4 with ffmpeg) into OUT (default out/python).
+the clip (GIF and MP4) into OUT (default out/python).
 
 usage: python three_runs.py [OUT]
 """

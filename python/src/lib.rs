@@ -550,7 +550,7 @@ impl Comparison {
         Ok(array.into_pyarray(py))
     }
 
-    /// Renders the whole clip into `out`: PNG frames, a GIF and (with ffmpeg) an MP4, as
+    /// Renders the whole clip into `out`: PNG frames, a GIF and an MP4, as
     /// `pathreel render`; returns what was written.
     #[pyo3(signature = (out, fps = 30.0, speed = 5.0, mp4 = "auto", gif = true, frames = true))]
     #[allow(clippy::too_many_arguments)] // Python's keyword arguments, one each.

@@ -166,10 +166,13 @@ pub(super) fn bench_render(
     if frames_only {
         return Ok(());
     }
-    let dir = std::env::temp_dir().join(format!("pathreel-bench-{}", std::process::id()));
-    // The whole clip as `render` makes it: without the MP4, then with it where ffmpeg is found.
+    let scratch_dir = tempfile::Builder::new()
+        .prefix("pathreel-bench-")
+        .tempdir()?;
+    let dir = scratch_dir.path().join("clip");
+    // The whole clip as `render` makes it: without the MP4, then with it.
     let mut without_mp4 = None;
-    for mp4 in [Mp4::Off, Mp4::Auto] {
+    for mp4 in [Mp4::Off, Mp4::On] {
         let clip = ClipOptions {
             out_dir: dir.clone(),
             mp4,
@@ -177,13 +180,13 @@ pub(super) fn bench_render(
         };
         let cpu_before = cpu_seconds();
         let summary = pathreel::video::render_clip(&comparison, options.clone(), &clip, |_, _| {});
+        let cpu = cpu_before.zip(cpu_seconds()).map(|(a, b)| b - a);
+        let mp4_quality = match &summary {
+            Ok(summary) => summary.mp4.as_deref().map(|mp4| mp4_quality(&dir, mp4)),
+            Err(_) => None,
+        };
         let _ = std::fs::remove_dir_all(&dir);
         let summary = summary?;
-        let cpu = cpu_before.zip(cpu_seconds()).map(|(a, b)| b - a);
-        if mp4 == Mp4::Auto && summary.mp4.is_none() {
-            outln!("whole clip with MP4: not measured (ffmpeg is not on the PATH)");
-            break;
-        }
         let (playing, holding) = clip.frame_counts(duration);
         let plays_s = (playing + holding) as f64 / clip.fps;
         let what = if mp4 == Mp4::Off {
@@ -208,14 +211,51 @@ pub(super) fn bench_render(
         }
         match cpu {
             Some(cpu) => outln!(
-                "; cores busy {:.2} of {cores} (CPU {:.2} s, ffmpeg's included)",
+                "; cores busy {:.2} of {cores} (CPU {:.2} s)",
                 cpu / summary.seconds,
                 cpu
             ),
             None => outln!(""),
         }
+        if let Some(quality) = mp4_quality {
+            outln!("{}", quality?);
+        }
     }
     Ok(())
+}
+
+/// The MP4 against the GIF beside it and against its PNG frames: sizes, and the PSNR of a frame
+/// (the 200th, or the last of a shorter clip) decoded, beside what 4:2:0 alone leaves of it.
+fn mp4_quality(dir: &std::path::Path, mp4: &std::path::Path) -> Result<String> {
+    let size = |path: &std::path::Path| std::fs::metadata(path).map(|m| m.len() as f64 / 1e6);
+    let (mp4_mb, gif_mb) = (size(mp4)?, size(&dir.join("comparison.gif"))?);
+    let frames = std::fs::read_dir(dir.join("frames"))?.count();
+    let k = 200.min(frames.saturating_sub(1));
+    let png = image::open(dir.join("frames").join(pathreel::video::frame_name(k)))?.to_rgba8();
+    let rendered = pathreel::render::Frame {
+        width: png.width(),
+        height: png.height(),
+        rgba: png.into_raw(),
+    };
+    let mut shown = None;
+    let info = pathreel::video::decode_mp4(mp4, |i, frame| {
+        if i == k {
+            shown = Some(pathreel::video::psnr(&rendered, frame));
+        }
+        Ok(())
+    })?;
+    let mut planes = pathreel::video::Yuv420::new(rendered.width, rendered.height);
+    planes.convert(&rendered)?;
+    let ceiling = pathreel::video::psnr(&rendered, &planes.to_frame()?);
+    Ok(format!(
+        "  MP4 (H.264 at QP {}): {mp4_mb:.2} MB against the GIF's {gif_mb:.2} MB ({:.2}×); {} frames \
+         for {frames} PNGs, {:.2} s; frame {k} at {:.2} dB PSNR, its 4:2:0 ceiling {ceiling:.2} dB",
+        pathreel::video::MP4_QP,
+        mp4_mb / gif_mb,
+        info.frames,
+        info.duration_s,
+        shown.unwrap_or(f64::NAN),
+    ))
 }
 
 /// A world's cost at scale: physics steps a second on one core and the frame's render time.
@@ -381,7 +421,7 @@ fn warehouse_scenario(dir: &std::path::Path) -> Result<Scenario> {
     Ok(pathreel::run::load_scenario(Some(&path), &[])?)
 }
 
-/// CPU seconds this process and its waited-for children (ffmpeg) have used, where the system
+/// CPU seconds this process and its waited-for children have used, where the system
 /// says (Linux's /proc/self/stat, in its usual 100 ticks a second); None elsewhere.
 fn cpu_seconds() -> Option<f64> {
     let stat = std::fs::read_to_string("/proc/self/stat").ok()?;

@@ -132,9 +132,9 @@ enum OnOff {
 }
 
 value_enum!(Mp4Arg => Mp4 {
-    /// When ffmpeg is on the PATH.
+    /// The same as on (the MP4 is made in-process).
     Auto,
-    /// Always; fail without ffmpeg.
+    /// Write the MP4.
     On,
     /// Never.
     Off,
@@ -203,7 +203,7 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Render the side-by-side comparison clip: PNG frames, a GIF and (with ffmpeg) an MP4.
+    /// Render the side-by-side comparison clip: PNG frames, a GIF and an MP4.
     Render(RenderArgs),
     /// Render the comparison frame at one sim time to a PNG.
     Frame {
@@ -264,7 +264,7 @@ enum Command {
         #[command(flatten)]
         output: SweepOutput,
     },
-    /// Write an HTML report of the scenario's runs: the clip (MP4 with ffmpeg, else GIF), the
+    /// Write an HTML report of the scenario's runs: the clip (MP4, or the GIF with --mp4 off), the
     /// figures, a row per run, the fidelity verdicts (for the article), the scenario and its
     /// provenance; optionally a sweep and the snapshot images that changed.
     Report {
@@ -281,7 +281,7 @@ enum Command {
         /// NAME-diff.png beside the golden NAME.png), with their FLIP figures.
         #[arg(long, value_name = "DIR")]
         snapshots: Option<PathBuf>,
-        /// MP4 via ffmpeg: auto, on, off.
+        /// The clip as an MP4 (H.264, encoded in-process): auto (= on), on, off.
         #[arg(long, value_enum, default_value = "auto")]
         mp4: Mp4Arg,
     },

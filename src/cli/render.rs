@@ -173,7 +173,7 @@ pub(super) struct RenderArgs {
     /// every frame.
     #[arg(long, default_value_t = 15.0, allow_negative_numbers = true)]
     gif_fps: f64,
-    /// MP4 via ffmpeg (encoded while the frames are drawn): auto (when on the PATH), on, off.
+    /// H.264 MP4, encoded in-process while the frames are drawn: auto (= on), on, off.
     #[arg(long, value_enum, default_value = "auto")]
     mp4: Mp4Arg,
     /// No progress bar.

@@ -1,16 +1,19 @@
-//! The comparison clip: numbered PNG frames, an animated GIF, and an MP4 when ffmpeg is around.
+//! The comparison clip: numbered PNG frames, an animated GIF and an H.264 MP4, all made in-process.
 //!
 //! This file holds the clip's options and its frame loop ([`render_clip`]: the renderer on this
 //! thread, the PNG, GIF and MP4 writers each on one of their own); the writers are in `gif_writer`
-//! (with its palette in [`gif_palette`]) and `mp4_writer`.
+//! (with its palette in [`gif_palette`]) and `mp4_writer`; `mp4_reader` reads an MP4 back
+//! ([`decode_mp4`]).
 
 pub mod gif_palette;
 mod gif_writer;
+mod mp4_reader;
 mod mp4_writer;
 
 use gif_writer::write_gif;
-pub use mp4_writer::Yuv420;
-use mp4_writer::{Mp4Encoder, find_ffmpeg};
+pub use mp4_reader::{Mp4Info, decode_mp4, psnr};
+use mp4_writer::Mp4Encoder;
+pub use mp4_writer::{MP4_QP, Yuv420};
 
 use std::io::BufWriter;
 
@@ -29,10 +32,10 @@ use crate::render::{Comparison, ComparisonRenderer, Frame, PendingFrame, RenderO
 /// Whether to make an MP4.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Mp4 {
-    /// When ffmpeg is on the PATH.
+    /// Always: the same as `On`, kept for scripts that say `auto` (the MP4 once needed ffmpeg).
     #[default]
     Auto,
-    /// Always; fail without ffmpeg.
+    /// Always.
     On,
     /// Never.
     Off,
@@ -184,7 +187,7 @@ pub struct ClipSummary {
     pub frames_dir: Option<PathBuf>,
     /// The GIF, unless it was not asked for.
     pub gif: Option<PathBuf>,
-    /// The MP4, when ffmpeg made one.
+    /// The MP4, unless it was turned off.
     pub mp4: Option<PathBuf>,
     /// The adapter that drew it.
     pub adapter: String,
@@ -217,15 +220,6 @@ pub fn render_clip(
     clip.validate()?;
     let started = Instant::now();
     let frames_dir = clip.out_dir.join("frames");
-    let ffmpeg = match clip.mp4 {
-        Mp4::Off => None,
-        Mp4::Auto => find_ffmpeg(),
-        Mp4::On => Some(find_ffmpeg().ok_or_else(|| {
-            Error::Usage(
-                "--mp4 on: ffmpeg is not on the PATH (install it, or use --mp4 off)".into(),
-            )
-        })?),
-    };
     let duration = comparison.duration_s();
     clip.check_size(duration, render.width, render.height)?;
     crate::output::check_writable_target(&frames_dir)?;
@@ -246,16 +240,15 @@ pub fn render_clip(
         ensure_writable_dir(&clip.out_dir)?;
     }
     let mp4_path = clip.out_dir.join("comparison.mp4");
-    // The MP4 is encoded while the frames are drawn: ffmpeg reads raw frames on its stdin.
-    let mut encoder = match &ffmpeg {
-        Some(ffmpeg) => Some(Mp4Encoder::start(
-            ffmpeg,
+    // The MP4 is encoded while the frames are drawn, on a writer thread of its own.
+    let mut encoder = match clip.mp4 {
+        Mp4::Auto | Mp4::On => Some(Mp4Encoder::start(
             &mp4_path,
             (width, height),
             clip.fps,
             holding,
         )?),
-        None => None,
+        Mp4::Off => None,
     };
 
     let gif_path = clip.out_dir.join("comparison.gif");
@@ -278,7 +271,7 @@ pub fn render_clip(
         let mp4_worker = encoder.as_mut().map(|encoder| {
             scope.spawn(move || -> Result<()> {
                 yield_to_the_renderer();
-                // ffmpeg itself repeats the last frame for the hold.
+                // The encoder repeats the last frame for the hold when it finishes.
                 for frame in mp4_receiver {
                     encoder.write(&frame)?;
                 }
@@ -391,23 +384,15 @@ pub fn render_clip(
 /// Frames a writer may fall behind the finisher.
 const WRITER_QUEUE: usize = 6;
 
-/// Lowers the calling thread's priority, so that the writers take the cores when the adapter
-/// leaves one free rather than slowing it down (they have frames queued to fill the gaps).
+/// Lowers the calling thread's priority to nice 10 (Linux; elsewhere nothing), so that the
+/// writers take the cores when the adapter leaves one free rather than slowing it down (they
+/// have frames queued to fill the gaps). On Linux, nice is a thread's own.
 fn yield_to_the_renderer() {
-    lower_priority(0);
-}
-
-/// Sets a thread's nice value to 10 (Linux; elsewhere nothing). On Linux, nice is a thread's
-/// own and its new threads inherit it; `thread` 0 is the calling thread, and a child process's
-/// id names its first thread.
-fn lower_priority(thread: u32) {
     #[cfg(target_os = "linux")]
-    // SAFETY: setpriority only reads its arguments. Failing (no such thread) changes nothing.
+    // SAFETY: setpriority only reads its arguments; 0 is the calling thread.
     unsafe {
-        libc::setpriority(libc::PRIO_PROCESS, thread, 10);
+        libc::setpriority(libc::PRIO_PROCESS, 0, 10);
     }
-    #[cfg(not(target_os = "linux"))]
-    let _ = thread;
 }
 
 /// The result of a worker thread; a panic becomes an error naming the `task` and its message.

@@ -1,135 +1,227 @@
-//! The MP4 writer: ffmpeg encoding H.264 from 4:2:0 frames converted here, under a temporary
-//! name until it finishes.
+//! The MP4 writer: H.264 encoded in-process by OpenH264 (built from its source by the `openh264`
+//! crate) from 4:2:0 frames converted here, muxed by the `mp4` crate, under a temporary name
+//! until it finishes.
 
+use std::fs::File;
+use std::io::BufWriter;
 use std::path::{Path, PathBuf};
+
+use openh264::encoder::{
+    Encoder, EncoderConfig, FrameRate, FrameType, IntraFramePeriod, QpRange, RateControlMode,
+    UsageType, VuiConfig,
+};
+use openh264::formats::YUVSource;
 
 use super::*;
 
-/// ffmpeg encoding an MP4 from 4:2:0 frames on its stdin, under a temporary name until it
-/// finishes. The frames are converted here (a SIMD converter, in the writer thread beside the
-/// renderer) rather than by ffmpeg's scaler, which cost more CPU than x264 itself and read 2.7
-/// times the bytes through the pipe. x264 at CRF 20 keeps the lines and flat colours crisp; the
-/// `ultrafast` preset costs the least CPU beside the renderer on two cores (measured on the
-/// default clip: 5.6 MB and +20 % over no MP4; `superfast` 3.6 MB and +30 %, `veryfast` 1.6 MB
-/// and +40 %).
+/// The track's clock (ticks a second): the usual one for video, fine enough for any frame rate.
+const TIMESCALE: u32 = 90_000;
+
+/// The quantiser every frame is coded at: the highest that keeps a frame of the default clip
+/// within 2 dB PSNR of what 4:2:0 alone leaves of it (27 falls 2.2 dB short; measured in
+/// docs/rendering.md, `pathreel bench render` prints it).
+pub const MP4_QP: u8 = 26;
+
+/// A keyframe at least this often (seconds), so a player seeks a long clip without decoding it
+/// from the start (every 2 s made the default clip 7 % larger).
+const KEYFRAME_EVERY_S: f64 = 10.0;
+
+/// The MP4 of a clip as its frames come: each converted to 4:2:0, encoded by OpenH264 and written
+/// as a sample; the track is added with the first frame's parameter sets.
 pub(super) struct Mp4Encoder {
-    child: Option<std::process::Child>,
-    stdin: Option<std::process::ChildStdin>,
+    encoder: Encoder,
+    writer: mp4::Mp4Writer<BufWriter<File>>,
+    track_added: bool,
     planes: Yuv420,
+    fps: f64,
+    /// Frames written so far.
+    frames: u64,
+    /// Copies of the last frame to add at the end.
+    hold_frames: usize,
     temporary: PathBuf,
     target: PathBuf,
 }
 
 impl Mp4Encoder {
-    /// ffmpeg reading `width` × `height` frames (sides rounded up to even) at `fps`, adding
-    /// `hold_frames` copies of the last one.
+    /// An MP4 of `width` × `height` frames (sides rounded up to even) at `fps`, which will end
+    /// with `hold_frames` copies of the last one.
     pub(super) fn start(
-        ffmpeg: &Path,
         target: &Path,
         (width, height): (u32, u32),
         fps: f64,
         hold_frames: usize,
     ) -> Result<Self> {
         let temporary = temporary_path(target);
-        let planes = Yuv420::new(width, height);
-        let mut command = std::process::Command::new(ffmpeg);
-        command
-            .args(["-y", "-loglevel", "error"])
-            .args(["-f", "rawvideo", "-pix_fmt", "yuv420p", "-s"])
-            .arg(format!("{}x{}", planes.width, planes.height))
-            .arg("-r")
-            .arg(format!("{fps}"))
-            .args([
-                "-i",
-                "-",
-                "-c:v",
-                "libx264",
-                "-preset",
-                "ultrafast",
-                "-crf",
-                "20",
-            ]);
-        if hold_frames > 0 {
-            command
-                .arg("-vf")
-                .arg(format!("tpad=stop_mode=clone:stop={hold_frames}"));
-        }
-        // The stream says how its colours were converted, so players show the rendered ones.
-        for (option, value) in [
-            ("-color_range", "tv"),
-            ("-colorspace", "bt709"),
-            ("-color_primaries", "bt709"),
-            ("-color_trc", "bt709"),
-        ] {
-            command.args([option, value]);
-        }
-        let mut child = command
-            .args(["-f", "mp4"])
-            .arg(&temporary)
-            .stdin(std::process::Stdio::piped())
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .map_err(|e| Error::io(ffmpeg, e))?;
-        // Before the first frame, so that x264's threads, started then, inherit it.
-        lower_priority(child.id());
-        let stdin = child.stdin.take();
+        let keyframes = (KEYFRAME_EVERY_S * fps).round().max(1.0) as u32;
+        let config = EncoderConfig::new()
+            // OpenH264's screen-content modes fail on these frames (an encoder error at the
+            // first); the camera one codes the scenes' flat colours and lines well.
+            .usage_type(UsageType::CameraVideoRealTime)
+            // No bitrate to hit: every frame at MP4_QP (the buffer-based mode keeps to the QP
+            // range and, unlike the bitrate modes, wants no frames skipped).
+            .rate_control_mode(RateControlMode::Bufferbased)
+            .qp(QpRange::new(MP4_QP, MP4_QP))
+            .max_frame_rate(FrameRate::from_hz(fps as f32))
+            .skip_frames(false)
+            .intra_frame_period(IntraFramePeriod::from_num_frames(keyframes))
+            .num_threads(1)
+            // The stream says how its colours were converted, so players show the rendered ones.
+            .vui(VuiConfig::bt709());
+        let encoder = Encoder::with_api_config(openh264::OpenH264API::from_source(), config)
+            .map_err(|e| Error::Render(format!("starting the H.264 encoder: {e}")))?;
+        let file = File::create(&temporary).map_err(|e| Error::io(&temporary, e))?;
+        let mp4_config = mp4::Mp4Config {
+            major_brand: str::parse("isom").map_err(mp4_error(&temporary))?,
+            minor_version: 512,
+            compatible_brands: ["isom", "iso2", "avc1", "mp41"]
+                .iter()
+                .map(|b| str::parse(b))
+                .collect::<std::result::Result<_, _>>()
+                .map_err(mp4_error(&temporary))?,
+            timescale: 1000,
+        };
+        let writer = mp4::Mp4Writer::write_start(BufWriter::new(file), &mp4_config)
+            .map_err(mp4_error(&temporary))?;
         Ok(Mp4Encoder {
-            child: Some(child),
-            stdin,
-            planes,
+            encoder,
+            writer,
+            track_added: false,
+            planes: Yuv420::new(width, height),
+            fps,
+            frames: 0,
+            hold_frames,
             temporary,
             target: target.to_path_buf(),
         })
     }
 
     pub(super) fn write(&mut self, frame: &Frame) -> Result<()> {
-        use std::io::Write;
-        let bytes = self.planes.convert(frame)?;
-        let stdin = self
-            .stdin
-            .as_mut()
-            .ok_or_else(|| Error::Render("ffmpeg's input is closed".into()))?;
-        stdin
-            .write_all(bytes)
-            .map_err(|e| Error::Render(format!("ffmpeg stopped reading frames: {e}")))
+        self.planes.convert(frame)?;
+        self.encode_planes()
     }
 
-    /// Closes ffmpeg's input, waits for it, and renames the MP4 into place.
+    /// Encodes the planes as they are into the next sample.
+    fn encode_planes(&mut self) -> Result<()> {
+        let stream = self
+            .encoder
+            .encode(&self.planes)
+            .map_err(|e| Error::Render(format!("encoding an MP4 frame: {e}")))?;
+        let is_sync = matches!(stream.frame_type(), FrameType::IDR | FrameType::I);
+        let (mut sps, mut pps, mut sample) = (None, None, Vec::new());
+        for layer in (0..stream.num_layers()).filter_map(|i| stream.layer(i)) {
+            for nal in (0..layer.nal_count()).filter_map(|i| layer.nal_unit(i)) {
+                let nal = without_start_code(nal);
+                match nal.first().map(|b| b & 0x1f) {
+                    Some(7) => sps = Some(nal.to_vec()),
+                    Some(8) => pps = Some(nal.to_vec()),
+                    Some(_) => {
+                        // A sample holds its NAL units each after its length (AVCC).
+                        sample.extend_from_slice(&(nal.len() as u32).to_be_bytes());
+                        sample.extend_from_slice(nal);
+                    }
+                    None => {}
+                }
+            }
+        }
+        if !self.track_added {
+            let (Some(seq_param_set), Some(pic_param_set)) = (sps, pps) else {
+                return Err(Error::Render(
+                    "the H.264 encoder's first frame has no parameter sets".into(),
+                ));
+            };
+            let (width, height) = self.planes.size();
+            self.writer
+                .add_track(&mp4::TrackConfig {
+                    track_type: mp4::TrackType::Video,
+                    timescale: TIMESCALE,
+                    language: "und".into(),
+                    media_conf: mp4::MediaConfig::AvcConfig(mp4::AvcConfig {
+                        width: width as u16,
+                        height: height as u16,
+                        seq_param_set,
+                        pic_param_set,
+                    }),
+                })
+                .map_err(mp4_error(&self.temporary))?;
+            self.track_added = true;
+        }
+        let (start, end) = (self.tick(self.frames), self.tick(self.frames + 1));
+        self.writer
+            .write_sample(
+                1,
+                &mp4::Mp4Sample {
+                    start_time: start,
+                    duration: (end - start) as u32,
+                    rendering_offset: 0,
+                    is_sync,
+                    bytes: sample.into(),
+                },
+            )
+            .map_err(mp4_error(&self.temporary))?;
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// When frame `k` starts, in track ticks (rounded, so no error piles up).
+    fn tick(&self, k: u64) -> u64 {
+        (k as f64 * f64::from(TIMESCALE) / self.fps).round() as u64
+    }
+
+    /// Adds the hold, finishes the file, and renames the MP4 into place.
     pub(super) fn finish(mut self) -> Result<PathBuf> {
-        drop(self.stdin.take());
-        let child = self
-            .child
-            .take()
-            .ok_or_else(|| Error::Render("ffmpeg has already finished".into()))?;
-        let output = child
-            .wait_with_output()
-            .map_err(|e| Error::io(&self.temporary, e))?;
-        if !output.status.success() {
+        if self.frames > 0 {
+            for _ in 0..self.hold_frames {
+                self.encode_planes()?;
+            }
+        }
+        let written = self
+            .writer
+            .write_end()
+            .map_err(mp4_error(&self.temporary))
+            .and_then(|()| {
+                let file = self
+                    .writer
+                    .into_writer()
+                    .into_inner()
+                    .map_err(|e| Error::io(&self.temporary, e.into_error()))?;
+                file.sync_all().map_err(|e| Error::io(&self.temporary, e))
+            });
+        if let Err(e) = written {
             let _ = std::fs::remove_file(&self.temporary);
-            return Err(Error::Render(format!(
-                "ffmpeg failed: {}",
-                String::from_utf8_lossy(&output.stderr).trim()
-            )));
+            return Err(e);
         }
         std::fs::rename(&self.temporary, &self.target).map_err(|e| Error::io(&self.target, e))?;
-        Ok(self.target.clone())
+        Ok(self.target)
     }
 
-    /// Stops ffmpeg and removes its partial file.
-    pub(super) fn abandon(mut self) {
-        drop(self.stdin.take());
-        if let Some(mut child) = self.child.take() {
-            let _ = child.kill();
-            let _ = child.wait();
-        }
+    /// Removes the partial file.
+    pub(super) fn abandon(self) {
         let _ = std::fs::remove_file(&self.temporary);
     }
 }
 
-/// A frame as the MP4 encoder reads it, ffmpeg's `yuv420p`: BT.709 limited-range YCbCr, the
-/// chroma halved both ways, the sides rounded up to even (x264's 4:2:0 wants them so) by
-/// repeating the last column and row.
+/// A NAL unit without the Annex B start code the encoder puts before it.
+fn without_start_code(nal: &[u8]) -> &[u8] {
+    let zeros = nal.iter().take_while(|&&b| b == 0).count();
+    if zeros >= 2 && nal.get(zeros) == Some(&1) {
+        &nal[zeros + 1..]
+    } else {
+        nal
+    }
+}
+
+/// The muxer's errors: the file's own I/O failures are I/O errors naming it (a full disk), the
+/// rest are failures to render.
+fn mp4_error(path: &Path) -> impl Fn(mp4::Error) -> Error + '_ {
+    move |e| match e {
+        mp4::Error::IoError(cause) => Error::io(path, cause),
+        other => Error::Render(format!("writing the MP4 {}: {other}", path.display())),
+    }
+}
+
+/// A frame as the MP4 encoder reads it, `yuv420p`: BT.709 limited-range YCbCr, the chroma halved
+/// both ways, the sides rounded up to even (4:2:0 wants them so) by repeating the last column
+/// and row.
 pub struct Yuv420 {
     width: u32,
     height: u32,
@@ -147,6 +239,10 @@ impl Yuv420 {
             height,
             bytes: vec![0; luma + luma / 2],
         }
+    }
+
+    fn luma_len(&self) -> usize {
+        self.width as usize * self.height as usize
     }
 
     /// The planes' sides: the frame's, rounded up to even.
@@ -203,11 +299,35 @@ impl Yuv420 {
         }
         Ok(&self.bytes)
     }
+
+    /// The planes back to RGBA (the frame a lossless 4:2:0 stream would show): what the
+    /// chroma's halving alone costs a frame.
+    pub fn to_frame(&self) -> Result<Frame> {
+        super::mp4_reader::rgba_of(self)
+    }
 }
 
-pub(super) fn find_ffmpeg() -> Option<PathBuf> {
-    let path = std::env::var_os("PATH")?;
-    std::env::split_paths(&path)
-        .map(|dir| dir.join("ffmpeg"))
-        .find(|candidate| candidate.is_file())
+impl YUVSource for Yuv420 {
+    fn dimensions(&self) -> (usize, usize) {
+        (self.width as usize, self.height as usize)
+    }
+
+    fn strides(&self) -> (usize, usize, usize) {
+        let (w, half) = (self.width as usize, self.width as usize / 2);
+        (w, half, half)
+    }
+
+    fn y(&self) -> &[u8] {
+        &self.bytes[..self.luma_len()]
+    }
+
+    fn u(&self) -> &[u8] {
+        let luma = self.luma_len();
+        &self.bytes[luma..luma + luma / 4]
+    }
+
+    fn v(&self) -> &[u8] {
+        let luma = self.luma_len();
+        &self.bytes[luma + luma / 4..]
+    }
 }
