@@ -439,9 +439,9 @@ fn the_mp4_is_made_without_ffmpeg_and_decodes_to_its_frames() {
             "--mp4",
             "on",
             "--width",
-            "301",
+            "721",
             "--height",
-            "101",
+            "241",
             "--fps",
             "6",
             "--speed",
@@ -483,7 +483,7 @@ fn the_mp4_is_made_without_ffmpeg_and_decodes_to_its_frames() {
     .unwrap();
     assert_eq!(
         (info.width, info.height),
-        (302, 102),
+        (722, 242),
         "odd sides padded to even"
     );
     assert_eq!(info.frames, pngs, "one frame a PNG frame");

@@ -82,24 +82,38 @@ impl ChaseTrack {
 /// `aspect`, with +y up on screen.
 #[cfg(test)]
 pub fn top_down(min: [f32; 2], max: [f32; 2], aspect: f32) -> Mat4 {
-    top_down_scaled(min, max, aspect).0
+    top_down_below_strip(min, max, aspect, 0.0).0
 }
 
-/// Looks straight down on the rectangle `min`..`max` (m), keeping it whole in a viewport of
-/// `aspect`, with +y up on screen; and half the height it shows (m): the viewport's height in
-/// pixels turns that into metres per pixel.
-pub fn top_down_scaled(min: [f32; 2], max: [f32; 2], aspect: f32) -> (Mat4, f32) {
-    let centre = Vec3::new((min[0] + max[0]) / 2.0, (min[1] + max[1]) / 2.0, 0.0);
+/// Looks straight down on the rectangle `min`..`max` (m) with +y up on screen, keeping the top
+/// `strip_share` of a viewport of `aspect` free (for a title) and the rectangle whole and centred
+/// in the rest; and half the height the viewport shows (m): its height in pixels turns that into
+/// metres per pixel.
+pub fn top_down_below_strip(
+    min: [f32; 2],
+    max: [f32; 2],
+    aspect: f32,
+    strip_share: f32,
+) -> (Mat4, f32) {
+    let below = 1.0 - strip_share.clamp(0.0, 0.9);
     let (mut half_w, mut half_h) = ((max[0] - min[0]) / 2.0, (max[1] - min[1]) / 2.0);
-    if half_w / half_h < aspect {
-        half_w = half_h * aspect;
+    // Fit the rectangle in the part below the strip, of aspect `aspect / below`.
+    if half_w / half_h < aspect / below {
+        half_w = half_h * aspect / below;
     } else {
-        half_h = half_w / aspect;
+        half_h = half_w * below / aspect;
     }
+    let whole_half_h = half_h / below;
+    // The view's centre sits higher than the rectangle's by what the strip adds on top.
+    let centre = Vec3::new(
+        (min[0] + max[0]) / 2.0,
+        (min[1] + max[1]) / 2.0 + whole_half_h - half_h,
+        0.0,
+    );
     let eye = centre + Vec3::Z * 50.0;
     let view = look_at_mat4(eye, centre, Vec3::Y);
-    let proj = directx::orthographic(-half_w, half_w, -half_h, half_h, 1.0, 100.0);
-    (proj * view, half_h)
+    let proj = directx::orthographic(-half_w, half_w, -whole_half_h, whole_half_h, 1.0, 100.0);
+    (proj * view, whole_half_h)
 }
 
 #[cfg(test)]

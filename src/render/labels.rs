@@ -1,15 +1,10 @@
 //! The panels' labels (run, mode, time, outcome) and where they go, and the plot panels'
 //! pictures at a time.
 
-use rapier3d::glamx::glam::Mat4;
-use rapier3d::math::Vector;
-
-use crate::planar::Point;
 use crate::run::Record;
 use crate::scenario::Mode;
 use crate::trace::Trace;
 
-use super::geometry::{self};
 use super::scene::brighten;
 use super::*;
 
@@ -18,11 +13,9 @@ impl ComparisonRenderer<'_> {
     pub(super) fn labels(&self, t_s: f64) -> Vec<PanelLabel> {
         let clock = format!("t = {:5.1} s", t_s.min(self.comparison.duration_s()));
         let white = [240, 240, 240];
-        let font = text::font();
-        let mut maps = self.maps.iter();
         let mut labels = Vec::new();
         for &(kind, [x, y, w, h]) in &self.panels {
-            let size = (h.min(w) as f32 * 0.042).clamp(7.0, 28.0);
+            let size = label_px(w, h);
             let margin = (size * 0.5).round();
             let (lines, corner) = match kind {
                 PanelKind::Chase(run) => {
@@ -44,21 +37,11 @@ impl ComparisonRenderer<'_> {
                     }
                     (lines, [x as f32 + margin, y as f32 + margin])
                 }
-                PanelKind::Map => {
-                    let lines = vec![("map".to_string(), white), (clock.clone(), white)];
-                    let (lw, lh) = text::Canvas::label_size(&font, &lines, size);
-                    let corner = match maps.next() {
-                        Some(map) => {
-                            let avoid = [
-                                self.comparison.plan.waypoints[0],
-                                self.comparison.plan.goal(),
-                            ];
-                            label_corner(&map.view_proj, [x, y, w, h], (lw, lh), margin, &avoid)
-                        }
-                        None => [x as f32 + margin, y as f32 + margin],
-                    };
-                    (lines, corner)
-                }
+                // In the title strip above the map, clear of its drawing.
+                PanelKind::Map => (
+                    vec![(format!("map   {clock}"), white)],
+                    [x as f32 + margin, y as f32 + (margin / 2.0).round()],
+                ),
                 PanelKind::Plot(_) => continue,
             };
             labels.push(PanelLabel {
@@ -86,40 +69,19 @@ impl ComparisonRenderer<'_> {
     }
 }
 
-/// The top-left corner for a `size` label in the map panel `rect`: the first of the panel's
-/// corners (top left, top right, bottom left, bottom right) whose label box covers none of the
-/// `avoid` points (start and goal), else the top left.
-pub(super) fn label_corner(
-    view_proj: &Mat4,
-    [x, y, w, h]: [u32; 4],
-    (lw, lh): (f32, f32),
-    margin: f32,
-    avoid: &[Point],
-) -> [f32; 2] {
-    let (x, y, w, h) = (x as f32, y as f32, w as f32, h as f32);
-    let corners = [
-        [x + margin, y + margin],
-        [x + w - margin - lw, y + margin],
-        [x + margin, y + h - margin - lh],
-        [x + w - margin - lw, y + h - margin - lh],
-    ];
-    // Each point to avoid, in pixels, with room for its marker.
-    let pad = geometry::MAP_MARKER_PX;
-    let points: Vec<[f32; 2]> = avoid
-        .iter()
-        .map(|p| {
-            let clip = view_proj.project_point3(Vector::new(p[0] as f32, p[1] as f32, 0.0));
-            [x + (clip.x + 1.0) / 2.0 * w, y + (1.0 - clip.y) / 2.0 * h]
-        })
-        .collect();
-    corners
-        .into_iter()
-        .find(|&[cx, cy]| {
-            points.iter().all(|&[px, py]| {
-                px < cx - pad || px > cx + lw + pad || py < cy - pad || py > cy + lh + pad
-            })
-        })
-        .unwrap_or(corners[0])
+/// A panel's label text height (pixels) for a panel of `w` × `h`.
+fn label_px(w: u32, h: u32) -> f32 {
+    (h.min(w) as f32 * 0.042).clamp(7.0, 28.0)
+}
+
+/// The height (pixels) of a map panel's title strip, where its one-line label goes: the label
+/// and half a margin above and below it.
+pub(super) fn map_title_strip_px(w: u32, h: u32) -> f32 {
+    let size = label_px(w, h);
+    let margin = (size * 0.5).round();
+    let one_line = [("map".to_string(), [0, 0, 0])];
+    let (_, label_h) = text::Canvas::label_size(&text::font(), &one_line, size);
+    label_h + 2.0 * (margin / 2.0).round()
 }
 
 /// Where a run's controller believed the robot was at `t_s` (x, y, yaw), where it was given an
@@ -166,24 +128,38 @@ pub struct PanelLabel {
 
 #[cfg(test)]
 mod tests {
+    use rapier3d::math::Vector;
+
     use super::*;
-    use crate::render::camera::top_down;
+    use crate::render::camera;
 
     #[test]
-    fn the_map_label_moves_off_the_start_and_goal() {
-        let view = top_down([0.0, 0.0], [30.0, 30.0], 1.0);
-        // Start at the top left (near (0, 30)), goal at the bottom right: the label goes top
-        // right.
-        let corner = label_corner(
-            &view,
-            [0, 0, 300, 300],
-            (60.0, 30.0),
-            5.0,
-            &[[1.0, 29.0], [29.0, 1.0]],
-        );
-        assert_eq!(corner, [235.0, 5.0]);
-        // Nothing in the way: top left.
-        let corner = label_corner(&view, [0, 0, 300, 300], (60.0, 30.0), 5.0, &[[15.0, 15.0]]);
-        assert_eq!(corner, [5.0, 5.0]);
+    fn the_map_label_sits_in_its_strip_above_the_map() {
+        for (w, h) in [(480, 480), (960, 480), (200, 120), (1920, 960)] {
+            let strip = map_title_strip_px(w, h);
+            let size = label_px(w, h);
+            let line = [("map   t =  25.0 s".to_string(), [0, 0, 0])];
+            let (_, label_h) = text::Canvas::label_size(&text::font(), &line, size);
+            let top = ((size * 0.5).round() / 2.0).round();
+            assert!(
+                top + label_h <= strip,
+                "{w}×{h}: the label overhangs its strip"
+            );
+            // The map's rectangle starts below the strip.
+            let (view, _) = camera::top_down_below_strip(
+                [0.0, 0.0],
+                [30.0, 30.0],
+                w as f32 / h as f32,
+                strip / h as f32,
+            );
+            let corner = view.project_point3(Vector::new(0.0, 30.0, 0.0));
+            let top_px = (1.0 - corner.y) / 2.0 * h as f32;
+            assert!(
+                top_px >= strip - 0.01,
+                "{w}×{h}: the map reaches {top_px} px into {strip}"
+            );
+            let bottom = view.project_point3(Vector::new(0.0, 0.0, 0.0));
+            assert!(bottom.y >= -1.0 - 1e-6, "{w}×{h}: the map is whole");
+        }
     }
 }

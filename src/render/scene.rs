@@ -12,6 +12,7 @@ use super::camera::{ChaseSettings, ChaseTrack};
 use super::geometry::{
     self, LinkPart, MAP_LINE_PX, MeshBuilder, Vertex, layer, palette, robot_parts, static_world,
 };
+use super::labels::map_title_strip_px;
 use super::pipeline::vertex_buffer;
 use super::*;
 
@@ -79,10 +80,12 @@ impl MapDrawing {
         let [x0, y0, x1, y1] = comparison.plan.bounds_m().map(|v| v as f32);
         let aspect = w as f32 / h as f32;
         let margin = 0.4_f32.max((x1 - x0).max(y1 - y0) * 0.015);
-        let (view_proj, half_h) = camera::top_down_scaled(
+        // The map below the panel's title strip, which its label has to itself.
+        let (view_proj, half_h) = camera::top_down_below_strip(
             [x0 - margin, y0 - margin],
             [x1 + margin, y1 + margin],
             aspect,
+            map_title_strip_px(w, h) / h as f32,
         );
         let m_per_px = 2.0 * half_h / h as f32;
         let cell_px = grid_spacing_m(comparison.plan.cell_size_m) / m_per_px;
