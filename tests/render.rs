@@ -677,7 +677,19 @@ fn a_large_map_keeps_its_trace_whole_and_its_walls_cheap() {
         };
         let mut r = ComparisonRenderer::new(&comparison, options).unwrap();
         let frame = r.render(1e6).unwrap();
-        let pixels = colour_mask(&frame, [0, 0, size, size], [0x00, 0x72, 0xb2], 24);
+        // The trace, without the ring of the robot standing on the goal at the end (the goal
+        // square, drawn above it, parts the ring from the trace's last stretch).
+        let goal = colour_mask(&frame, [0, 0, size, size], [220, 30, 30], 0);
+        let near_goal = |&(x, y): &(u32, u32)| {
+            goal.iter()
+                .any(|&(gx, gy)| gx.abs_diff(x) <= 16 && gy.abs_diff(y) <= 16)
+        };
+        let pixels: Vec<(u32, u32)> =
+            colour_mask(&frame, [0, 0, size, size], [0x00, 0x72, 0xb2], 24)
+                .into_iter()
+                .filter(|p| !near_goal(p))
+                .collect();
+        assert!(!goal.is_empty(), "{size}: the goal is in sight");
         let share = largest_component_share(&pixels);
         assert!(pixels.len() > 300, "{size}: {} pixels", pixels.len());
         assert!(
@@ -917,4 +929,69 @@ fn writing_nothing_is_refused() {
         "/tmp/pathreel-never",
     ]);
     assert!(e.contains("write nothing"), "{e}");
+}
+
+/// A straight drive: in the chase view nothing of the run's colour is wider than its trace (no
+/// arrow reaching out from under the robot), and on the map the robot itself shows where it
+/// stands, in its own colours, above its trace.
+#[test]
+fn a_robot_reads_in_the_chase_view_and_on_the_map() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("straight.toml");
+    std::fs::write(
+        &scenario,
+        "[map]\nrows = [\"S..........G\"]\n\n[[runs]]\nlabel = \"straight\"\nrobot = \"ideal\"\nmode = \"closed\"\n",
+    )
+    .unwrap();
+    let png = dir.path().join("frame.png");
+    let output = pathreel(
+        &[
+            "--scenario",
+            scenario.to_str().unwrap(),
+            "frame",
+            "--time",
+            "4",
+            "--layout",
+            "chase,map",
+            "--out",
+            png.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let image = image::open(&png).unwrap().to_rgb8();
+    let (w, h) = image.dimensions();
+    let near = |p: [u8; 3], q: [u8; 3], t: u8| p.iter().zip(q).all(|(a, b)| a.abs_diff(b) <= t);
+    let run_colour = pathreel::scenario::RUN_PALETTE[0];
+    // The chase panel (square, on the left): the run colour's span in each row of its lower
+    // half.
+    let span = |y: u32| {
+        let xs: Vec<u32> = (0..h)
+            .filter(|&x| near(image.get_pixel(x, y).0, run_colour, 40))
+            .collect();
+        xs.last().map_or(0, |last| last - xs[0] + 1)
+    };
+    let bottom = span(h - 2);
+    assert!(bottom > 0, "the trace reaches the bottom of the chase view");
+    let widest = (h / 2..h - 1).map(span).max().unwrap();
+    assert!(
+        widest <= bottom,
+        "the run's colour spans {widest} px in a row, its trace {bottom} px at the bottom"
+    );
+    // The map panel (the rest): the robot's chassis and top plate.
+    let count = |rgb: [u8; 3]| {
+        (0..h)
+            .flat_map(|y| (h..w).map(move |x| (x, y)))
+            .filter(|&(x, y)| near(image.get_pixel(x, y).0, rgb, 24))
+            .count()
+    };
+    let (body, plate) = (count([20, 20, 24]), count([242, 200, 30]));
+    assert!(
+        body >= 50 && plate >= 50,
+        "the robot on the map: {body} chassis and {plate} top-plate pixels"
+    );
 }

@@ -47,6 +47,10 @@ pub mod palette {
     pub const START: [u8; 3] = [40, 160, 70];
     /// The map panel's outline.
     pub const EDGE: [u8; 3] = [70, 70, 76];
+    /// A robot on the map: the Husky's black chassis, yellow top plate, and its heading's wedge.
+    pub const ROBOT_BODY: [u8; 3] = [20, 20, 24];
+    pub const ROBOT_PLATE: [u8; 3] = [242, 200, 30];
+    pub const ROBOT_HEADING: [u8; 3] = [255, 255, 255];
 }
 
 /// Collects triangles.
@@ -227,6 +231,8 @@ pub mod layer {
     pub const TRACE: f32 = 0.016;
     /// Run markers on the map, above every trace.
     pub const RUN_MARKER: f32 = 0.1;
+    /// The goal on the map, above every robot (which lie below 0.2).
+    pub const MAP_GOAL: f32 = 0.25;
 }
 
 /// A planned path as the orange ribbon on the ground.
@@ -250,7 +256,7 @@ pub fn static_world(plan: &Plan, wall_height_m: f32) -> Vec<Vertex> {
     );
     cells(&mut b, plan, wall_height_m, 0.0);
     b.vertices.extend(path_ribbon(&plan.waypoints));
-    markers(&mut b, plan, 0.6, 1.0, 0.0);
+    markers(&mut b, plan, (0.6, 1.0), (0.0, 0.0));
     // A pole with a flag over the goal, so the chase cameras see it from afar.
     let [gx, gy] = plan.goal().map(|v| v as f32);
     let pole = Pose::from_translation(Vector::new(gx, gy, 0.75));
@@ -290,13 +296,30 @@ fn cells(b: &mut MeshBuilder, plan: &Plan, wall_height_m: f32, min_side_m: f32) 
 
 /// The start (a green square `start_m` wide) and the goal (a red square `goal_m` wide), `lift`
 /// above their usual layer.
-fn markers(b: &mut MeshBuilder, plan: &Plan, start_m: f32, goal_m: f32, lift: f32) {
-    let square = |b: &mut MeshBuilder, p: Point, side: f32, colour| {
+fn markers(
+    b: &mut MeshBuilder,
+    plan: &Plan,
+    (start_m, goal_m): (f32, f32),
+    (start_lift, goal_lift): (f32, f32),
+) {
+    let square = |b: &mut MeshBuilder, p: Point, side: f32, lift: f32, colour| {
         let (x, y, s) = (p[0] as f32, p[1] as f32, side / 2.0);
         b.ground_rect([x - s, y - s], [x + s, y + s], lift + layer::MARKER, colour);
     };
-    square(b, plan.waypoints[0], start_m, tagged(palette::START, UNLIT));
-    square(b, plan.goal(), goal_m, tagged(palette::GOAL, UNLIT));
+    square(
+        b,
+        plan.waypoints[0],
+        start_m,
+        start_lift,
+        tagged(palette::START, UNLIT),
+    );
+    square(
+        b,
+        plan.goal(),
+        goal_m,
+        goal_lift,
+        tagged(palette::GOAL, UNLIT),
+    );
 }
 
 /// Lines on the map panel are at least this many pixels wide.
@@ -333,9 +356,14 @@ pub fn map_world(plan: &Plan, wall_height_m: f32, m_per_px: f32) -> Vec<Vertex> 
         tagged(palette::PATH, UNLIT),
     );
     let marker = MAP_MARKER_PX * m_per_px;
-    // Above the run marks (arrows, end crosses), under the traces: the goal stays in sight when
-    // a robot ends on it.
-    markers(&mut b, plan, marker.max(0.6), marker.max(1.0), lift + 0.003);
+    // The start above the end crosses and under the traces; the goal above every robot too, so
+    // it stays in sight when a robot ends on it.
+    markers(
+        &mut b,
+        plan,
+        (marker.max(0.6), marker.max(1.0)),
+        (lift + 0.003, lift + layer::MAP_GOAL),
+    );
     // The boundary, drawn just outside the map so it covers none of it.
     let edge = (2.0 * m_per_px).max(0.05);
     let d = edge / 2.0;
@@ -354,15 +382,58 @@ pub fn map_world(plan: &Plan, wall_height_m: f32, m_per_px: f32) -> Vec<Vertex> 
     b.vertices
 }
 
-/// An arrow on the ground at `pose` (x, y, yaw), `length` long, pointing along the heading.
-pub fn arrow(b: &mut MeshBuilder, pose: [f32; 3], length: f32, z: f32, colour: [f32; 4]) {
+/// A robot on the map at `pose` (x, y, yaw), flat, at `z` above every trace: its footprint
+/// (`size`: length, width) in the Husky's black with its yellow top plate, a white wedge at the
+/// front for its heading, and around it a ring in its run's `colour`, `ring` ring widths out, so
+/// that runs standing on one spot show as nested rings.
+pub fn map_robot(
+    b: &mut MeshBuilder,
+    pose: [f32; 3],
+    size: [f32; 2],
+    ring_width: f32,
+    ring: usize,
+    z: f32,
+    colour: [f32; 4],
+) {
     let [x, y, yaw] = pose;
     let (sin, cos) = yaw.sin_cos();
-    let at = |f: f32, s: f32| [x + f * cos - s * sin, y + f * sin + s * cos, z];
-    let (l, w) = (length / 2.0, length * 0.35);
+    let at = |f: f32, s: f32, z: f32| [x + f * cos - s * sin, y + f * sin + s * cos, z];
     let up = [0.0, 0.0, 1.0];
-    b.triangle([at(l, 0.0), at(-l, w), at(-l * 0.4, 0.0)], up, colour);
-    b.triangle([at(l, 0.0), at(-l * 0.4, 0.0), at(-l, -w)], up, colour);
+    let rect = |b: &mut MeshBuilder, (l, w): (f32, f32), z: f32, colour: [f32; 4]| {
+        b.quad(
+            [at(l, w, z), at(-l, w, z), at(-l, -w, z), at(l, -w, z)],
+            up,
+            colour,
+        );
+    };
+    let (l, w) = (size[0] / 2.0, size[1] / 2.0);
+    // The first ring hugs the body; each further one stands a width further out.
+    let out = ring_width * (2.0 * ring as f32 + 0.5);
+    outline(
+        b,
+        pose,
+        [size[0] + 2.0 * out, size[1] + 2.0 * out],
+        ring_width,
+        z,
+        colour,
+    );
+    rect(b, (l, w), z + 0.001, tagged(palette::ROBOT_BODY, UNLIT));
+    rect(
+        b,
+        (l * 0.6, w * 0.75),
+        z + 0.002,
+        tagged(palette::ROBOT_PLATE, UNLIT),
+    );
+    let heading = tagged(palette::ROBOT_HEADING, UNLIT);
+    b.triangle(
+        [
+            at(l, 0.0, z + 0.003),
+            at(l * 0.35, w * 0.5, z + 0.003),
+            at(l * 0.35, -w * 0.5, z + 0.003),
+        ],
+        up,
+        heading,
+    );
 }
 
 /// A flag on a mast behind a robot at `pose` (x, y, yaw): the run's colour, high enough to be

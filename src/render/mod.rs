@@ -50,8 +50,10 @@ pub const MAX_RUNS: usize = 16;
 const TRACE_TOLERANCE_M: f64 = 0.01;
 /// A trace's width in the chase views (m).
 const TRACE_WIDTH_M: f32 = 0.16;
-/// The run-coloured arrow under each robot (m long); on the map at least `MAP_ROBOT_PX`.
-const RUN_ARROW_M: f32 = 1.4;
+/// The cross where a run ended on the map is 1.2 × this across (m), at least 1.2 ×
+/// `MAP_ROBOT_PX` pixels.
+const RUN_MARK_M: f32 = 1.4;
+/// A robot on the map is drawn at true scale, but at least this long (pixels).
 const MAP_ROBOT_PX: f32 = 14.0;
 
 /// How edges are smoothed.

@@ -36,9 +36,9 @@ pub struct ComparisonRenderer<'a> {
     pub(super) robot_scratch: Vec<Vertex>,
     /// Per run: its vertex range in the robot buffer and its bounding sphere (centre, radius m).
     pub(super) robot_ranges: Vec<(Range, Vector, f32)>,
-    /// The chase views' run arrows and trace tails.
+    /// The chase views' run flags, trace tails and beliefs' outlines.
     pub(super) chase_range: Range,
-    /// Per map panel: its arrows, tails and end marks.
+    /// Per map panel: its robots, tails and end marks.
     pub(super) map_ranges: Vec<Range>,
     /// Per panel: its view-projection matrix for the current frame.
     pub(super) view_projs: Vec<Mat4>,
@@ -389,7 +389,8 @@ impl<'a> ComparisonRenderer<'a> {
                 .fold(0.0, f32::max);
             self.robot_ranges.push((start..end, centre, radius));
         }
-        // The chase views' run arrows under the robots and the traces' growing tails.
+        // The chase views' flags over the robots and the traces' growing tails: nothing of a
+        // run's colour reaches out from under a robot wider than its trace.
         let start = self.robot_scratch.len() as u32;
         let mut b = MeshBuilder::default();
         for ((run, drawing), ribbon) in self
@@ -401,7 +402,6 @@ impl<'a> ComparisonRenderer<'a> {
         {
             let pose = run.record.trace.pose_at(t_s);
             let at = [pose.x as f32, pose.y as f32, pose.yaw as f32];
-            geometry::arrow(&mut b, at, RUN_ARROW_M, layer::RUN_MARKER, drawing.colour);
             geometry::flag(&mut b, at, drawing.colour);
             ribbon.tail(&run.record.trace, t_s, &mut b.vertices);
             if let Some(belief) = believed_pose(&run.record.trace, t_s) {
@@ -411,25 +411,36 @@ impl<'a> ComparisonRenderer<'a> {
         }
         self.robot_scratch.append(&mut b.vertices);
         self.chase_range = start..self.robot_scratch.len() as u32;
-        // Each map panel: arrows of a least size, tails at its line width, end marks.
+        // Each map panel: the robots above everything (true scale, at least `MAP_ROBOT_PX`
+        // long), tails at its line width, end marks.
         self.map_ranges.clear();
         for map in &self.maps {
             let start = self.robot_scratch.len() as u32;
             let mut b = MeshBuilder::default();
-            for ((run, drawing), ribbon) in self
+            for (i, ((run, drawing), ribbon)) in self
                 .comparison
                 .runs
                 .iter()
                 .zip(&self.scene.runs)
                 .zip(&map.ribbons)
+                .enumerate()
             {
                 let trace = &run.record.trace;
                 let pose = trace.pose_at(t_s);
                 let at = [pose.x as f32, pose.y as f32, pose.yaw as f32];
-                let length = RUN_ARROW_M.max(MAP_ROBOT_PX * map.m_per_px);
                 let lift = geometry::map_lift(WALL_HEIGHT_M);
-                // Marks lie under the traces, so a trace stays one line through them.
-                geometry::arrow(&mut b, at, length, lift + 0.014, drawing.colour);
+                let scale = (MAP_ROBOT_PX * map.m_per_px / drawing.footprint[0]).max(1.0);
+                let ring_width = (2.0 * map.m_per_px).max(0.05);
+                let z = lift + 0.03 + 0.004 * MAX_RUNS as f32 + 0.004 * i as f32;
+                geometry::map_robot(
+                    &mut b,
+                    at,
+                    drawing.footprint.map(|v| v * scale),
+                    ring_width,
+                    i,
+                    z,
+                    drawing.colour,
+                );
                 ribbon.tail(trace, t_s, &mut b.vertices);
                 if let Some(belief) = believed_pose(trace, t_s) {
                     let width = (2.0 * map.m_per_px).max(0.06);
@@ -440,7 +451,7 @@ impl<'a> ComparisonRenderer<'a> {
                     geometry::outline(&mut b, belief, size, width, z, drawing.colour);
                 }
                 if t_s >= trace.duration_s() {
-                    let size = (1.2 * RUN_ARROW_M).max(1.2 * MAP_ROBOT_PX * map.m_per_px);
+                    let size = (1.2 * RUN_MARK_M).max(1.2 * MAP_ROBOT_PX * map.m_per_px);
                     let width = (MAP_LINE_PX * map.m_per_px).max(TRACE_WIDTH_M);
                     let z = lift + 0.0125;
                     let dark = geometry::tagged(palette::EDGE, geometry::UNLIT);

@@ -55,7 +55,7 @@ pub(super) struct RunDrawing {
     /// The model's links at rest, for placing robots simulated without links.
     pub(super) rest_poses: Vec<Pose>,
     pub(super) chase: ChaseTrack,
-    /// The run's colour, unlit, for its arrow and end mark.
+    /// The run's colour, unlit, for its flag, its ring on the map and its end mark.
     pub(super) colour: [f32; 4],
     /// Its robot's footprint (length, width) for the outline of where it believes it is.
     pub(super) footprint: [f32; 2],
@@ -217,10 +217,10 @@ impl SceneDrawing {
                 TRACE_WIDTH_M,
             ));
         }
-        // Each robot; per run its arrow (6 vertices), flag (72), its trace's growing tail (6)
-        // and its belief's outline (24); and per map panel again an arrow, a tail, an end mark
-        // (24) and an outline (24) per run.
-        let per_run = 108 + map_panels * 48;
+        // Each robot; per run its flag (72 vertices), its trace's growing tail (6) and its
+        // belief's outline (24); and per map panel per run its robot (ring 24, body and plate
+        // 12, heading 3), a tail (6), an end mark (24) and a belief's outline (24).
+        let per_run = 102 + map_panels * 93;
         let robot_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("robots"),
             size: ((robot_vertices + per_run * comparison.runs.len()).max(3)
