@@ -292,16 +292,22 @@ fn chromium_plays_and_seeks_the_mp4() {
     };
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("clip");
-    let output = Command::new(env!("CARGO_BIN_EXE_pathreel"))
-        .args([
-            "render", "--width", "360", "--height", "120", "--fps", "10", "--speed", "10", "--gif",
-            "off", "--quiet", "--out",
-        ])
-        .arg(&out)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .env("NODEVICE_SELECT", "1")
-        .output()
-        .unwrap();
+    let output = common::pathreel(&[
+        "render",
+        "--width",
+        "360",
+        "--height",
+        "120",
+        "--fps",
+        "10",
+        "--speed",
+        "10",
+        "--gif",
+        "off",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(
         output.status.success(),
         "{}",
