@@ -494,10 +494,7 @@ fn the_mp4_is_made_without_ffmpeg_and_decodes_to_its_frames() {
     );
     assert_eq!(shown.len(), checked.len());
     for (k, shown) in shown {
-        let frame = png(k);
-        let mut planes = pathreel::video::Yuv420::new(frame.width, frame.height);
-        planes.convert(&frame).unwrap();
-        let ceiling = pathreel::video::psnr(&frame, &planes.to_frame().unwrap());
+        let ceiling = pathreel::video::chroma_ceiling_psnr(&png(k)).unwrap();
         eprintln!("frame {k}: {shown:.2} dB, its 4:2:0 ceiling {ceiling:.2} dB");
         assert!(
             shown > ceiling - 2.0,

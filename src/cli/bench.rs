@@ -244,9 +244,7 @@ fn mp4_quality(dir: &std::path::Path, mp4: &std::path::Path) -> Result<String> {
         }
         Ok(())
     })?;
-    let mut planes = pathreel::video::Yuv420::new(rendered.width, rendered.height);
-    planes.convert(&rendered)?;
-    let ceiling = pathreel::video::psnr(&rendered, &planes.to_frame()?);
+    let ceiling = pathreel::video::chroma_ceiling_psnr(&rendered)?;
     Ok(format!(
         "  MP4 (H.264 at QP {}): {mp4_mb:.2} MB against the GIF's {gif_mb:.2} MB ({:.2}×); {} frames \
          for {frames} PNGs, {:.2} s; frame {k} at {:.2} dB PSNR, its 4:2:0 ceiling {ceiling:.2} dB",

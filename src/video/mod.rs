@@ -11,7 +11,7 @@ mod mp4_reader;
 mod mp4_writer;
 
 use gif_writer::write_gif;
-pub use mp4_reader::{Mp4Info, decode_mp4, psnr};
+pub use mp4_reader::{Mp4Info, chroma_ceiling_psnr, decode_mp4, psnr};
 use mp4_writer::Mp4Encoder;
 pub use mp4_writer::{MP4_QP, Yuv420};
 

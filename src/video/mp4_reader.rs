@@ -131,6 +131,14 @@ pub(super) fn rgba_of(yuv: &impl YUVSource) -> Result<Frame> {
     })
 }
 
+/// The PSNR (dB) `frame` keeps through 4:2:0 alone, converted there and back as the MP4 is: the
+/// ceiling a lossy stream of it can reach.
+pub fn chroma_ceiling_psnr(frame: &Frame) -> Result<f64> {
+    let mut planes = super::Yuv420::new(frame.width, frame.height);
+    planes.convert(frame)?;
+    Ok(psnr(frame, &planes.to_frame()?))
+}
+
 /// Peak signal-to-noise ratio (dB) of `shown` against `reference` over the reference's pixels
 /// (RGB; `shown` may be larger, as a decoded frame padded to even sides is).
 pub fn psnr(reference: &Frame, shown: &Frame) -> f64 {
