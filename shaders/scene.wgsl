@@ -1,5 +1,7 @@
 // pathreel's one scene shader: Lambert lighting with ambient, a procedural ground grid, and unlit
 // lines. The vertex colour's alpha selects the material: 1 lit, 2 ground with grid, 0 unlit.
+// `vs_shadow` draws a shadow map's casters; `fs_shade` darkens the ground under a shade patch
+// by the shadow maps (see src/render/shadow.rs).
 
 struct Camera {
     view_proj: mat4x4<f32>,
@@ -9,9 +11,24 @@ struct Camera {
     grid: vec4<f32>,
     // xy: where the grid's lines cross (the map's lower-left corner, m).
     grid_origin: vec4<f32>,
+    // xyz: where the camera is (m).
+    eye: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> camera: Camera;
+
+struct Shadow {
+    // World to the walls' and the robots' shadow maps (x, y: -1..1 across; z: depth 0..1).
+    walls_light: mat4x4<f32>,
+    robots_light: mat4x4<f32>,
+    // x: what the ground keeps of its colour in full shadow.
+    params: vec4<f32>,
+};
+
+@group(1) @binding(0) var walls_shadow: texture_depth_2d;
+@group(1) @binding(1) var robots_shadow: texture_depth_2d;
+@group(1) @binding(2) var shadow_sampler: sampler_comparison;
+@group(1) @binding(3) var<uniform> shadow: Shadow;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -61,4 +78,33 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     let ambient = camera.light.w;
     let diffuse = max(dot(n, camera.light.xyz), 0.0);
     return vec4<f32>(base * (ambient + (1.0 - ambient) * diffuse), 1.0);
+}
+
+// A shadow map's caster: its position in the sun's view (the camera slot holds the sun's).
+@vertex
+fn vs_shadow(v: VertexIn) -> @builtin(position) vec4<f32> {
+    return camera.view_proj * vec4<f32>(v.position, 1.0);
+}
+
+// How much of the sun reaches `world` by one shadow map: 1 lit, 0 in shadow, filtered between
+// the four nearest texels, so that an edge fades over a texel.
+fn light_through(map: texture_depth_2d, light: mat4x4<f32>, world: vec3<f32>) -> f32 {
+    let c = light * vec4<f32>(world, 1.0);
+    let uv = vec2<f32>(c.x * 0.5 + 0.5, 0.5 - c.y * 0.5);
+    let lit = textureSampleCompareLevel(map, shadow_sampler, uv, c.z);
+    let inside = all(uv >= vec2<f32>(0.0)) && all(uv <= vec2<f32>(1.0)) && c.z <= 1.0;
+    return select(1.0, lit, inside);
+}
+
+// A shade patch: lies a little above the ground; what it shades is the ground seen through
+// it, where the camera's ray through it meets z = 0. Its colour multiplies what is drawn.
+@fragment
+fn fs_shade(in: VertexOut) -> @location(0) vec4<f32> {
+    let eye = camera.eye.xyz;
+    let along = eye.z / max(eye.z - in.world.z, 1e-4);
+    let ground = vec3<f32>((eye + (in.world - eye) * along).xy, 0.0);
+    let walls = light_through(walls_shadow, shadow.walls_light, ground);
+    let robots = light_through(robots_shadow, shadow.robots_light, ground);
+    let keep = mix(shadow.params.x, 1.0, min(walls, robots));
+    return vec4<f32>(keep, keep, keep, 1.0);
 }

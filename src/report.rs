@@ -149,7 +149,7 @@ pub fn write(scenario: &Scenario, options: &ReportOptions) -> Result<ReportSumma
     let render = RenderOptions {
         width,
         height,
-        ..Default::default()
+        ..RenderOptions::for_scenario(scenario)
     };
     let summary = crate::video::render_clip(&comparison, render.clone(), &clip, |_, _| {})?;
     let assets = Assets {

@@ -33,6 +33,17 @@ fn pathreel(args: &[&str], env: &[(&str, &str)]) -> Output {
         .expect("the pathreel binary runs")
 }
 
+/// Runs the binary and checks it succeeded (its stderr is the failure's message).
+fn pathreel_ok(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let output = pathreel(args, env);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    output
+}
+
 fn png_size(path: &Path) -> (u32, u32) {
     image::image_dimensions(path).unwrap()
 }
@@ -145,17 +156,12 @@ fn a_short_clip_has_the_right_frames() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().display().to_string();
     // 59.05 s at 60× and 5 fps: frames 0..=4 play, 0.4 s hold = 2 more.
-    let output = pathreel(
+    let output = pathreel_ok(
         &[
             "render", "--width", "200", "--height", "67", "--fps", "5", "--speed", "60", "--hold",
             "0.4", "--out", &out, "--mp4", "off", "--quiet",
         ],
         &[],
-    );
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
     );
     let summary = String::from_utf8_lossy(&output.stdout);
     assert!(summary.contains("rendered 7 frames"), "{summary}");
@@ -196,7 +202,7 @@ fn a_short_clip_has_the_right_frames() {
 fn the_gif_takes_every_other_frame_at_half_the_rate() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().display().to_string();
-    let output = pathreel(
+    pathreel_ok(
         &[
             "render",
             "--width",
@@ -218,11 +224,6 @@ fn the_gif_takes_every_other_frame_at_half_the_rate() {
             "--quiet",
         ],
         &[],
-    );
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
     );
     let frames = std::fs::read_dir(dir.path().join("frames"))
         .unwrap()
@@ -433,7 +434,7 @@ fn the_mp4_is_made_without_ffmpeg_and_decodes_to_its_frames() {
     let dir = tempfile::tempdir().unwrap();
     let empty_path = tempfile::tempdir().unwrap();
     let out = dir.path().join("clip");
-    let output = pathreel(
+    pathreel_ok(
         &[
             "render",
             "--mp4",
@@ -455,11 +456,6 @@ fn the_mp4_is_made_without_ffmpeg_and_decodes_to_its_frames() {
             out.to_str().unwrap(),
         ],
         &[("PATH", &empty_path.path().display().to_string())],
-    );
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
     );
     let pngs = std::fs::read_dir(out.join("frames")).unwrap().count();
     let png = |k: usize| {
@@ -761,7 +757,7 @@ fn the_mp4_is_encoded_while_rendering_with_every_frame() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("clip");
     // 59.05 s at 30× and 5 fps: 10 frames play, 1 s of hold = 5 more.
-    let output = pathreel(
+    pathreel_ok(
         &[
             "render",
             "--width",
@@ -785,11 +781,6 @@ fn the_mp4_is_encoded_while_rendering_with_every_frame() {
             "--quiet",
         ],
         &[],
-    );
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
     );
     assert!(!out.join("frames").exists() && !out.join("comparison.gif").exists());
     let text = probe_stream(&out.join("comparison.mp4"), "nb_read_frames,width,height");
@@ -815,7 +806,7 @@ fn the_mp4_shows_the_frames_colours() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("clip");
     let (width, height) = (241usize, 81usize);
-    let output = pathreel(
+    pathreel_ok(
         &[
             "render",
             "--width",
@@ -837,11 +828,6 @@ fn the_mp4_shows_the_frames_colours() {
             out.to_str().unwrap(),
         ],
         &[],
-    );
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
     );
     let mp4 = out.join("comparison.mp4");
     assert_eq!(
@@ -941,7 +927,7 @@ fn a_robot_reads_in_the_chase_view_and_on_the_map() {
     )
     .unwrap();
     let png = dir.path().join("frame.png");
-    let output = pathreel(
+    pathreel_ok(
         &[
             "--scenario",
             scenario.to_str().unwrap(),
@@ -954,11 +940,6 @@ fn a_robot_reads_in_the_chase_view_and_on_the_map() {
             png.to_str().unwrap(),
         ],
         &[],
-    );
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
     );
     let image = image::open(&png).unwrap().to_rgb8();
     let (w, h) = image.dimensions();
@@ -991,4 +972,70 @@ fn a_robot_reads_in_the_chase_view_and_on_the_map() {
         body >= 50 && plate >= 50,
         "the robot on the map: {body} chassis and {plate} top-plate pixels"
     );
+}
+
+/// `render.shadows`: on, the sun's shadows darken the ground of the chase view beside the robot
+/// and the walls, and nothing gets lighter; the map panel has none; off, the frame is as if
+/// there were no shadows at all.
+#[test]
+fn shadows_darken_the_ground_beside_robots_and_walls_and_only_there() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("walls.toml");
+    std::fs::write(
+        &scenario,
+        "[map]\nrows = [\"######\", \"S....G\", \"######\", \"......\", \"......\", \"......\"]\n\n\
+         [[runs]]\nlabel = \"straight\"\nrobot = \"ideal\"\nmode = \"closed\"\n",
+    )
+    .unwrap();
+    let frame = |shadows: &str| {
+        let png = dir.path().join(format!("shadows-{shadows}.png"));
+        pathreel_ok(
+            &[
+                "--scenario",
+                scenario.to_str().unwrap(),
+                "frame",
+                "--time",
+                "3",
+                "--layout",
+                "chase,map",
+                "--width",
+                "480",
+                "--height",
+                "240",
+                "--set",
+                &format!("render.shadows={shadows}"),
+                "--out",
+                png.to_str().unwrap(),
+            ],
+            &[],
+        );
+        image::open(&png).unwrap().to_rgb8()
+    };
+    let (on, off) = (frame("true"), frame("false"));
+    let (w, h) = on.dimensions();
+    let luma = |p: &image::Rgb<u8>| p.0.iter().map(|&c| u32::from(c)).sum::<u32>();
+    // A square map: the chase view is the left half, the map the right.
+    let (mut darker, mut lighter, mut map_changed) = (0, 0, 0);
+    for y in 0..h {
+        for x in 0..w {
+            let (a, b) = (luma(on.get_pixel(x, y)), luma(off.get_pixel(x, y)));
+            if x >= h {
+                map_changed += usize::from(a != b);
+            } else if a + 30 < b {
+                darker += 1;
+            } else if a > b + 30 {
+                lighter += 1;
+            }
+        }
+    }
+    assert!(
+        darker > 1500,
+        "shadows darken {darker} px of the {h}×{h} chase view"
+    );
+    // FXAA, which smooths the frame after, may lighten a pixel or two along a shadow's edge.
+    assert!(
+        lighter * 100 <= darker,
+        "shadows only darken: {lighter} px lighter, {darker} darker"
+    );
+    assert_eq!(map_changed, 0, "the map panel has no shadows");
 }

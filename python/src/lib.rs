@@ -522,11 +522,12 @@ impl Comparison {
                 "width and height are at least 1 pixel",
             ));
         }
+        // The first run's scenario says how the clip looks (its `[render]`).
         let options = RenderOptions {
             width,
             height,
             layout,
-            ..RenderOptions::default()
+            ..RenderOptions::for_scenario(&comparison.runs[0].record.scenario)
         };
         Ok(Comparison {
             comparison,

@@ -89,7 +89,7 @@ pub(super) fn bench_render(
         width,
         height,
         antialias,
-        ..Default::default()
+        ..RenderOptions::for_scenario(scenario)
     };
     let warmed = |options: RenderOptions| warmed_renderer(&comparison, options);
     let mut renderer = warmed(options.clone())?;
@@ -388,7 +388,7 @@ fn world_cost(name: &str, scenario: &Scenario, repeat: usize) -> Result<WorldCos
     let options = RenderOptions {
         width,
         height,
-        ..Default::default()
+        ..RenderOptions::for_scenario(scenario)
     };
     let mut renderer = warmed_renderer(&comparison, options)?;
     let duration = comparison.duration_s();

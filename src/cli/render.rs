@@ -53,8 +53,9 @@ pub(super) struct ViewArgs {
 }
 
 impl ViewArgs {
-    /// The render options for `comparison`: the frame size follows the layout unless given.
-    fn options(&self, comparison: &Comparison) -> RenderOptions {
+    /// The render options for `comparison` of `scenario`: the frame size follows the layout
+    /// unless given; the scenario's `[render]` says the rest.
+    fn options(&self, scenario: &Scenario, comparison: &Comparison) -> RenderOptions {
         let (width, height) = comparison.size_for(&self.layout, self.width, self.height);
         RenderOptions {
             width,
@@ -62,7 +63,7 @@ impl ViewArgs {
             layout: self.layout.clone(),
             adapter: self.adapter.into(),
             antialias: self.antialias.into(),
-            ..Default::default()
+            ..RenderOptions::for_scenario(scenario)
         }
     }
 
@@ -216,7 +217,7 @@ pub(super) fn exec(scenario: &Scenario, args: &RenderArgs) -> Result<()> {
     });
     let summary = pathreel::video::render_clip(
         &comparison,
-        args.view.options(&comparison),
+        args.view.options(scenario, &comparison),
         &clip,
         |done, total| {
             if let Some(bar) = &bar {
@@ -275,7 +276,7 @@ pub(super) fn frame(
         .unwrap_or(std::path::Path::new("."));
     pathreel::output::check_writable_target(dir)?;
     let comparison = view.comparison(scenario)?;
-    let mut renderer = ComparisonRenderer::new(&comparison, view.options(&comparison))?;
+    let mut renderer = ComparisonRenderer::new(&comparison, view.options(scenario, &comparison))?;
     let frame = renderer.render(time)?;
     pathreel::output::ensure_writable_dir(dir)?;
     write_atomic(out, &pathreel::video::encode_png(&frame)?)?;

@@ -66,15 +66,26 @@ impl ChaseTrack {
 
     /// View-projection matrix at `t_s` for a viewport of `aspect` (width / height).
     pub fn view_proj(&self, t_s: f64, aspect: f32) -> Mat4 {
+        let (eye, target) = self.eye_and_target(t_s);
+        let view = look_at_mat4(eye, target, Vec3::Z);
+        let s = &self.settings;
+        let proj = directx::perspective(s.fov_deg.to_radians(), aspect, 0.1, 200.0);
+        proj * view
+    }
+
+    /// Where the camera is at `t_s` (m).
+    pub fn eye(&self, t_s: f64) -> Vec3 {
+        self.eye_and_target(t_s).0
+    }
+
+    fn eye_and_target(&self, t_s: f64) -> (Vec3, Vec3) {
         let Pose2 { x, y, yaw } = self.state_at(t_s);
         let s = &self.settings;
         let forward = Vec3::new(yaw.cos() as f32, yaw.sin() as f32, 0.0);
         let robot = Vec3::new(x as f32, y as f32, 0.0);
         let eye = robot - forward * s.behind_m + Vec3::Z * s.above_m;
         let target = robot + forward * s.look_ahead_m + Vec3::Z * 0.2;
-        let view = look_at_mat4(eye, target, Vec3::Z);
-        let proj = directx::perspective(s.fov_deg.to_radians(), aspect, 0.1, 200.0);
-        proj * view
+        (eye, target)
     }
 }
 

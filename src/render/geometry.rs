@@ -2,11 +2,14 @@
 
 use std::f32::consts::TAU;
 
+use rapier3d::glamx::glam::Vec2;
 use rapier3d::math::{Pose, Vector};
 
 use crate::model::{Geometry, RobotModel, mesh};
 use crate::plan::{Cell, Plan};
 use crate::planar::Point;
+
+use super::stroke::Pen;
 
 /// One vertex as the shader reads it. The colour's alpha selects the material (see scene.wgsl).
 #[repr(C)]
@@ -171,16 +174,24 @@ impl MeshBuilder {
         }
     }
 
-    /// A flat ribbon along a polyline on the plane z, `width` wide, each piece a quad reaching
-    /// half a width past its ends so corners close.
-    pub fn ribbon(&mut self, points: &[Point], width: f32, z: f32, colour: [f32; 4]) {
-        for pair in points.windows(2) {
-            self.ribbon_piece(pair[0], pair[1], width, z, colour);
+    /// A polyline drawn on the plane z as a stroke of `pen` (see [`stroke`]).
+    pub fn stroke(&mut self, points: &[Point], pen: &Pen, z: f32, colour: [f32; 4]) {
+        let points: Vec<Vec2> = points.iter().map(|&p| to_vec2(p)).collect();
+        let mut triangles = Vec::new();
+        pen.polyline(&points, &mut triangles);
+        self.flat(&triangles, z, colour);
+    }
+
+    /// Triangles of the ground plane laid at height z, facing up.
+    pub fn flat(&mut self, triangles: &[[Vec2; 3]], z: f32, colour: [f32; 4]) {
+        for t in triangles {
+            self.triangle(t.map(|p| [p.x, p.y, z]), [0.0, 0.0, 1.0], colour);
         }
     }
 
-    /// One piece of a ribbon; zero-length pieces add nothing.
-    pub fn ribbon_piece(&mut self, a: Point, b: Point, width: f32, z: f32, colour: [f32; 4]) {
+    /// A straight bar on the plane z from `a` to `b`, `width` wide, reaching half a width past
+    /// both ends: the sides of outlines and marks, whose corners it closes square.
+    pub fn bar(&mut self, a: Point, b: Point, width: f32, z: f32, colour: [f32; 4]) {
         let (a, b) = ([a[0] as f32, a[1] as f32], [b[0] as f32, b[1] as f32]);
         let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
         let length = dx.hypot(dy);
@@ -235,10 +246,26 @@ pub mod layer {
     pub const MAP_GOAL: f32 = 0.25;
 }
 
-/// A planned path as the orange ribbon on the ground.
+/// How wide the planned path is drawn in the chase views (m).
+pub const PATH_WIDTH_M: f32 = 0.12;
+/// How far the round parts of a stroke in the chase views may stand out past its width (m).
+pub const STROKE_TOLERANCE_M: f32 = 0.004;
+
+/// A pen for lines on a map panel at `m_per_px`: round parts within a quarter of a pixel.
+pub fn map_pen(width_m: f32, m_per_px: f32) -> Pen {
+    Pen::new(width_m, 0.25 * m_per_px)
+}
+
+/// A planar point as the renderer's f32 vector.
+pub fn to_vec2(p: Point) -> Vec2 {
+    Vec2::new(p[0] as f32, p[1] as f32)
+}
+
+/// A planned path as the orange stroke on the ground.
 pub fn path_ribbon(waypoints: &[Point]) -> Vec<Vertex> {
     let mut b = MeshBuilder::default();
-    b.ribbon(waypoints, 0.12, layer::PATH, tagged(palette::PATH, UNLIT));
+    let pen = Pen::new(PATH_WIDTH_M, STROKE_TOLERANCE_M);
+    b.stroke(waypoints, &pen, layer::PATH, tagged(palette::PATH, UNLIT));
     b.vertices
 }
 
@@ -266,9 +293,28 @@ pub fn static_world(plan: &Plan, wall_height_m: f32) -> Vec<Vertex> {
     b.vertices
 }
 
+/// What casts the walls' shadows: the walls' boxes alone.
+pub fn wall_casters(plan: &Plan, wall_height_m: f32) -> Vec<Vertex> {
+    let mut b = MeshBuilder::default();
+    walls(&mut b, plan, wall_height_m, 0.0);
+    b.vertices
+}
+
 /// Walls as boxes and mud as patches, adjacent cells merged; every wall at least `min_side_m`
 /// wide and deep (on the map panel, a pixel: so one-cell walls of a fine map stay visible).
 fn cells(b: &mut MeshBuilder, plan: &Plan, wall_height_m: f32, min_side_m: f32) {
+    walls(b, plan, wall_height_m, min_side_m);
+    for rect in plan.grid.rects_of(Cell::Mud) {
+        let [x0, y0, x1, y1] = plan
+            .grid
+            .rect_extent(rect, plan.cell_size_m)
+            .map(|v| v as f32);
+        b.ground_rect([x0, y0], [x1, y1], layer::MUD, tagged(palette::MUD, LIT));
+    }
+}
+
+/// The walls as boxes, adjacent cells merged, each at least `min_side_m` wide and deep.
+fn walls(b: &mut MeshBuilder, plan: &Plan, wall_height_m: f32, min_side_m: f32) {
     let extent = |rect| {
         plan.grid
             .rect_extent(rect, plan.cell_size_m)
@@ -287,10 +333,6 @@ fn cells(b: &mut MeshBuilder, plan: &Plan, wall_height_m: f32, min_side_m: f32) 
             [x1 - x0, y1 - y0, wall_height_m],
             tagged(palette::WALL, LIT),
         );
-    }
-    for rect in plan.grid.rects_of(Cell::Mud) {
-        let [x0, y0, x1, y1] = extent(rect);
-        b.ground_rect([x0, y0], [x1, y1], layer::MUD, tagged(palette::MUD, LIT));
     }
 }
 
@@ -349,9 +391,9 @@ pub fn map_world(plan: &Plan, wall_height_m: f32, m_per_px: f32) -> Vec<Vertex> 
     cells(&mut b, plan, wall_height_m, m_per_px);
     let lift = map_lift(wall_height_m);
     let line = MAP_LINE_PX * m_per_px;
-    b.ribbon(
+    b.stroke(
         &plan.waypoints,
-        line.max(0.12),
+        &map_pen(line.max(PATH_WIDTH_M), m_per_px),
         lift + layer::PATH,
         tagged(palette::PATH, UNLIT),
     );
@@ -378,7 +420,15 @@ pub fn map_world(plan: &Plan, wall_height_m: f32, m_per_px: f32) -> Vec<Vertex> 
         .iter()
         .map(|p| [f64::from(p[0]), f64::from(p[1])])
         .collect();
-    b.ribbon(&outline, edge, layer::MARKER, tagged(palette::EDGE, UNLIT));
+    for pair in outline.windows(2) {
+        b.bar(
+            pair[0],
+            pair[1],
+            edge,
+            layer::MARKER,
+            tagged(palette::EDGE, UNLIT),
+        );
+    }
     b.vertices
 }
 
@@ -470,15 +520,15 @@ pub fn outline(
     };
     let corners = [at(l, w), at(-l, w), at(-l, -w), at(l, -w), at(l, w)];
     for pair in corners.windows(2) {
-        b.ribbon_piece(pair[0], pair[1], width, z, colour);
+        b.bar(pair[0], pair[1], width, z, colour);
     }
 }
 
 /// An X on the ground centred on `p`, `size` across, lines `width` wide.
 pub fn cross(b: &mut MeshBuilder, p: Point, size: f32, width: f32, z: f32, colour: [f32; 4]) {
     let h = f64::from(size / 2.0);
-    b.ribbon_piece([p[0] - h, p[1] - h], [p[0] + h, p[1] + h], width, z, colour);
-    b.ribbon_piece([p[0] - h, p[1] + h], [p[0] + h, p[1] - h], width, z, colour);
+    b.bar([p[0] - h, p[1] - h], [p[0] + h, p[1] + h], width, z, colour);
+    b.bar([p[0] - h, p[1] + h], [p[0] + h, p[1] - h], width, z, colour);
 }
 
 /// One visual of one link, ready to be posed.

@@ -21,14 +21,19 @@ mod pipeline;
 pub(crate) mod plot;
 mod renderer;
 mod scene;
+mod shadow;
+pub(crate) mod stroke;
 pub(crate) mod text;
 
 use std::time::Duration;
+
+use rapier3d::glamx::glam::Vec3;
 
 use crate::error::{Error, Result};
 use crate::model::RobotModel;
 use crate::plan::Plan;
 use crate::run::Record;
+use crate::scenario::Scenario;
 use camera::ChaseSettings;
 pub use gpu::{AdapterChoice, Gpu};
 pub use labels::PanelLabel;
@@ -89,6 +94,9 @@ pub struct RenderOptions {
     /// frame from a copy of it, where the adapter allows: the same pixels, less work. Default
     /// true.
     pub backdrop: bool,
+    /// The sun's shadows of robots and walls in the chase views (scenario key
+    /// `render.shadows`). Default true.
+    pub shadows: bool,
 }
 
 impl Default for RenderOptions {
@@ -101,6 +109,17 @@ impl Default for RenderOptions {
             antialias: Antialias::Fxaa,
             chase: ChaseSettings::default(),
             backdrop: true,
+            shadows: true,
+        }
+    }
+}
+
+impl RenderOptions {
+    /// The defaults, with what the scenario's `[render]` section says.
+    pub fn for_scenario(scenario: &Scenario) -> Self {
+        RenderOptions {
+            shadows: scenario.render.shadows,
+            ..Default::default()
         }
     }
 }
@@ -182,6 +201,33 @@ impl Comparison {
     pub fn map_aspect(&self) -> f64 {
         let [w, h] = self.plan.extent_m();
         w / h
+    }
+
+    /// The box the world's walls stand in (m): the map, up to `wall_height_m`.
+    pub(crate) fn world_box(&self, wall_height_m: f32) -> (Vec3, Vec3) {
+        let [x0, y0, x1, y1] = self.plan.bounds_m().map(|v| v as f32);
+        (Vec3::new(x0, y0, 0.0), Vec3::new(x1, y1, wall_height_m))
+    }
+
+    /// The box every run's robot stays in (m): around every point of the traces by the largest
+    /// robot's reach, up to its height.
+    pub(crate) fn robots_box(&self) -> (Vec3, Vec3) {
+        let (mut low, mut high) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+        let mut reach: f32 = 0.5;
+        for run in &self.runs {
+            let [l, w] = run.record.scenario.robot.footprint_m.map(|v| v as f32);
+            reach = reach.max(l.hypot(w) / 2.0 + 0.2);
+            for sample in &run.record.trace.samples {
+                let [x, y] = sample.pose.position().map(|v| v as f32);
+                low = low.min(Vec3::new(x, y, 0.0));
+                high = high.max(Vec3::new(x, y, 0.0));
+            }
+        }
+        if low.x > high.x {
+            return (Vec3::ZERO, Vec3::ONE);
+        }
+        let grow = Vec3::new(reach, reach, 0.0);
+        (low - grow, high + grow + Vec3::Z * (2.0 * reach).max(1.0))
     }
 
     /// The panel rows `layout` gives this comparison.

@@ -7,6 +7,7 @@ use wgpu::util::DeviceExt;
 
 use super::geometry::{self, Vertex, palette};
 use super::scene::TraceRibbon;
+use super::shadow;
 use super::*;
 
 pub(super) const SHADER: &str = include_str!("../../shaders/scene.wgsl");
@@ -23,8 +24,30 @@ pub(super) struct ScenePipeline {
     /// The same with back faces culled, for the worlds: closed, outward-wound shapes whose
     /// triangles are stored in reverse order (see [`reverse_triangles`]).
     pub(super) world_pipeline: wgpu::RenderPipeline,
+    /// Depth only, from the sun: draws a shadow map's casters.
+    pub(super) shadow_pipeline: wgpu::RenderPipeline,
+    /// The shade patches: multiply what is drawn under them by the light that reaches there.
+    pub(super) shade_pipeline: wgpu::RenderPipeline,
+    /// The shadow maps, their sampler and uniform (group 1 of the shade patches).
+    pub(super) shadow_layout: wgpu::BindGroupLayout,
     pub(super) camera_buffer: wgpu::Buffer,
     pub(super) camera_bind_group: wgpu::BindGroup,
+}
+
+/// The camera slots after the panels': the walls' and the robots' shadow maps' sun.
+pub(super) const SHADOW_SLOTS: usize = 2;
+
+/// What one of the scene's pipelines draws with: its shader entries, blend, culling, depth
+/// (format, write, test) and samples.
+struct Stage<'a> {
+    label: &'a str,
+    layout: &'a wgpu::PipelineLayout,
+    vertex: &'a str,
+    fragment: Option<&'a str>,
+    blend: Option<wgpu::BlendState>,
+    cull_mode: Option<wgpu::Face>,
+    depth: (wgpu::TextureFormat, bool, wgpu::CompareFunction),
+    samples: u32,
 }
 
 impl ScenePipeline {
@@ -58,40 +81,82 @@ impl ScenePipeline {
             step_mode: wgpu::VertexStepMode::Vertex,
             attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4],
         };
-        let pipeline = |cull_mode, depth_compare| {
+        let shadow_map = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Depth,
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        };
+        let shadow_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("shadows"),
+            entries: &[
+                shadow_map(0),
+                shadow_map(1),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<
+                            shadow::ShadowUniform,
+                        >() as u64),
+                    },
+                    count: None,
+                },
+            ],
+        });
+        let shade_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("shade"),
+            bind_group_layouts: &[Some(&camera_layout), Some(&shadow_layout)],
+            immediate_size: 0,
+        });
+        // Every pipeline draws the scene's vertices; they differ in what they write and test.
+        let make = |stage: Stage<'_>| {
+            let targets = [Some(wgpu::ColorTargetState {
+                format: COLOUR_FORMAT,
+                blend: stage.blend,
+                write_mask: wgpu::ColorWrites::ALL,
+            })];
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("scene"),
-                layout: Some(&pipeline_layout),
+                label: Some(stage.label),
+                layout: Some(stage.layout),
                 vertex: wgpu::VertexState {
                     module: &shader,
-                    entry_point: Some("vs_main"),
+                    entry_point: Some(stage.vertex),
                     compilation_options: Default::default(),
                     buffers: &[Some(vertex_layout.clone())],
                 },
-                fragment: Some(wgpu::FragmentState {
+                fragment: stage.fragment.map(|entry| wgpu::FragmentState {
                     module: &shader,
-                    entry_point: Some("fs_main"),
+                    entry_point: Some(entry),
                     compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: COLOUR_FORMAT,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
+                    targets: &targets,
                 }),
                 primitive: wgpu::PrimitiveState {
                     topology: wgpu::PrimitiveTopology::TriangleList,
-                    cull_mode,
+                    cull_mode: stage.cull_mode,
                     ..Default::default()
                 },
                 depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(depth_compare),
+                    format: stage.depth.0,
+                    depth_write_enabled: Some(stage.depth.1),
+                    depth_compare: Some(stage.depth.2),
                     stencil: Default::default(),
                     bias: Default::default(),
                 }),
                 multisample: wgpu::MultisampleState {
-                    count: samples,
+                    count: stage.samples,
                     ..Default::default()
                 },
                 multiview_mask: None,
@@ -99,14 +164,48 @@ impl ScenePipeline {
             })
         };
         use wgpu::CompareFunction::{Less, LessEqual};
-        let back = Some(wgpu::Face::Back);
-        let reversed_pipeline = pipeline(None, Less);
-        let world_pipeline = pipeline(back, Less);
-        let pipeline = pipeline(None, LessEqual);
+        let scene = |cull_mode, compare| Stage {
+            label: "scene",
+            layout: &pipeline_layout,
+            vertex: "vs_main",
+            fragment: Some("fs_main"),
+            blend: None,
+            cull_mode,
+            depth: (DEPTH_FORMAT, true, compare),
+            samples,
+        };
+        let reversed_pipeline = make(scene(None, Less));
+        let world_pipeline = make(scene(Some(wgpu::Face::Back), Less));
+        let pipeline = make(scene(None, LessEqual));
+        let shade_pipeline = make(Stage {
+            label: "shade",
+            layout: &shade_layout,
+            fragment: Some("fs_shade"),
+            // What is there, times the patch's colour.
+            blend: Some(wgpu::BlendState {
+                color: wgpu::BlendComponent {
+                    src_factor: wgpu::BlendFactor::Zero,
+                    dst_factor: wgpu::BlendFactor::Src,
+                    operation: wgpu::BlendOperation::Add,
+                },
+                alpha: wgpu::BlendComponent::REPLACE,
+            }),
+            // Seen where nothing stands in front of it; it hides nothing drawn after it.
+            depth: (DEPTH_FORMAT, false, LessEqual),
+            ..scene(None, LessEqual)
+        });
+        let shadow_pipeline = make(Stage {
+            label: "shadow casters",
+            vertex: "vs_shadow",
+            fragment: None,
+            depth: (shadow::SHADOW_FORMAT, true, LessEqual),
+            samples: 1,
+            ..scene(None, LessEqual)
+        });
 
         let camera_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("cameras"),
-            size: UNIFORM_STRIDE * panels.max(1) as u64,
+            size: UNIFORM_STRIDE * (panels + SHADOW_SLOTS) as u64,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -127,6 +226,9 @@ impl ScenePipeline {
             pipeline,
             reversed_pipeline,
             world_pipeline,
+            shadow_pipeline,
+            shade_pipeline,
+            shadow_layout,
             camera_buffer,
             camera_bind_group,
         }
@@ -319,6 +421,8 @@ pub(super) struct CameraUniform {
     pub(super) grid: [f32; 4],
     /// xy: where the ground grid's lines cross (the map's lower-left corner, m).
     pub(super) grid_origin: [f32; 4],
+    /// xyz: where the camera is (m).
+    pub(super) eye: [f32; 4],
 }
 
 pub(super) fn vertex_buffer(
@@ -345,10 +449,10 @@ pub(super) fn vertex_buffer(
 
 /// A run's trace ribbon as far as it has grown by `t_s`.
 pub(super) fn draw_ribbon(pass: &mut wgpu::RenderPass<'_>, ribbon: &TraceRibbon, t_s: f64) {
-    let pieces = ribbon.piece_end_s.partition_point(|&end| end <= t_s) as u32;
-    if pieces > 0 {
+    let vertices = ribbon.vertices_at(t_s);
+    if vertices > 0 {
         pass.set_vertex_buffer(0, ribbon.buffer.slice(..));
-        pass.draw(0..pieces * 6, 0..1);
+        pass.draw(0..vertices, 0..1);
     }
 }
 

@@ -12,10 +12,16 @@ use crate::error::{Error, Result};
 use super::geometry::{self, MAP_LINE_PX, MeshBuilder, Vertex, layer, palette, pose_robot};
 use super::labels::believed_pose;
 use super::pipeline::{
-    CameraUniform, FrameTargets, PassKind, ScenePipeline, UNIFORM_STRIDE, draw_ribbon, scene_pass,
-    sphere_visible,
+    CameraUniform, FrameTargets, PassKind, SHADOW_SLOTS, ScenePipeline, UNIFORM_STRIDE,
+    draw_ribbon, scene_pass, sphere_visible,
 };
-use super::scene::{MapDrawing, SceneDrawing, grid_spacing_m, link_poses_at};
+use super::scene::{
+    MapDrawing, SceneDrawing, grid_spacing_m, link_poses_at, robot_buffer, trace_height,
+};
+
+/// The chase views' ambient share of the light.
+const CHASE_AMBIENT: f32 = 0.45;
+use super::shadow::{Shadows, towards_sun};
 use super::*;
 
 /// Where the per-frame vertices of one draw went in the robot buffer.
@@ -30,6 +36,8 @@ pub struct ComparisonRenderer<'a> {
     pub(super) pipeline: ScenePipeline,
     pub(super) targets: FrameTargets,
     pub(super) scene: SceneDrawing,
+    /// The sun's shadows, where they are on ([`RenderOptions::shadows`]).
+    pub(super) shadows: Option<Shadows>,
     /// One per map panel, in panel order.
     pub(super) maps: Vec<MapDrawing>,
     pub(super) plot: Option<plot::PlotData>,
@@ -38,6 +46,8 @@ pub struct ComparisonRenderer<'a> {
     pub(super) robot_ranges: Vec<(Range, Vector, f32)>,
     /// The chase views' run flags, trace tails and beliefs' outlines.
     pub(super) chase_range: Range,
+    /// The robots' shade patches of this frame (where there are shadows).
+    pub(super) shade_range: Range,
     /// Per map panel: its robots, tails and end marks.
     pub(super) map_ranges: Vec<Range>,
     /// Per panel: its view-projection matrix for the current frame.
@@ -119,7 +129,18 @@ impl<'a> ComparisonRenderer<'a> {
         for warning in &scene.warnings {
             eprintln!("warning: {warning}");
         }
+        let shadows = options.shadows.then(|| {
+            Shadows::new(
+                &gpu.device,
+                &pipeline,
+                &comparison.plan,
+                (comparison.world_box(WALL_HEIGHT_M), WALL_HEIGHT_M),
+                comparison.robots_box(),
+                trace_height(comparison.runs.len()),
+            )
+        });
         let mut renderer = ComparisonRenderer {
+            shadows,
             robot_scratch: Vec::with_capacity(scene.robot_vertices),
             panels,
             gpu,
@@ -132,10 +153,12 @@ impl<'a> ComparisonRenderer<'a> {
             plot,
             robot_ranges: Vec::new(),
             chase_range: 0..0,
+            shade_range: 0..0,
             map_ranges: Vec::new(),
             view_projs: Vec::new(),
             options,
         };
+        renderer.cast_walls()?;
         renderer.draw_backdrop()?;
         Ok(renderer)
     }
@@ -190,6 +213,15 @@ impl<'a> ComparisonRenderer<'a> {
         self.upload(t_s);
         let device = &self.gpu.device;
         let mut encoder = device.create_command_encoder(&Default::default());
+        if let Some(shadows) = &self.shadows {
+            let ranges: Vec<Range> = self.robot_ranges.iter().map(|r| r.0.clone()).collect();
+            shadows.cast_robots(
+                &mut encoder,
+                &self.pipeline,
+                self.panels.len() + 1,
+                (&self.scene.robot_buffer, &ranges),
+            );
+        }
         let backdrop = self.targets.backdrop.as_ref();
         if let Some(backdrop) = backdrop {
             let size = backdrop.colour.size();
@@ -284,6 +316,21 @@ impl<'a> ComparisonRenderer<'a> {
                 if !moving.is_empty() {
                     pass.draw(moving, 0..1);
                 }
+                // Last, the shadows on the ground of a chase view: over what is drawn there.
+                if let (Some(shadows), PanelKind::Chase(_)) = (&self.shadows, kind) {
+                    pass.set_pipeline(&self.pipeline.shade_pipeline);
+                    pass.set_bind_group(1, &shadows.bind_group, &[]);
+                    let (walls, vertices) = &shadows.wall_patches;
+                    if *vertices > 0 {
+                        pass.set_vertex_buffer(0, walls.slice(..));
+                        pass.draw(0..*vertices, 0..1);
+                    }
+                    if !self.shade_range.is_empty() {
+                        pass.set_vertex_buffer(0, self.scene.robot_buffer.slice(..));
+                        pass.draw(self.shade_range.clone(), 0..1);
+                    }
+                    pass.set_pipeline(&self.pipeline.pipeline);
+                }
             }
         }
         // The copy to the read-back buffer rides in the same submission: one wait per frame.
@@ -360,6 +407,22 @@ impl<'a> ComparisonRenderer<'a> {
         self.wait(index)
     }
 
+    /// Draws the walls' shadow map, where there are shadows: once, as walls do not move.
+    fn cast_walls(&mut self) -> Result<()> {
+        if self.shadows.is_none() {
+            return Ok(());
+        }
+        // Any frame's upload sets the walls' light, which does not change with time.
+        self.upload(0.0);
+        let Some(shadows) = &self.shadows else {
+            return Ok(());
+        };
+        let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
+        shadows.cast_walls(&mut encoder, &self.pipeline, self.panels.len());
+        let index = self.gpu.queue.submit([encoder.finish()]);
+        self.wait(index)
+    }
+
     fn wait(&self, index: wgpu::SubmissionIndex) -> Result<()> {
         self.gpu
             .device
@@ -411,6 +474,16 @@ impl<'a> ComparisonRenderer<'a> {
         }
         self.robot_scratch.append(&mut b.vertices);
         self.chase_range = start..self.robot_scratch.len() as u32;
+        // The robots' shadow map fitted to where they are, and their shade patches.
+        let start = self.robot_scratch.len() as u32;
+        if let Some(shadows) = &mut self.shadows {
+            let spheres: Vec<(Vector, f32)> =
+                self.robot_ranges.iter().map(|&(_, c, r)| (c, r)).collect();
+            shadows.fit_robots(&spheres);
+            shadows.write_uniform(&self.gpu.queue, CHASE_AMBIENT);
+            shadows.robot_patches(&spheres, &mut self.robot_scratch);
+        }
+        self.shade_range = start..self.robot_scratch.len() as u32;
         // Each map panel: the robots above everything (true scale, at least `MAP_ROBOT_PX`
         // long), tails at its line width, end marks.
         self.map_ranges.clear();
@@ -469,6 +542,11 @@ impl<'a> ComparisonRenderer<'a> {
             self.robot_scratch.append(&mut b.vertices);
             self.map_ranges.push(start..self.robot_scratch.len() as u32);
         }
+        let needed = std::mem::size_of_val(self.robot_scratch.as_slice()) as u64;
+        if needed > self.scene.robot_buffer.size() {
+            let vertices = self.robot_scratch.len().next_power_of_two();
+            self.scene.robot_buffer = robot_buffer(&self.gpu.device, vertices);
+        }
         if !self.robot_scratch.is_empty() {
             self.gpu.queue.write_buffer(
                 &self.scene.robot_buffer,
@@ -476,36 +554,55 @@ impl<'a> ComparisonRenderer<'a> {
                 bytemuck::cast_slice(&self.robot_scratch),
             );
         }
-        let mut uniforms = vec![0u8; UNIFORM_STRIDE as usize * self.panels.len().max(1)];
+        let slots = self.panels.len() + SHADOW_SLOTS;
+        let mut uniforms = vec![0u8; UNIFORM_STRIDE as usize * slots];
         self.view_projs.clear();
         let mut maps = self.maps.iter();
-        for (i, &(kind, [_, _, w, h])) in self.panels.iter().enumerate() {
-            let aspect = w as f32 / h as f32;
-            let cell = grid_spacing_m(self.comparison.plan.cell_size_m);
-            let [ox, oy] = self.comparison.plan.grid.origin_m().map(|v| v as f32);
-            let (view_proj, ambient, grid) = match kind {
-                PanelKind::Chase(run) => (
-                    self.scene.runs[run].chase.view_proj(t_s, aspect),
-                    0.45,
-                    [cell, 0.03, 0.9, 0.0],
-                ),
-                PanelKind::Map => match maps.next() {
-                    Some(map) => (map.view_proj, 0.75, [cell, 0.03, map.grid_darkness, 0.0]),
-                    None => (Mat4::IDENTITY, 0.75, [cell, 0.03, 1.0, 0.0]),
-                },
-                PanelKind::Plot(_) => (Mat4::IDENTITY, 1.0, [cell, 0.0, 1.0, 0.0]),
-            };
-            self.view_projs.push(view_proj);
-            let light = Vector::new(0.35, 0.25, 1.0).normalize();
+        let sun = towards_sun();
+        let cell = grid_spacing_m(self.comparison.plan.cell_size_m);
+        let [ox, oy] = self.comparison.plan.grid.origin_m().map(|v| v as f32);
+        let mut write = |slot: usize, view_proj: Mat4, ambient: f32, grid, eye: Vector| {
             let uniform = CameraUniform {
                 view_proj: view_proj.to_cols_array_2d(),
-                light: [light.x, light.y, light.z, ambient],
+                light: [sun.x, sun.y, sun.z, ambient],
                 grid,
                 grid_origin: [ox, oy, 0.0, 0.0],
+                eye: [eye.x, eye.y, eye.z, 1.0],
             };
-            let offset = i * UNIFORM_STRIDE as usize;
+            let offset = slot * UNIFORM_STRIDE as usize;
             uniforms[offset..offset + std::mem::size_of::<CameraUniform>()]
                 .copy_from_slice(bytemuck::bytes_of(&uniform));
+        };
+        for (i, &(kind, [_, _, w, h])) in self.panels.iter().enumerate() {
+            let aspect = w as f32 / h as f32;
+            let (view_proj, ambient, grid, eye) = match kind {
+                PanelKind::Chase(run) => {
+                    let chase = &self.scene.runs[run].chase;
+                    (
+                        chase.view_proj(t_s, aspect),
+                        CHASE_AMBIENT,
+                        [cell, 0.03, 0.9, 0.0],
+                        chase.eye(t_s),
+                    )
+                }
+                PanelKind::Map => match maps.next() {
+                    Some(map) => (
+                        map.view_proj,
+                        0.75,
+                        [cell, 0.03, map.grid_darkness, 0.0],
+                        Vector::Z,
+                    ),
+                    None => (Mat4::IDENTITY, 0.75, [cell, 0.03, 1.0, 0.0], Vector::Z),
+                },
+                PanelKind::Plot(_) => (Mat4::IDENTITY, 1.0, [cell, 0.0, 1.0, 0.0], Vector::Z),
+            };
+            self.view_projs.push(view_proj);
+            write(i, view_proj, ambient, grid, eye);
+        }
+        if let Some(shadows) = &self.shadows {
+            let panels = self.panels.len();
+            write(panels, shadows.walls_light(), 1.0, [0.0; 4], Vector::Z);
+            write(panels + 1, shadows.robots_light, 1.0, [0.0; 4], Vector::Z);
         }
         self.gpu
             .queue

@@ -10,41 +10,51 @@ use crate::trace::{LinkPose, Trace};
 
 use super::camera::{ChaseSettings, ChaseTrack};
 use super::geometry::{
-    self, LinkPart, MAP_LINE_PX, MeshBuilder, Vertex, layer, palette, robot_parts, static_world,
+    self, LinkPart, MAP_LINE_PX, MeshBuilder, PATH_WIDTH_M, STROKE_TOLERANCE_M, Vertex, layer,
+    palette, robot_parts, static_world, to_vec2,
 };
 use super::labels::map_title_strip_px;
 use super::pipeline::vertex_buffer;
+use super::stroke::Pen;
 use super::*;
 
-/// A run's trace as a ribbon on the ground, drawn up to the current time.
+/// A run's trace as a stroke on the ground, drawn up to the current time.
 pub(super) struct TraceRibbon {
     pub(super) buffer: wgpu::Buffer,
-    /// End time of each ribbon piece (six vertices each).
-    pub(super) piece_end_s: Vec<f64>,
+    /// Per piece of the stroke, in time order: when it ends, and how many of the buffer's
+    /// vertices are drawn once it is complete (its own and every piece's before it).
+    pub(super) pieces: Vec<(f64, u32)>,
     /// The simplified trace: (time, position) of each kept point.
     pub(super) kept: Vec<(f64, Point)>,
     pub(super) colour: [f32; 4],
     pub(super) z: f32,
-    pub(super) width_m: f32,
+    pub(super) pen: Pen,
 }
 
 impl TraceRibbon {
+    /// The buffer's vertices drawn at `t_s`: every piece complete by then.
+    pub(super) fn vertices_at(&self, t_s: f64) -> u32 {
+        let complete = self.pieces.partition_point(|&(end, _)| end <= t_s);
+        complete.checked_sub(1).map_or(0, |i| self.pieces[i].1)
+    }
+
     /// The piece from the last kept point at or before `t_s` to the robot's position now, which
-    /// the static ribbon does not have yet.
+    /// the static stroke does not have yet, with round ends (where it joins the stroke, and
+    /// where the robot is).
     pub(super) fn tail(&self, trace: &Trace, t_s: f64, out: &mut Vec<Vertex>) {
         if trace.in_gap(t_s) {
             return;
         }
         let i = self.kept.partition_point(|&(t, _)| t <= t_s);
         if let Some(&(_, from)) = self.kept.get(i.saturating_sub(1)) {
+            let (from, now) = (to_vec2(from), to_vec2(trace.pose_at(t_s).position()));
+            let mut triangles = Vec::new();
+            self.pen.piece(None, from, now, None, &mut triangles);
+            if triangles.is_empty() {
+                self.pen.dot(from, &mut triangles);
+            }
             let mut b = geometry::MeshBuilder::default();
-            b.ribbon_piece(
-                from,
-                trace.pose_at(t_s).position(),
-                self.width_m,
-                self.z,
-                self.colour,
-            );
+            b.flat(&triangles, self.z, self.colour);
             out.extend(b.vertices);
         }
     }
@@ -99,9 +109,9 @@ impl MapDrawing {
             if !drawn.contains(&waypoints) {
                 drawn.push(waypoints);
                 let mut b = MeshBuilder::default();
-                b.ribbon(
+                b.stroke(
                     waypoints,
-                    (MAP_LINE_PX * m_per_px).max(0.12),
+                    &geometry::map_pen((MAP_LINE_PX * m_per_px).max(PATH_WIDTH_M), m_per_px),
                     lift + layer::PATH,
                     geometry::tagged(palette::PATH, geometry::UNLIT),
                 );
@@ -115,7 +125,17 @@ impl MapDrawing {
             .enumerate()
             .map(|(i, run)| {
                 let z = lift + trace_height(i);
-                trace_ribbon(device, &run.record.trace, run.record.colour, z, width)
+                let pen = geometry::map_pen(width, m_per_px);
+                // Simplified to what the map can show: half a pixel.
+                let tolerance = TRACE_TOLERANCE_M.max(0.5 * f64::from(m_per_px));
+                trace_ribbon(
+                    device,
+                    &run.record.trace,
+                    run.record.colour,
+                    z,
+                    pen,
+                    tolerance,
+                )
             })
             .collect();
         // The fixes: small squares in a paler shade of the run's colour, under the traces.
@@ -214,20 +234,16 @@ impl SceneDrawing {
                 &run.record.trace,
                 run.record.colour,
                 trace_height(index),
-                TRACE_WIDTH_M,
+                Pen::new(TRACE_WIDTH_M, STROKE_TOLERANCE_M),
+                TRACE_TOLERANCE_M,
             ));
         }
-        // Each robot; per run its flag (72 vertices), its trace's growing tail (6) and its
-        // belief's outline (24); and per map panel per run its robot (ring 24, body and plate
-        // 12, heading 3), a tail (6), an end mark (24) and a belief's outline (24).
-        let per_run = 102 + map_panels * 93;
-        let robot_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("robots"),
-            size: ((robot_vertices + per_run * comparison.runs.len()).max(3)
-                * std::mem::size_of::<Vertex>()) as u64,
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        // Each robot; per run about: its flag (72 vertices), its trace's growing tail (a piece
+        // with round ends, 48) and its belief's outline (24); and per map panel per run its
+        // robot (ring 24, body and plate 12, heading 3), a tail (48), an end mark (24) and a
+        // belief's outline (24). A frame that needs more grows the buffer.
+        let per_run = 144 + map_panels * 135;
+        let robot_buffer = robot_buffer(device, robot_vertices + per_run * comparison.runs.len());
         SceneDrawing {
             world_vertices: world.len() as u32,
             world_buffer,
@@ -238,6 +254,16 @@ impl SceneDrawing {
             warnings,
         }
     }
+}
+
+/// The buffer the posed robots and the frame's other moving things are written to.
+pub(super) fn robot_buffer(device: &wgpu::Device, vertices: usize) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("robots"),
+        size: (vertices.max(3) * std::mem::size_of::<Vertex>()) as u64,
+        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
 }
 
 /// A trace colour made readable on a dark label box.
@@ -264,53 +290,54 @@ pub(super) fn reverse_triangles(vertices: &mut [Vertex]) {
     }
 }
 
-/// The `index`-th run's trace on the ground, simplified to the points that matter; each run at
-/// its own height so overlapping traces do not fight.
+/// The `index`-th run's trace on the ground as a stroke of `pen`, simplified to the points
+/// that stand out by more than `tolerance_m`; each run at its own height so overlapping traces
+/// do not fight. Each stretch between a logged run's gaps is a stroke of its own.
 pub(super) fn trace_ribbon(
     device: &wgpu::Device,
     trace: &Trace,
     colour: [u8; 3],
     z: f32,
-    width_m: f32,
+    pen: Pen,
+    tolerance_m: f64,
 ) -> TraceRibbon {
     let points: Vec<Point> = trace.samples.iter().map(|s| s.pose.position()).collect();
-    // Each stretch between a logged run's gaps on its own, so both ends of a gap are kept.
-    let kept: Vec<usize> = trace
-        .stretches()
-        .into_iter()
-        .flat_map(|stretch| {
-            let start = stretch.start;
-            simplify(&points[stretch], TRACE_TOLERANCE_M)
-                .into_iter()
-                .map(move |i| i + start)
-        })
-        .collect();
     let mut builder = geometry::MeshBuilder::default();
-    let mut piece_end_s = Vec::new();
-    let mut piece_start = Vec::new();
+    let mut pieces = Vec::new();
+    let mut kept_all = Vec::new();
     let colour = geometry::tagged(colour, geometry::UNLIT);
-    for pair in kept.windows(2) {
-        if trace.breaks.binary_search(&pair[1]).is_ok() {
-            // A gap: no ribbon across it.
-            continue;
-        }
-        let before = builder.vertices.len();
-        builder.ribbon_piece(points[pair[0]], points[pair[1]], width_m, z, colour);
-        if builder.vertices.len() > before {
-            piece_end_s.push(trace.samples[pair[1]].t_s);
-            piece_start.push(pair[0]);
+    let mut triangles = Vec::new();
+    for stretch in trace.stretches() {
+        let start = stretch.start;
+        let mut kept: Vec<usize> = simplify(&points[stretch], tolerance_m)
+            .into_iter()
+            .map(|i| i + start)
+            .collect();
+        kept.dedup_by(|b, a| to_vec2(points[*a]) == to_vec2(points[*b]));
+        kept_all.extend(kept.iter().copied());
+        let at = |k: usize| to_vec2(points[kept[k]]);
+        for k in 0..kept.len().saturating_sub(1) {
+            triangles.clear();
+            let previous = k.checked_sub(1).map(at);
+            let next = (k + 2 < kept.len()).then(|| at(k + 2));
+            pen.piece(previous, at(k), at(k + 1), next, &mut triangles);
+            builder.flat(&triangles, z, colour);
+            pieces.push((
+                trace.samples[kept[k + 1]].t_s,
+                builder.vertices.len() as u32,
+            ));
         }
     }
     TraceRibbon {
         buffer: vertex_buffer(device, "trace", &builder.vertices),
-        piece_end_s,
-        kept: kept
+        pieces,
+        kept: kept_all
             .iter()
             .map(|&i| (trace.samples[i].t_s, points[i]))
             .collect(),
         colour,
         z,
-        width_m,
+        pen,
     }
 }
 

@@ -33,6 +33,7 @@ pub fn key_reference() -> Result<Vec<KeyDoc>> {
         PhysicsParams::KEYS,
         SensingParams::KEYS,
         RobotParams::KEYS,
+        RenderParams::KEYS,
     ];
     let mut keys = Vec::new();
     for &(key, doc) in sections.iter().flat_map(|s| s.iter()) {

@@ -21,6 +21,7 @@ mod keys;
 mod map;
 mod physics;
 mod planner;
+mod render;
 mod robot;
 mod runs;
 mod sensing;
@@ -39,6 +40,8 @@ use physics::PhysicsPatch;
 pub use physics::{PhysicsParams, WallBoxes};
 use planner::PlannerPatch;
 pub use planner::{FILE_MAP_COST_RADIUS_M, FILE_MAP_INFLATION_M, PlannerParams, Smoothing};
+pub use render::RenderParams;
+use render::RenderPatch;
 pub use robot::RobotParams;
 use robot::RobotPatch;
 pub use runs::{DEFAULT_LOG_GAP_S, RUN_PALETTE, RunSpec, parse_colour};
@@ -142,6 +145,8 @@ pub struct Scenario {
     pub sensing: SensingParams,
     /// `[robot]`.
     pub robot: RobotParams,
+    /// `[render]`.
+    pub render: RenderParams,
     /// The runs a comparison shows: the first two are the left and right panels by default.
     pub runs: Vec<RunSpec>,
     /// The folder relative paths in the scenario are taken from (the file's folder; the current
@@ -168,6 +173,8 @@ struct ScenarioPatch {
     sensing: Option<SensingPatch>,
     #[serde(default)]
     robot: Option<RobotPatch>,
+    #[serde(default)]
+    render: Option<RenderPatch>,
     #[serde(default)]
     runs: Option<Vec<RunSpec>>,
 }
@@ -215,6 +222,9 @@ impl ScenarioPatch {
         if let Some(p) = self.robot {
             p.apply(&mut to.robot);
         }
+        if let Some(p) = self.render {
+            p.apply(&mut to.render);
+        }
         if let Some(runs) = self.runs {
             to.runs = runs;
         }
@@ -246,6 +256,7 @@ impl Scenario {
                 .ok_or_else(|| missing("sensing"))?
                 .complete()?,
             robot: patch.robot.ok_or_else(|| missing("robot"))?.complete()?,
+            render: patch.render.ok_or_else(|| missing("render"))?.complete()?,
             runs: patch.runs.ok_or_else(|| missing("runs"))?,
             base_dir: PathBuf::from("."),
             source: None,

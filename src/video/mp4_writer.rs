@@ -65,6 +65,10 @@ impl Mp4Encoder {
             .skip_frames(false)
             .intra_frame_period(IntraFramePeriod::from_num_frames(keyframes))
             .num_threads(1)
+            .complexity(openh264::encoder::Complexity::Low)
+            .scene_change_detect(false)
+            .adaptive_quantization(false)
+            .background_detection(false)
             // The stream says how its colours were converted, so players show the rendered ones.
             .vui(VuiConfig::bt709());
         let encoder = Encoder::with_api_config(openh264::OpenH264API::from_source(), config)

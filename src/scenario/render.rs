@@ -1,0 +1,15 @@
+//! `[render]`: how the comparison clip looks, where the scenario rather than the command line
+//! says so.
+
+use serde::{Deserialize, Serialize};
+
+use super::{Result, ScenarioError};
+
+section! {
+    /// `[render]`: the look of the comparison clip and its frames.
+    RenderParams, RenderPatch, "render" {
+        /// The sun's shadows of the robots and walls on the ground of the chase views. Default
+        /// true.
+        shadows: bool,
+    }
+}
