@@ -264,26 +264,21 @@ impl<'a> ComparisonRenderer<'a> {
                     &self.pipeline.camera_bind_group,
                     &[(i as u64 * UNIFORM_STRIDE) as u32],
                 );
-                let (world, world_vertices, ribbons, moving) = match kind {
+                let (ribbons, moving) = match kind {
                     PanelKind::Map => {
-                        let map = &self.maps[map_index];
                         let range = self.map_ranges[map_index].clone();
                         map_index += 1;
-                        (&map.world_buffer, map.world_vertices, &map.ribbons, range)
+                        (&self.maps[map_index - 1].ribbons, range)
                     }
-                    _ => (
-                        &self.scene.world_buffer,
-                        self.scene.world_vertices,
-                        &self.scene.chase_ribbons,
-                        self.chase_range.clone(),
-                    ),
+                    _ => (&self.scene.chase_ribbons, self.chase_range.clone()),
                 };
                 if kind == PanelKind::Map {
                     // A map panel's world is in the backdrop, where there is one.
                     if backdrop.is_none() {
+                        let map = &self.maps[map_index - 1];
                         pass.set_pipeline(&self.pipeline.world_pipeline);
-                        pass.set_vertex_buffer(0, world.slice(..));
-                        pass.draw(0..world_vertices, 0..1);
+                        pass.set_vertex_buffer(0, map.world_buffer.slice(..));
+                        pass.draw(0..map.world_vertices, 0..1);
                         pass.set_pipeline(&self.pipeline.pipeline);
                     }
                     let (buffer, times) = &self.maps[map_index - 1].fixes;
@@ -302,13 +297,25 @@ impl<'a> ComparisonRenderer<'a> {
                     for ribbon in ribbons.iter().rev() {
                         draw_ribbon(&mut pass, ribbon, t_s);
                     }
+                    // The tiles the camera can see, then the ground.
                     pass.set_pipeline(&self.pipeline.world_pipeline);
-                    pass.set_vertex_buffer(0, world.slice(..));
-                    pass.draw(0..world_vertices, 0..1);
+                    pass.set_vertex_buffer(0, self.scene.world_buffer.slice(..));
+                    for (range, centre, radius) in &self.scene.world_tiles {
+                        if sphere_visible(&self.view_projs[i], *centre, *radius) {
+                            pass.draw(range.clone(), 0..1);
+                        }
+                    }
+                    pass.draw(self.scene.ground_range.clone(), 0..1);
                     pass.set_pipeline(&self.pipeline.pipeline);
                 }
                 pass.set_vertex_buffer(0, self.scene.robot_buffer.slice(..));
-                for (range, centre, radius) in &self.robot_ranges {
+                // The robots' meshes in the chase views; a map draws each robot flat, above.
+                let meshes = if kind == PanelKind::Map {
+                    &[][..]
+                } else {
+                    &self.robot_ranges[..]
+                };
+                for (range, centre, radius) in meshes {
                     if !range.is_empty() && sphere_visible(&self.view_projs[i], *centre, *radius) {
                         pass.draw(range.clone(), 0..1);
                     }

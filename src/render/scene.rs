@@ -183,8 +183,12 @@ impl MapDrawing {
 /// What is made once per comparison: the static world, each run's drawing (robot parts, chase
 /// track, trace ribbon) and the buffer the posed robots are written to every frame.
 pub(super) struct SceneDrawing {
+    /// The chase views' world: its tiles (each in reverse order), then the ground.
     pub(super) world_buffer: wgpu::Buffer,
-    pub(super) world_vertices: u32,
+    /// Each tile's vertices in the buffer and its bounding sphere (centre, radius m), so that a
+    /// chase view draws only the tiles it can see.
+    pub(super) world_tiles: Vec<Tile>,
+    pub(super) ground_range: std::ops::Range<u32>,
     pub(super) runs: Vec<RunDrawing>,
     /// Each run's trace at its width in the chase views.
     pub(super) chase_ribbons: Vec<TraceRibbon>,
@@ -203,6 +207,8 @@ impl SceneDrawing {
         map_panels: usize,
     ) -> Self {
         let mut world = static_world(&comparison.plan, WALL_HEIGHT_M);
+        // The ground is the world's first quad: drawn on its own, last.
+        let mut ground: Vec<Vertex> = world.drain(..6).collect();
         // Runs planned on their own overrides may follow another path: draw each one.
         let mut drawn: Vec<&[Point]> = vec![&comparison.plan.waypoints];
         for run in &comparison.runs {
@@ -212,7 +218,10 @@ impl SceneDrawing {
                 world.extend(geometry::path_ribbon(waypoints));
             }
         }
-        reverse_triangles(&mut world);
+        let (mut world, world_tiles) = tiles(&world);
+        reverse_triangles(&mut ground);
+        let ground_range = world.len() as u32..(world.len() + ground.len()) as u32;
+        world.append(&mut ground);
         let world_buffer = vertex_buffer(device, "world", &world);
         let mut warnings = Vec::new();
         let mut runs = Vec::new();
@@ -245,7 +254,8 @@ impl SceneDrawing {
         let per_run = 144 + map_panels * 135;
         let robot_buffer = robot_buffer(device, robot_vertices + per_run * comparison.runs.len());
         SceneDrawing {
-            world_vertices: world.len() as u32,
+            world_tiles,
+            ground_range,
             world_buffer,
             runs,
             chase_ribbons,
@@ -254,6 +264,52 @@ impl SceneDrawing {
             warnings,
         }
     }
+}
+
+/// A tile of the world: its vertices in the buffer and its bounding sphere (centre, radius m).
+pub(super) type Tile = (std::ops::Range<u32>, Vector, f32);
+
+/// A chase view's world is cut into squares this wide (m), each drawn only where a camera can
+/// see it.
+const TILE_M: f32 = 8.0;
+
+/// The triangles of `world` gathered into tiles of [`TILE_M`] by where their centres lie, each
+/// tile's in reverse order (see [`reverse_triangles`]): the vertices, and each tile's range and
+/// bounding sphere.
+pub(super) fn tiles(world: &[Vertex]) -> (Vec<Vertex>, Vec<Tile>) {
+    let mut by_tile: std::collections::BTreeMap<(i32, i32), Vec<Vertex>> = Default::default();
+    for triangle in world.chunks_exact(3) {
+        let centre = triangle
+            .iter()
+            .map(|v| Vector::from_array(v.position))
+            .sum::<Vector>()
+            / 3.0;
+        let key = (
+            (centre.x / TILE_M).floor() as i32,
+            (centre.y / TILE_M).floor() as i32,
+        );
+        by_tile.entry(key).or_default().extend_from_slice(triangle);
+    }
+    let mut vertices = Vec::with_capacity(world.len());
+    let mut ranges = Vec::new();
+    for (_, mut tile) in by_tile {
+        reverse_triangles(&mut tile);
+        let (low, high) = tile.iter().fold(
+            (Vector::splat(f32::MAX), Vector::splat(f32::MIN)),
+            |(low, high), v| {
+                let p = Vector::from_array(v.position);
+                (low.min(p), high.max(p))
+            },
+        );
+        let start = vertices.len() as u32;
+        vertices.append(&mut tile);
+        ranges.push((
+            start..vertices.len() as u32,
+            (low + high) / 2.0,
+            (high - low).length() / 2.0,
+        ));
+    }
+    (vertices, ranges)
 }
 
 /// The buffer the posed robots and the frame's other moving things are written to.
