@@ -247,3 +247,30 @@ fn drive_wheels_can_be_named_in_the_scenario() {
         .to_string();
     assert!(e.contains("both sides"), "{e}");
 }
+
+/// An expanded URDF as ROS's xacro writes it keeps the source's comments, `$(find …)` in them
+/// included: it loads as it is, the same robot as without the comments.
+#[test]
+fn an_expanded_urdf_with_xacro_in_its_comments_loads_unchanged() {
+    let path = fixture("husky_like/urdf/robot.urdf");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let at = text.find("<link").unwrap();
+    let commented = format!(
+        "{}<!-- <xacro:include filename=\"$(find husky_description)/urdf/decorations.urdf.xacro\"/> -->\n  <!-- $(arg laser_enabled) -->\n{}",
+        &text[..at],
+        &text[at..]
+    );
+    let options = LoadOptions::default();
+    let plain = RobotModel::from_str(&text, &path, &options).unwrap();
+    let with_comments = RobotModel::from_str(&commented, &path, &options).unwrap();
+    assert_eq!(with_comments.links.len(), plain.links.len());
+    assert_eq!(with_comments.joints.len(), plain.joints.len());
+    // Outside a comment the same text is still refused, naming what to do.
+    let bare = format!(
+        "{}<!-- x --> $(find husky_description)\n{}",
+        &text[..at],
+        &text[at..]
+    );
+    let e = RobotModel::from_str(&bare, &path, &options).unwrap_err();
+    assert!(e.to_string().contains("xacro"), "{e}");
+}

@@ -6,7 +6,9 @@
 //!
 //! # Limitations
 //! - Only `$(optenv NAME default…)` and `$(env NAME)` xacro leftovers are expanded; a real xacro
-//!   file (macros, `xacro:include`) must be expanded with ROS's `xacro` first.
+//!   file (macros, `xacro:include`) must be expanded with ROS's `xacro` first. XML comments are
+//!   not looked in, so a URDF as xacro writes it (the source's comments kept, `$(find …)` in
+//!   them) loads as it is.
 //! - Joints: fixed, continuous and revolute. Prismatic, floating, planar and spherical joints are
 //!   treated as fixed, with a warning; joint limits, dynamics and mimic joints are ignored.
 //! - Collision shapes: boxes, cylinders, spheres and capsules exactly; OBJ and STL collision

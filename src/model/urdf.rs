@@ -12,10 +12,21 @@ use crate::error::{Error, Result};
 
 /// Expands `$(optenv NAME default…)` (the environment's value, else the default) and `$(env NAME)`,
 /// which generated URDFs such as PyBullet's Husky still carry. Any other `$(…)` is an error.
+/// XML comments are copied as they are: ROS's xacro keeps the source's comments, so an expanded
+/// URDF often holds `<!-- <xacro:include filename="$(find …)"/> -->`, which is no leftover.
 pub fn expand_xacro_leftovers(text: &str) -> Result<String, String> {
     let mut out = String::with_capacity(text.len());
     let mut rest = text;
     while let Some(start) = rest.find("$(") {
+        if let Some(open) = rest.find("<!--").filter(|&c| c < start) {
+            // The comment whole (to its end, or to the end of the text if it has none).
+            let end = rest[open..]
+                .find("-->")
+                .map_or(rest.len(), |close| open + close + 3);
+            out.push_str(&rest[..end]);
+            rest = &rest[end..];
+            continue;
+        }
         out.push_str(&rest[..start]);
         let after = &rest[start + 2..];
         let end = after
@@ -346,6 +357,29 @@ mod tests {
         assert_eq!(
             expand_xacro_leftovers("no leftovers").unwrap(),
             "no leftovers"
+        );
+    }
+
+    #[test]
+    fn comments_are_not_looked_in() {
+        // As ROS's xacro writes an expanded URDF: the source's comments kept.
+        let text = "<robot>\n  <!-- <xacro:include filename=\"$(find turtlebot3_description)/urdf/common_properties.urdf\"/> -->\n  <link name=\"base\"/> <!-- $(arg namespace) -->\n</robot>";
+        assert_eq!(expand_xacro_leftovers(text).unwrap(), text);
+        // Outside a comment it is still refused, after one.
+        let e = expand_xacro_leftovers("<!-- ok --> $(find x)").unwrap_err();
+        assert!(e.contains("$(find x)"), "{e}");
+        // And leftovers after a comment are still expanded.
+        assert_eq!(
+            expand_xacro_leftovers(
+                "<!-- $(find y) --><a x=\"$(optenv PATHREEL_TEST_UNSET_Q 1)\"/>"
+            )
+            .unwrap(),
+            "<!-- $(find y) --><a x=\"1\"/>"
+        );
+        // A comment left open runs to the end.
+        assert_eq!(
+            expand_xacro_leftovers("<!-- $(find z)").unwrap(),
+            "<!-- $(find z)"
         );
     }
 
