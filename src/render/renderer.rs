@@ -18,11 +18,11 @@ use super::pipeline::{
 use super::scene::{
     MapDrawing, SceneDrawing, grid_spacing_m, link_poses_at, robot_buffer, trace_height,
 };
+use super::shadow::{Shadows, towards_sun};
+use super::*;
 
 /// The chase views' ambient share of the light.
 const CHASE_AMBIENT: f32 = 0.45;
-use super::shadow::{Shadows, towards_sun};
-use super::*;
 
 /// Where the per-frame vertices of one draw went in the robot buffer.
 pub(super) type Range = std::ops::Range<u32>;
@@ -416,11 +416,10 @@ impl<'a> ComparisonRenderer<'a> {
 
     /// Draws the walls' shadow map, where there are shadows: once, as walls do not move.
     fn cast_walls(&mut self) -> Result<()> {
-        if self.shadows.is_none() {
-            return Ok(());
+        if self.shadows.is_some() {
+            // Any frame's upload sets the walls' light, which does not change with time.
+            self.upload(0.0);
         }
-        // Any frame's upload sets the walls' light, which does not change with time.
-        self.upload(0.0);
         let Some(shadows) = &self.shadows else {
             return Ok(());
         };
