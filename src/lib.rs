@@ -33,7 +33,7 @@
 //! assert_eq!((plan.path.cells.len(), plan.path.expanded), (25, 142));
 //! // Control ⇄ sim: the ideal robot driven closed loop, one run into a trace.
 //! let mut robot = pathreel::sim::build_robot(pathreel::RobotKind::Ideal, &scenario, &plan)?;
-//! let trace = pathreel::run(robot.as_mut(), &plan, &scenario.control, pathreel::Mode::Closed);
+//! let trace = pathreel::run(robot.as_mut(), &plan, &scenario, pathreel::Mode::Closed)?;
 //! assert!(trace.metrics.reached && trace.metrics.wall_contact_steps == 0);
 //! // Every run of the scenario's `[[runs]]` (the Husky open and closed loop) as records …
 //! let records = pathreel::run::run_all(&scenario, &scenario.runs)?;

@@ -68,35 +68,22 @@ fn in_origin(origin: &str, error: Error) -> Error {
     }
 }
 
-/// Drives `robot` along `plan` in `mode` (the mode's controller; the truth, or dead reckoning
-/// for `odometry`) and records what happened.
-pub fn run(robot: &mut dyn Robot, plan: &Plan, control: &ControlParams, mode: Mode) -> Trace {
-    drive_mode(
-        robot,
-        plan,
-        control,
-        mode,
-        sensing::for_mode(mode, control.tread_m),
-    )
-}
-
-/// [`drive`] with the controller of `mode` and the given pose source.
-fn drive_mode(
-    robot: &mut dyn Robot,
-    plan: &Plan,
-    control: &ControlParams,
-    mode: Mode,
-    mut localizer: Box<dyn Localizer>,
-) -> Trace {
-    let mut controller = control::for_mode(mode, &plan.waypoints, control);
-    drive(
+/// Drives `robot` along `plan` in `mode` (the mode's controller, with `scenario`'s `[control]`;
+/// the truth, or dead reckoning for `odometry`) and records what happened. Fails only where a
+/// Nav2 follower's costmap cannot be built.
+pub fn run(robot: &mut dyn Robot, plan: &Plan, scenario: &Scenario, mode: Mode) -> Result<Trace> {
+    let control = &scenario.control;
+    let mut localizer = sensing::for_mode(mode, control.tread_m);
+    let shape = control::costmap_shape(scenario);
+    let mut controller = control::for_mode(mode, plan, control, shape)?;
+    Ok(drive(
         robot,
         controller.as_mut(),
         localizer.as_mut(),
         plan,
         control,
         mode,
-    )
+    ))
 }
 
 /// The run loop. At each decision the localizer gives the controller a pose, the controller a
@@ -328,7 +315,8 @@ impl Prepared {
             let controller = match controller {
                 Some(given) => given,
                 None => {
-                    own = control::for_mode(spec.mode, &plan.waypoints, &scenario.control);
+                    let shape = control::costmap_shape(&scenario);
+                    own = control::for_mode(spec.mode, &plan, &scenario.control, shape)?;
                     own.as_mut()
                 }
             };
@@ -438,7 +426,7 @@ mod tests {
     #[test]
     fn ideal_open_loop_ends_on_the_goal() {
         let (scenario, plan, mut robot) = setup(&[]);
-        let trace = run(&mut robot, &plan, &scenario.control, Mode::Open);
+        let trace = run(&mut robot, &plan, &scenario, Mode::Open).unwrap();
         assert!(trace.metrics.goal_error_m < 1e-6, "{:?}", trace.metrics);
         assert!(trace.metrics.reached);
         assert_eq!(trace.segment_ends.len(), 13);
@@ -453,7 +441,7 @@ mod tests {
     #[test]
     fn ideal_closed_loop_reaches_the_goal() {
         let (scenario, plan, mut robot) = setup(&[]);
-        let trace = run(&mut robot, &plan, &scenario.control, Mode::Closed);
+        let trace = run(&mut robot, &plan, &scenario, Mode::Closed).unwrap();
         let m = &trace.metrics;
         assert!(m.reached);
         assert!(m.goal_error_m < 0.1);
@@ -470,7 +458,7 @@ mod tests {
     #[test]
     fn odometry_on_the_ideal_robot_believes_the_truth() {
         let (scenario, plan, mut robot) = setup(&[]);
-        let trace = run(&mut robot, &plan, &scenario.control, Mode::Odometry);
+        let trace = run(&mut robot, &plan, &scenario, Mode::Odometry).unwrap();
         let m = &trace.metrics;
         assert_eq!(m.believed_reached, Some(true));
         assert!(m.reached);
@@ -482,7 +470,7 @@ mod tests {
     #[test]
     fn timeout_stops_the_run() {
         let (scenario, plan, mut robot) = setup(&["control.timeout_s=10"]);
-        let trace = run(&mut robot, &plan, &scenario.control, Mode::Closed);
+        let trace = run(&mut robot, &plan, &scenario, Mode::Closed).unwrap();
         assert!(!trace.metrics.reached);
         assert_eq!(trace.metrics.control_steps, 200);
     }
@@ -491,8 +479,8 @@ mod tests {
     fn runs_are_deterministic() {
         let (scenario, plan, robot) = setup(&[]);
         for mode in [Mode::Open, Mode::Closed, Mode::Odometry] {
-            let a = run(&mut robot.clone(), &plan, &scenario.control, mode);
-            let b = run(&mut robot.clone(), &plan, &scenario.control, mode);
+            let a = run(&mut robot.clone(), &plan, &scenario, mode).unwrap();
+            let b = run(&mut robot.clone(), &plan, &scenario, mode).unwrap();
             assert_eq!(a.to_csv(), b.to_csv());
             assert_eq!(a, b);
         }
@@ -502,7 +490,7 @@ mod tests {
     fn metrics_recompute_from_the_trace_alone() {
         let (scenario, plan, mut robot) = setup(&[]);
         for mode in [Mode::Open, Mode::Closed, Mode::Odometry] {
-            let trace = run(&mut robot.clone(), &plan, &scenario.control, mode);
+            let trace = run(&mut robot.clone(), &plan, &scenario, mode).unwrap();
             let again = Metrics::from_trace(&trace, &plan, &scenario.control);
             assert_eq!(again, trace.metrics, "{mode:?}");
         }

@@ -101,7 +101,8 @@ fn the_embedded_default_states_every_key_and_its_range() {
     let text = read(&root().join("assets/scenarios/article.toml"));
     let mut wrong = Vec::new();
     for k in key_reference().unwrap() {
-        let (section, name) = k.key.split_once('.').unwrap();
+        // A nested table's keys are under its own header: `[control.mppi.CostCritic]`.
+        let (section, name) = k.key.rsplit_once('.').unwrap();
         let lines = section_lines(&text, section);
         let at = if k.default == "absent" {
             lines

@@ -86,7 +86,7 @@ fn husky_runs_are_bit_identical() {
         let traces: Vec<_> = (0..2)
             .map(|_| {
                 let mut robot = build_robot(RobotKind::Husky, &scenario, &plan).unwrap();
-                pathreel::run(robot.as_mut(), &plan, &scenario.control, mode)
+                pathreel::run(robot.as_mut(), &plan, &scenario, mode).unwrap()
             })
             .collect();
         assert_eq!(traces[0].to_csv(), traces[1].to_csv(), "{mode:?}");
@@ -154,7 +154,7 @@ fn a_loaded_urdf_drives() {
     scenario.robot.urdf = fixture("husky_like/urdf/robot.urdf").display().to_string();
     let plan = Plan::from_scenario(&scenario).unwrap();
     let mut robot = build_robot(RobotKind::Husky, &scenario, &plan).unwrap();
-    let trace = pathreel::run(robot.as_mut(), &plan, &scenario.control, Mode::Closed);
+    let trace = pathreel::run(robot.as_mut(), &plan, &scenario, Mode::Closed).unwrap();
     let start = trace.samples[0].pose;
     assert!(
         trace.metrics.final_pose.distance_to(start.position()) > 5.0,
@@ -226,7 +226,7 @@ fn drive_wheels_can_be_named_in_the_scenario() {
     .unwrap();
     let plan = Plan::from_scenario(&scenario).unwrap();
     let mut robot = build_robot(RobotKind::Husky, &scenario, &plan).unwrap();
-    let trace = pathreel::run(robot.as_mut(), &plan, &scenario.control, Mode::Closed);
+    let trace = pathreel::run(robot.as_mut(), &plan, &scenario, Mode::Closed).unwrap();
     assert!(
         trace
             .metrics

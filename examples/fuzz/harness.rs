@@ -444,7 +444,7 @@ fn exercise(scenario: &Scenario) {
         .min(4000.0 / bounded.control.rate_hz);
     for mode in [Mode::Open, Mode::Closed, Mode::Odometry] {
         if let Ok(mut robot) = build_robot(RobotKind::Ideal, &bounded, &plan) {
-            let _ = pathreel::run(robot.as_mut(), &plan, &bounded.control, mode);
+            let _ = pathreel::run(robot.as_mut(), &plan, &bounded, mode);
         }
     }
     let _ = RunSpec::new("fuzz", RobotKind::Ideal, Mode::Closed, &[]);

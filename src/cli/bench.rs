@@ -22,7 +22,7 @@ const WAREHOUSE_PGM: &[u8] = include_bytes!("../../assets/maps/warehouse.pgm");
 fn timed_closed_run(scenario: &Scenario, plan: &Plan) -> Result<(f64, usize)> {
     let started = std::time::Instant::now();
     let mut robot = build_robot(RobotKind::Husky, scenario, plan)?;
-    let trace = pathreel::run(robot.as_mut(), plan, &scenario.control, Mode::Closed);
+    let trace = pathreel::run(robot.as_mut(), plan, scenario, Mode::Closed)?;
     let seconds = started.elapsed().as_secs_f64();
     let physics_s = scenario.physics.settle_s + trace.metrics.time_s;
     Ok((

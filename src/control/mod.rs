@@ -10,22 +10,31 @@ mod arrival;
 mod goal_heading;
 mod heading;
 mod kinematics;
+mod local_plan;
+mod mppi;
 mod open_loop;
 mod path;
 mod pure_pursuit;
+mod regulated_pure_pursuit;
 mod stanley;
 
 pub use arrival::Arrival;
 pub use goal_heading::GoalHeading;
 pub use heading::HeadingFollower;
 pub use kinematics::{arc_step, forward, inverse, limit};
+pub use mppi::{Mppi, MppiSamples};
 pub use open_loop::{OpenLoop, Segment, SegmentKind, open_loop_segments};
 pub use path::{PathProgress, Projection};
 pub use pure_pursuit::PurePursuit;
+pub use regulated_pure_pursuit::RegulatedPurePursuit;
 pub use stanley::Stanley;
 
-use crate::planar::{Point, Pose2, WheelSpeeds};
-use crate::scenario::{ControlParams, FollowerKind, Mode};
+use std::sync::Arc;
+
+use crate::error::{Error, Result};
+use crate::plan::{Costmap2d, Plan, RobotShape};
+use crate::planar::{Pose2, WheelSpeeds};
+use crate::scenario::{ControlParams, FollowerKind, Mode, Scenario};
 
 /// How long a command is held before the controller is asked again.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -96,6 +105,10 @@ pub trait Controller {
 trait TickFollower {
     const NAME: &'static str;
 
+    /// Takes the pose measured at `t_s` before anything else is asked (for a follower that
+    /// estimates the robot's speed from its poses).
+    fn observe(&mut self, _t_s: f64, _pose: Pose2) {}
+
     /// The wheel speeds for `pose` (stop, once finished).
     fn wheels(&mut self, pose: Pose2) -> WheelSpeeds;
 
@@ -114,7 +127,8 @@ impl<T: TickFollower> Controller for T {
         T::NAME
     }
 
-    fn step(&mut self, _t_s: f64, pose: Pose2) -> Command {
+    fn step(&mut self, t_s: f64, pose: Pose2) -> Command {
+        self.observe(t_s, pose);
         if self.finished() {
             return Command::tick(WheelSpeeds::STOP);
         }
@@ -135,18 +149,43 @@ impl<T: TickFollower> Controller for T {
 }
 
 /// The controller a run of `mode` uses: the open loop, or the scenario's follower (whatever the
-/// pose source), with the final turn when a goal heading is asked for.
-pub fn for_mode(mode: Mode, waypoints: &[Point], params: &ControlParams) -> Box<dyn Controller> {
+/// pose source), with the final turn when a goal heading is asked for. Nav2's followers are
+/// given the costmap of `plan`'s walls for a robot of `shape`.
+pub fn for_mode(
+    mode: Mode,
+    plan: &Plan,
+    params: &ControlParams,
+    shape: RobotShape,
+) -> Result<Box<dyn Controller>> {
+    let waypoints = &plan.waypoints;
     if mode == Mode::Open {
-        return Box::new(OpenLoop::new(waypoints, params));
+        return Ok(Box::new(OpenLoop::new(waypoints, params)));
     }
+    let costmap = || -> Result<Arc<Costmap2d>> {
+        Costmap2d::new(&plan.grid, plan.cell_size_m, &params.costmap, shape.clone())
+            .map(Arc::new)
+            .map_err(|why| Error::scenario("`control.costmap.resolution`", why))
+    };
     let follower: Box<dyn Controller> = match params.follower {
         FollowerKind::Heading => Box::new(HeadingFollower::new(waypoints.to_vec(), params.clone())),
         FollowerKind::PurePursuit => Box::new(PurePursuit::new(waypoints, params)),
         FollowerKind::Stanley => Box::new(Stanley::new(waypoints, params)),
+        FollowerKind::RegulatedPurePursuit => {
+            Box::new(RegulatedPurePursuit::new(waypoints, params, costmap()?))
+        }
+        FollowerKind::Mppi => Box::new(Mppi::new(waypoints, params, costmap()?)),
     };
-    match params.goal_heading_deg {
+    Ok(match params.goal_heading_deg {
         Some(degrees) => Box::new(GoalHeading::new(follower, degrees, params)),
         None => follower,
+    })
+}
+
+/// The robot's outline as the costmap of `scenario` sees it: `control.costmap.robot_radius`,
+/// else the rectangle `robot.footprint_m`.
+pub fn costmap_shape(scenario: &Scenario) -> RobotShape {
+    match scenario.control.costmap.robot_radius {
+        Some(radius) => RobotShape::Circle(radius),
+        None => RobotShape::rectangle(scenario.robot.footprint_m),
     }
 }

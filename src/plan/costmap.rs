@@ -80,7 +80,13 @@ impl Costmap {
         if !clearance.is_none() {
             let reach = clearance.inflation_radius_m.max(clearance.cost_radius_m);
             let reach_cells = (reach / cell_size_m).ceil() as u64 + 1;
-            let squared = squared_distance_to_walls(grid, reach_cells * reach_cells);
+            let walls: Vec<bool> = grid.cells().iter().map(|&c| c == Cell::Wall).collect();
+            let squared = squared_distance_to_walls(
+                &walls,
+                grid.rows(),
+                grid.cols(),
+                reach_cells * reach_cells,
+            );
             for (w, d2) in weights.iter_mut().zip(&squared) {
                 if w.is_finite() {
                     *w *= clearance.factor((*d2 as f64).sqrt() * cell_size_m);
@@ -105,24 +111,24 @@ impl Costmap {
     }
 }
 
-/// Every cell's squared distance, in cells and centre to centre, to the nearest wall cell,
-/// capped at `cap` (cells further away, or with no wall at all, get `cap`). Exact: Felzenszwalb
-/// and Huttenlocher's two passes of the lower envelope of parabolas.
-fn squared_distance_to_walls(grid: &Grid, cap: u64) -> Vec<u64> {
-    let (rows, cols) = (grid.rows(), grid.cols());
+/// Every cell's squared distance, in cells and centre to centre, to the nearest wall cell
+/// (`walls`, row-major, `rows` × `cols`), capped at `cap` (cells further away, or with no wall
+/// at all, get `cap`). Exact: Felzenszwalb and Huttenlocher's two passes of the lower envelope
+/// of parabolas.
+pub(super) fn squared_distance_to_walls(
+    walls: &[bool],
+    rows: usize,
+    cols: usize,
+    cap: u64,
+) -> Vec<u64> {
     // Pass 1, down each column: squared distance to the nearest wall in that column.
     let mut columns = vec![cap; rows * cols];
     let mut f = vec![0u64; rows.max(cols)];
     let mut out = vec![0u64; rows.max(cols)];
     let mut scratch = Envelope::new(rows.max(cols));
-    let cells = grid.cells();
     for c in 0..cols {
         for (r, value) in f[..rows].iter_mut().enumerate() {
-            *value = if cells[r * cols + c] == Cell::Wall {
-                0
-            } else {
-                cap
-            };
+            *value = if walls[r * cols + c] { 0 } else { cap };
         }
         scratch.transform(&f[..rows], &mut out[..rows]);
         for (r, &d) in out[..rows].iter().enumerate() {
@@ -331,6 +337,11 @@ pub fn line_of_sight(cells: &[CellIndex], costmap: &Costmap) -> Vec<CellIndex> {
 mod tests {
     use super::*;
 
+    fn of_grid(grid: &Grid, cap: u64) -> Vec<u64> {
+        let walls: Vec<bool> = grid.cells().iter().map(|&c| c == Cell::Wall).collect();
+        squared_distance_to_walls(&walls, grid.rows(), grid.cols(), cap)
+    }
+
     fn grid(rows: &[&str]) -> Grid {
         let rows: Vec<String> = rows.iter().map(|s| s.to_string()).collect();
         Grid::parse(&rows, 3.0).unwrap()
@@ -346,7 +357,7 @@ mod tests {
             "........#..",
             "#.........G",
         ]);
-        let d = squared_distance_to_walls(&g, 1000);
+        let d = of_grid(&g, 1000);
         let walls: Vec<CellIndex> = g.cells_of(Cell::Wall).collect();
         for r in 0..g.rows() {
             for c in 0..g.cols() {
@@ -361,10 +372,10 @@ mod tests {
                 assert_eq!(d[r * g.cols() + c], brute, "({r}, {c})");
             }
         }
-        let capped = squared_distance_to_walls(&g, 4);
+        let capped = of_grid(&g, 4);
         assert!(capped.iter().all(|&v| v <= 4));
         let empty = grid(&["S..", "..G"]);
-        assert!(squared_distance_to_walls(&empty, 9).iter().all(|&v| v == 9));
+        assert!(of_grid(&empty, 9).iter().all(|&v| v == 9));
     }
 
     #[test]

@@ -1,7 +1,8 @@
 //! Grid map, A* and waypoints: pure arithmetic, no physics and no rendering.
 //!
 //! The files are layered one way, each using only those before it: `grid` (cells, ASCII rows,
-//! where a cell stands; it reads nothing) ← `costmap` (the clearance from walls) ← `astar` (the
+//! where a cell stands; it reads nothing) ← `costmap` (the clearance from walls; and
+//! [`costmap2d`], the Nav2 costmap the controllers see) ← `astar` (the
 //! search) ← [`map_file`] (map files, and [`load_map`]: a scenario's `[map]`, its rows or its
 //! file, as a grid; the scenario loader calls it to check a map). This file turns a search into
 //! the waypoints and says where every run starts ([`Plan::start_pose`]).
@@ -9,6 +10,7 @@
 mod astar;
 pub mod bench;
 mod costmap;
+pub mod costmap2d;
 mod footprint;
 mod grid;
 pub mod map_file;
@@ -17,6 +19,7 @@ use std::path::Path as FsPath;
 
 pub use astar::{Path, astar, octile, search};
 pub use costmap::{Clearance, Costmap, line_of_sight, supercover};
+pub use costmap2d::{Costmap2d, RobotShape};
 pub use footprint::Footprint;
 pub use grid::{Cell, CellIndex, Grid};
 pub use map_file::load_map;

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::nav2::{CostmapParams, CostmapPatch, MppiParams, MppiPatch, RppParams, RppPatch};
 use super::{Result, ScenarioError};
 
 section! {
@@ -30,9 +31,15 @@ section! {
         rate_hz: f64,
         /// Closed-loop run timeout (s). Default 120.
         timeout_s: f64,
-        /// The closed-loop path follower: `heading` (the article's), `pure_pursuit` or `stanley`.
-        /// Default heading.
+        /// The closed-loop path follower: `heading` (the article's), `pure_pursuit`, `stanley`,
+        /// or Nav2's `regulated_pure_pursuit` and `mppi`. Default heading.
         follower: FollowerKind,
+        /// Nav2's followers see the path from the robot's progress this far ahead (m; Nav2's
+        /// `PathHandler.prune_distance`). Default 2.0.
+        prune_distance_m: f64,
+        /// The controller of a Nav2 params file's `controller_server` that
+        /// `nav2_params` reads (Nav2's `controller_plugins` name). Default FollowPath.
+        nav2_controller: String,
         /// Pure pursuit: distance along the path from the robot's progress to the point it
         /// steers for (m). Default 0.4.
         lookahead_m: f64,
@@ -62,6 +69,17 @@ section! {
         /// Heading to turn to, closed loop and in place, once at the goal (degrees
         /// counter-clockwise from +x). Absent (the default): the article's behaviour, no final turn.
         goal_heading_deg: f64,
+        /// A Nav2 params file (YAML, relative to the scenario) whose `controller_server` sets
+        /// the follower, its parameters, the rate, the goal tolerance and the costmap; keys given
+        /// in the scenario win. Absent: none.
+        nav2_params: String,
+    } nested {
+        /// `[control.costmap]`: the costmap Nav2's followers see.
+        costmap: CostmapParams => CostmapPatch,
+        /// `[control.regulated_pure_pursuit]`: Nav2's Regulated Pure Pursuit.
+        regulated_pure_pursuit: RppParams => RppPatch,
+        /// `[control.mppi]`: Nav2's MPPI.
+        mppi: MppiParams => MppiPatch,
     }
 }
 
@@ -75,6 +93,10 @@ pub enum FollowerKind {
     PurePursuit,
     /// Stanley: heading error to the segment plus atan of the cross-track error.
     Stanley,
+    /// Nav2's Regulated Pure Pursuit, `[control.regulated_pure_pursuit]`.
+    RegulatedPurePursuit,
+    /// Nav2's MPPI, `[control.mppi]`.
+    Mppi,
 }
 
 impl FollowerKind {
@@ -84,6 +106,8 @@ impl FollowerKind {
             FollowerKind::Heading => "heading",
             FollowerKind::PurePursuit => "pure_pursuit",
             FollowerKind::Stanley => "stanley",
+            FollowerKind::RegulatedPurePursuit => "regulated_pure_pursuit",
+            FollowerKind::Mppi => "mppi",
         }
     }
 }

@@ -30,18 +30,40 @@ pub fn key_reference() -> Result<Vec<KeyDoc>> {
         MapParams::KEYS,
         PlannerParams::KEYS,
         ControlParams::KEYS,
+        CostmapParams::KEYS,
+        RppParams::KEYS,
+        MppiParams::KEYS,
         PhysicsParams::KEYS,
         SensingParams::KEYS,
         RobotParams::KEYS,
         RenderParams::KEYS,
     ];
+    // The critics' tables share their key types: each critic's keys under its own name.
+    let critic = |name: &'static str, keys: &'static [(&'static str, &'static str)]| {
+        keys.iter().map(move |&(key, doc)| {
+            let field = key.rsplit('.').next().unwrap_or(key);
+            (format!("control.mppi.{name}.{field}"), doc)
+        })
+    };
+    let critics = MPPI_CRITICS.iter().flat_map(|&name| {
+        let keys = match name {
+            "CostCritic" => CostCriticParams::KEYS,
+            "PathAlignCritic" | "PathFollowCritic" | "PathAngleCritic" => PathCriticParams::KEYS,
+            _ => CriticParams::KEYS,
+        };
+        critic(name, keys)
+    });
+    let all = sections
+        .iter()
+        .flat_map(|s| s.iter().map(|&(key, doc)| (key.to_string(), doc)))
+        .chain(critics);
     let mut keys = Vec::new();
-    for &(key, doc) in sections.iter().flat_map(|s| s.iter()) {
-        let (section, name) = key.split_once('.').unwrap_or((key, ""));
-        let default = values
-            .get(section)
-            .and_then(|s| s.get(name))
-            .map_or_else(|| "absent".to_string(), shown_default);
+    for (key, doc) in all {
+        let key = key.as_str();
+        let default = key
+            .split('.')
+            .try_fold(&values, |table, part| table.get(part))
+            .map_or_else(|| "absent".to_string(), |v| shown_default(key, v));
         let range = ranges
             .iter()
             .find(|r| r.0 == key || r.0.strip_prefix(key).is_some_and(|i| i.starts_with('[')))
@@ -65,9 +87,9 @@ pub fn key_reference() -> Result<Vec<KeyDoc>> {
 
 /// A default as the table shows it: TOML, with a long list of strings (the article's map rows)
 /// summarised.
-fn shown_default(value: &toml::Value) -> String {
+fn shown_default(key: &str, value: &toml::Value) -> String {
     match value {
-        toml::Value::Array(items) if items.len() > 4 => {
+        toml::Value::Array(items) if key == "map.rows" => {
             format!("the article's {} rows", items.len())
         }
         other => other.to_string(),

@@ -19,6 +19,7 @@ mod section;
 mod control;
 mod keys;
 mod map;
+mod nav2;
 mod physics;
 mod planner;
 mod render;
@@ -36,6 +37,10 @@ pub use control::{ControlParams, FollowerKind};
 pub use keys::{KeyDoc, key_reference, key_table_markdown};
 use map::MapPatch;
 pub use map::{MapFormat, MapParams, UnknownCells};
+pub use nav2::{
+    CostCriticParams, CostmapParams, CriticParams, MPPI_CRITICS, MPPI_MAX_STATES, MppiParams,
+    PathCriticParams, RppParams,
+};
 use physics::PhysicsPatch;
 pub use physics::{PhysicsParams, WallBoxes};
 use planner::PlannerPatch;

@@ -7,10 +7,10 @@ impl Scenario {
     /// Every number's range, as the validator checks it: (key, value, low, high, whether low
     /// itself is allowed). NaN and infinities fail every range. An optional key that is absent
     /// is checked as 0.
-    pub fn numeric_ranges(&self) -> [(&'static str, f64, f64, f64, bool); 41] {
+    pub fn numeric_ranges(&self) -> Vec<(&'static str, f64, f64, f64, bool)> {
         let c = &self.control;
         let sensing = &self.sensing;
-        [
+        let mut ranges = vec![
             (
                 "sensing.fix_rate_hz",
                 sensing.fix_rate_hz,
@@ -196,7 +196,20 @@ impl Scenario {
                 360.0,
                 true,
             ),
-        ]
+            (
+                "control.prune_distance_m",
+                c.prune_distance_m,
+                0.0,
+                1000.0,
+                false,
+            ),
+        ];
+        ranges.extend(nav2::nav2_ranges(
+            &c.costmap,
+            &c.regulated_pure_pursuit,
+            &c.mppi,
+        ));
+        ranges
     }
 
     /// Checks every value's range; `origin` names where the values came from.
@@ -224,6 +237,10 @@ impl Scenario {
                 return err(key, value, &format!("must be in {open}{low}, {high}]"));
             }
         }
+        // A run's own `set` is checked when its scenario is made.
+        let mppi_drives = self.control.follower == FollowerKind::Mppi;
+        nav2::check_mppi(&self.control.mppi, self.control.rate_hz, mppi_drives)
+            .map_err(|why| ScenarioError::new(origin, why))?;
         let physics_steps = (self.control.timeout_s + self.physics.settle_s) * self.physics.rate_hz;
         if physics_steps > MAX_PHYSICS_STEPS {
             return Err(ScenarioError::new(

@@ -1,0 +1,102 @@
+//! What Nav2's controller server hands its controllers each cycle: the plan pruned to the part
+//! from the robot's progress on to `prune_distance` ahead, as dense poses (one every costmap
+//! cell, as a Nav2 planner's), and the robot's speed (from its last two poses, as odometry).
+
+use super::path::PathProgress;
+use crate::planar::{Point, Pose2, heading, wrap};
+
+/// The plan as poses `spacing_m` apart, with the robot's progress along it.
+#[derive(Debug, Clone)]
+pub struct LocalPlan {
+    progress: PathProgress,
+    spacing_m: f64,
+    prune_m: f64,
+    /// The pruned plan's points and headings (the heading of the segment each lies on).
+    pub points: Vec<Point>,
+    /// The heading of the plan at each point (rad).
+    pub yaws: Vec<f64>,
+}
+
+impl LocalPlan {
+    /// The plan of `waypoints`, sampled every `spacing_m`, seen `prune_m` ahead.
+    pub fn new(waypoints: &[Point], spacing_m: f64, prune_m: f64) -> Self {
+        LocalPlan {
+            progress: PathProgress::new(waypoints),
+            spacing_m,
+            prune_m,
+            points: Vec::new(),
+            yaws: Vec::new(),
+        }
+    }
+
+    /// The last waypoint.
+    pub fn goal(&self) -> Point {
+        let w = self.progress.waypoints();
+        w[w.len() - 1]
+    }
+
+    /// The segment the progress is on.
+    pub fn segment(&self) -> usize {
+        self.progress.segment()
+    }
+
+    /// Moves the progress to `pose` and prunes the plan from there: `points` and `yaws` are the
+    /// poses from the progress to `prune_m` ahead (or the plan's end, always included).
+    pub fn update(&mut self, pose: Pose2) {
+        self.progress.update(pose.position(), self.prune_m + 1.0);
+        let start = self.progress.s();
+        let end = (start + self.prune_m).min(self.progress.length());
+        self.points.clear();
+        self.yaws.clear();
+        let steps = ((end - start) / self.spacing_m).ceil().max(0.0) as usize;
+        for i in 0..=steps {
+            let s = (start + i as f64 * self.spacing_m).min(end);
+            self.points.push(self.progress.point_at(s));
+            self.yaws.push(self.heading_at(s));
+        }
+    }
+
+    fn heading_at(&self, s: f64) -> f64 {
+        let w = self.progress.waypoints();
+        let ahead = self.progress.point_at(s + 1e-6);
+        let behind = self.progress.point_at(s - 1e-6);
+        if ahead == behind {
+            heading(w[w.len() - 2], w[w.len() - 1])
+        } else {
+            heading(behind, ahead)
+        }
+    }
+
+    /// The pruned plan's length (m): Nav2's remaining path length.
+    pub fn length(&self) -> f64 {
+        self.points
+            .windows(2)
+            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+            .sum()
+    }
+}
+
+/// The robot's forward speed and yaw rate, from consecutive measured poses.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SpeedEstimate {
+    last: Option<(f64, Pose2)>,
+    /// Forward speed (m/s).
+    pub vx: f64,
+    /// Yaw rate (rad/s).
+    pub wz: f64,
+}
+
+impl SpeedEstimate {
+    /// Takes the pose measured at `t_s`; the first gives zero speed.
+    pub fn update(&mut self, t_s: f64, pose: Pose2) {
+        if let Some((t0, p0)) = self.last
+            && t_s > t0
+        {
+            let dt = t_s - t0;
+            let (sin, cos) = p0.yaw.sin_cos();
+            self.vx = ((pose.x - p0.x) * cos + (pose.y - p0.y) * sin) / dt;
+            self.wz = wrap(pose.yaw - p0.yaw) / dt;
+        }
+        self.last = Some((t_s, pose));
+    }
+}

@@ -1,0 +1,245 @@
+//! The costmap Nav2's followers see, with Nav2's cost meaning: 0 free, 1–252 inflated (falling
+//! off exponentially with the distance beyond the robot's inscribed radius), 253 inscribed (the
+//! robot's centre here puts its body on a wall), 254 lethal (a wall), 255 no information (off
+//! the map). Built from the plan's grid at a finer resolution, inflated exactly as Nav2's
+//! inflation layer does.
+
+use super::costmap::squared_distance_to_walls;
+use super::grid::{Cell, Grid};
+use crate::planar::{Point, distance_to_segment};
+use crate::scenario::CostmapParams;
+
+/// Nav2's free cell.
+pub const FREE_SPACE: u8 = 0;
+/// Nav2's cost where the robot's inscribed circle reaches a wall.
+pub const INSCRIBED_INFLATED_OBSTACLE: u8 = 253;
+/// Nav2's wall cell.
+pub const LETHAL_OBSTACLE: u8 = 254;
+/// Nav2's unknown cell (here: off the map).
+pub const NO_INFORMATION: u8 = 255;
+
+/// The most cells a costmap may have (the article's map at 5 cm has 360,000).
+pub const MAX_COSTMAP_CELLS: usize = 64 << 20;
+
+/// The robot's outline as the costmap sees it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RobotShape {
+    /// A circle of this radius (m): Nav2's `robot_radius`.
+    Circle(f64),
+    /// A polygon around the robot's centre, in its frame (m): Nav2's `footprint`.
+    Polygon(Vec<Point>),
+}
+
+impl RobotShape {
+    /// The radius of the largest circle inside the outline, around the centre (m).
+    pub fn inscribed_radius(&self) -> f64 {
+        match self {
+            RobotShape::Circle(r) => *r,
+            RobotShape::Polygon(points) => edges(points)
+                .map(|(a, b)| distance_to_segment([0.0, 0.0], a, b))
+                .fold(f64::INFINITY, f64::min),
+        }
+    }
+
+    /// The radius of the smallest circle around the centre holding the outline (m).
+    pub fn circumscribed_radius(&self) -> f64 {
+        match self {
+            RobotShape::Circle(r) => *r,
+            RobotShape::Polygon(points) => {
+                points.iter().map(|p| p[0].hypot(p[1])).fold(0.0, f64::max)
+            }
+        }
+    }
+
+    /// A rectangle `[length, width]` centred on the robot.
+    pub fn rectangle([length, width]: [f64; 2]) -> Self {
+        let (x, y) = (length / 2.0, width / 2.0);
+        RobotShape::Polygon(vec![[x, y], [-x, y], [-x, -y], [x, -y]])
+    }
+}
+
+fn edges(points: &[Point]) -> impl Iterator<Item = (Point, Point)> + '_ {
+    let n = points.len();
+    (0..n).map(move |i| (points[i], points[(i + 1) % n]))
+}
+
+/// A grid of Nav2 costs over the map, row 0 at the map's lower edge (as Nav2's).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Costmap2d {
+    /// Side of one cell (m).
+    pub resolution_m: f64,
+    /// The lower-left corner of cell (0, 0) in the map frame (m).
+    pub origin_m: Point,
+    /// Cells along x.
+    pub size_x: usize,
+    /// Cells along y.
+    pub size_y: usize,
+    /// Costs, row-major from the lower edge: `costs[y * size_x + x]`.
+    pub costs: Vec<u8>,
+    /// The robot's outline.
+    pub shape: RobotShape,
+    /// Nav2's `cost_scaling_factor` (1/m).
+    pub cost_scaling_factor: f64,
+}
+
+impl Costmap2d {
+    /// The costmap of `grid` (cells of `cell_size_m`) for a robot of `shape`, each map cell
+    /// split into whole cells no larger than `params.resolution`; `Err` says why it cannot be
+    /// (too many cells).
+    pub fn new(
+        grid: &Grid,
+        cell_size_m: f64,
+        params: &CostmapParams,
+        shape: RobotShape,
+    ) -> Result<Self, String> {
+        let split = (cell_size_m / params.resolution - 1e-9).ceil().max(1.0) as usize;
+        let resolution_m = cell_size_m / split as f64;
+        let (size_x, size_y) = (grid.cols() * split, grid.rows() * split);
+        if size_x.saturating_mul(size_y) > MAX_COSTMAP_CELLS {
+            return Err(format!(
+                "the costmap of a {} × {} map at {resolution_m} m would have {size_x} × {size_y} \
+                 cells, more than {MAX_COSTMAP_CELLS}: raise `control.costmap.resolution`",
+                grid.cols(),
+                grid.rows()
+            ));
+        }
+        let mut walls = vec![false; size_x * size_y];
+        for (y, row) in walls.chunks_exact_mut(size_x).enumerate() {
+            let grid_row = grid.rows() - 1 - y / split;
+            for (x, wall) in row.iter_mut().enumerate() {
+                *wall = grid.cell((grid_row, x / split)) == Cell::Wall;
+            }
+        }
+        let inflation_cells = (params.inflation_radius / resolution_m).ceil() as u64 + 1;
+        let cap = inflation_cells * inflation_cells;
+        let squared = squared_distance_to_walls(&walls, size_y, size_x, cap);
+        let inscribed = shape.inscribed_radius();
+        let scaling = params.cost_scaling_factor;
+        let costs = squared
+            .iter()
+            .map(|&d2| {
+                let d = (d2 as f64).sqrt() * resolution_m;
+                if d2 >= cap || d > params.inflation_radius + 1e-9 {
+                    FREE_SPACE
+                } else {
+                    inflation_cost(d, d2 == 0, inscribed, scaling)
+                }
+            })
+            .collect();
+        Ok(Costmap2d {
+            resolution_m,
+            origin_m: grid.origin_m(),
+            size_x,
+            size_y,
+            costs,
+            shape,
+            cost_scaling_factor: scaling,
+        })
+    }
+
+    /// The cell holding `p`, if it is on the map.
+    #[inline]
+    pub fn world_to_map(&self, p: Point) -> Option<(usize, usize)> {
+        let x = (p[0] - self.origin_m[0]) / self.resolution_m;
+        let y = (p[1] - self.origin_m[1]) / self.resolution_m;
+        (x >= 0.0 && y >= 0.0 && x < self.size_x as f64 && y < self.size_y as f64)
+            .then_some((x as usize, y as usize))
+    }
+
+    /// The cost at `p`: [`NO_INFORMATION`] off the map.
+    #[inline]
+    pub fn cost_at(&self, p: Point) -> u8 {
+        self.world_to_map(p)
+            .map_or(NO_INFORMATION, |(x, y)| self.costs[y * self.size_x + x])
+    }
+
+    /// The highest cost under the robot's outline at `pose` (x, y, yaw): its centre's cost for
+    /// a circle, the cells along its polygon's edges otherwise (Nav2's footprint cost).
+    pub fn footprint_cost(&self, x: f64, y: f64, yaw: f64) -> u8 {
+        let RobotShape::Polygon(points) = &self.shape else {
+            return self.cost_at([x, y]);
+        };
+        let (sin, cos) = yaw.sin_cos();
+        let world = |p: Point| [x + cos * p[0] - sin * p[1], y + sin * p[0] + cos * p[1]];
+        let mut worst = FREE_SPACE;
+        for (a, b) in edges(points) {
+            let (a, b) = (world(a), world(b));
+            let steps =
+                ((b[0] - a[0]).hypot(b[1] - a[1]) / (0.5 * self.resolution_m)).ceil() as usize;
+            for i in 0..=steps.max(1) {
+                let t = i as f64 / steps.max(1) as f64;
+                let cost = self.cost_at([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
+                if cost == LETHAL_OBSTACLE || cost == NO_INFORMATION {
+                    return cost;
+                }
+                worst = worst.max(cost);
+            }
+        }
+        worst
+    }
+}
+
+/// Nav2's inflation layer's cost at `d` metres from the nearest wall cell's centre (`on_wall`:
+/// the cell is a wall), for a robot whose inscribed radius is `inscribed` (m).
+pub fn inflation_cost(d: f64, on_wall: bool, inscribed: f64, cost_scaling_factor: f64) -> u8 {
+    if on_wall {
+        LETHAL_OBSTACLE
+    } else if d <= inscribed {
+        INSCRIBED_INFLATED_OBSTACLE
+    } else {
+        let factor = (-cost_scaling_factor * (d - inscribed)).exp();
+        (f64::from(INSCRIBED_INFLATED_OBSTACLE - 1) * factor) as u8
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params(resolution: f64) -> CostmapParams {
+        CostmapParams {
+            resolution,
+            inflation_radius: 0.7,
+            cost_scaling_factor: 3.0,
+            robot_radius: None,
+        }
+    }
+
+    #[test]
+    fn costs_follow_nav2s_inflation_layer() {
+        let rows: Vec<String> = ["S....", ".....", "..#..", ".....", "....G"]
+            .iter()
+            .map(|r| r.to_string())
+            .collect();
+        let grid = Grid::parse(&rows, 3.0).unwrap();
+        let map = Costmap2d::new(&grid, 1.0, &params(0.25), RobotShape::Circle(0.3)).unwrap();
+        assert_eq!((map.size_x, map.size_y, map.resolution_m), (20, 20, 0.25));
+        // The wall is cells 8..12 on both axes (2 m to 3 m).
+        assert_eq!(map.cost_at([2.5, 2.5]), LETHAL_OBSTACLE);
+        // One cell beside the wall: 0.25 m from its nearest wall cell's centre, inside 0.3.
+        assert_eq!(map.cost_at([1.9, 2.5]), INSCRIBED_INFLATED_OBSTACLE);
+        // Two cells off: 0.5 m, 252·e^(−3·0.2) = 138.3.
+        assert_eq!(map.cost_at([1.6, 2.5]), 138);
+        // Beyond the inflation radius: free; off the map: no information.
+        assert_eq!(map.cost_at([0.1, 0.1]), FREE_SPACE);
+        assert_eq!(map.cost_at([-0.1, 0.1]), NO_INFORMATION);
+        assert_eq!(inflation_cost(0.7, false, 0.3, 3.0), 75);
+    }
+
+    #[test]
+    fn a_rectangles_radii_and_outline_cost() {
+        let shape = RobotShape::rectangle([1.0, 0.69]);
+        assert!((shape.inscribed_radius() - 0.345).abs() < 1e-12);
+        assert!((shape.circumscribed_radius() - 0.5f64.hypot(0.345)).abs() < 1e-12);
+        let rows: Vec<String> = ["S...", "....", "...G"]
+            .iter()
+            .map(|r| r.to_string())
+            .collect();
+        let mut grid = Grid::parse(&rows, 3.0).unwrap();
+        grid.set((1, 3), Cell::Wall);
+        let map = Costmap2d::new(&grid, 1.0, &params(0.1), shape).unwrap();
+        // Facing the wall 0.45 m before it, the front edge lies on it; turned 90°, it does not.
+        assert_eq!(map.footprint_cost(2.55, 1.5, 0.0), LETHAL_OBSTACLE);
+        assert!(map.footprint_cost(2.55, 1.5, std::f64::consts::FRAC_PI_2) < LETHAL_OBSTACLE);
+    }
+}
