@@ -138,6 +138,8 @@ pub struct Report<'a> {
     pub robot: &'a str,
     /// How it was driven.
     pub mode: Mode,
+    /// The controller that drove it: the follower (`heading`, `mppi`, …) or `open_loop`.
+    pub follower: &'a str,
     /// What the run measured.
     #[serde(flatten)]
     pub metrics: &'a Metrics,
@@ -262,6 +264,7 @@ impl Trace {
         Report {
             robot: &self.robot,
             mode: self.mode,
+            follower: &self.controller,
             metrics: &self.metrics,
         }
     }

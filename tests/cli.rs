@@ -410,3 +410,48 @@ fn the_command_line_reference_is_the_programs_help() {
     }
     assert!(written.contains("--resume") && written.contains("--mcap <FILE.mcap>"));
 }
+
+#[test]
+fn bad_nav2_follower_input_names_the_key() {
+    for (sets, key) in [
+        (
+            &["control.mppi.batch_size=0"][..],
+            "control.mppi.batch_size",
+        ),
+        (&["control.mppi.vx_std=-0.1"][..], "control.mppi.vx_std"),
+        (&["control.mppi.wz_std=-1"][..], "control.mppi.wz_std"),
+        (
+            &["control.mppi.critics=[\"GoalCritic\",\"ObstacleCritic\"]"][..],
+            "ObstacleCritic",
+        ),
+        (
+            &["control.mppi.batch_size=40000"][..],
+            "control.mppi.time_steps",
+        ),
+        (
+            &["control.follower=mppi", "control.rate_hz=10"][..],
+            "control.mppi.model_dt",
+        ),
+    ] {
+        let mut args = vec!["plan"];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        let e = input_error(&args);
+        assert!(e.contains(key), "{sets:?}: {e}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let not_yaml = scenario_file(&dir, "p.yaml", "controller_server: [\n");
+    let e = input_error(&["plan", "--set", &format!("control.nav2_params={not_yaml}")]);
+    assert!(e.contains("p.yaml") && e.contains("YAML"), "{e}");
+    let other = scenario_file(&dir, "q.yaml", "planner_server:\n  ros__parameters: {}\n");
+    let e = input_error(&["plan", "--set", &format!("control.nav2_params={other}")]);
+    assert!(e.contains("controller_server"), "{e}");
+    let dwb = "controller_server:\n  ros__parameters:\n    FollowPath:\n      plugin: \"dwb_core::DWBLocalPlanner\"\n";
+    let dwb = scenario_file(&dir, "d.yaml", dwb);
+    let e = input_error(&["plan", "--set", &format!("control.nav2_params={dwb}")]);
+    assert!(
+        e.contains("dwb_core::DWBLocalPlanner") && e.contains("MPPIController"),
+        "{e}"
+    );
+}

@@ -128,3 +128,115 @@ fn the_ideal_robot_results_are_pinned_to_the_bit() {
         ]
     );
 }
+
+#[test]
+fn nav2s_followers_reach_without_touching_on_the_article_map_and_through_the_narrow_gap() {
+    use RobotKind::Husky;
+    // On the narrow gap (0.2 m each side of the Husky) Nav2's RPP defaults stop at the first
+    // corner: there the path's own pose puts the footprint on the wall, and the collision check
+    // refuses to go on. A shorter carrot, an earlier in-place turn and a shorter check pass.
+    let rpp_narrow = [
+        NARROW,
+        "control.regulated_pure_pursuit.lookahead_dist=0.4",
+        "control.regulated_pure_pursuit.rotate_to_heading_min_angle=0.5",
+        "control.regulated_pure_pursuit.max_allowed_time_to_collision_up_to_carrot=0.5",
+    ];
+    // MPPI stops beside the narrow gap's goal, 0.13 m off: Nav2's own goal tolerance, 0.25 m.
+    let mppi_narrow = [NARROW, "control.goal_tolerance_m=0.25"];
+    let specs = [
+        spec(Husky, "regulated_pure_pursuit", &[]),
+        spec(Husky, "mppi", &[]),
+        spec(Husky, "regulated_pure_pursuit", &rpp_narrow),
+        spec(Husky, "mppi", &mppi_narrow),
+    ];
+    let records = simulate(&specs);
+    for (spec, record) in specs.iter().zip(&records) {
+        let m = &record.trace.metrics;
+        assert!(m.reached, "{}: {m:?}", spec.label);
+        assert_eq!(m.wall_contact_steps, 0, "{}: {m:?}", spec.label);
+        assert_eq!(
+            record.trace.controller,
+            spec.label.split(' ').nth(1).unwrap()
+        );
+    }
+    let defaults = simulate(&[spec(Husky, "regulated_pure_pursuit", &[NARROW])]);
+    assert!(
+        !defaults[0].trace.metrics.reached,
+        "Nav2's RPP defaults stop before the narrow gap's first corner"
+    );
+}
+
+#[test]
+fn mppi_is_seeded_the_same_seed_the_same_run() {
+    let short = ["control.timeout_s=8"];
+    let seeded = |seed: &str| {
+        let set = [short[0], seed];
+        simulate(&[spec(RobotKind::Ideal, "mppi", &set)]).remove(0)
+    };
+    let (a, b) = (seeded("control.mppi.seed=1"), seeded("control.mppi.seed=1"));
+    assert_eq!(a.trace.to_csv(), b.trace.to_csv());
+    let c = seeded("control.mppi.seed=2");
+    assert_ne!(
+        a.trace.to_csv(),
+        c.trace.to_csv(),
+        "another seed, other samples"
+    );
+    assert!(a.trace.metrics.control_steps == 160 && !a.trace.metrics.reached);
+}
+
+#[test]
+fn a_nav2_params_file_sets_the_follower_and_the_scenario_wins() {
+    let fixture = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/nav2/nav2_params.yaml"
+    );
+    let set = |extra: &[&str]| {
+        let mut sets = vec![format!("control.nav2_params={fixture}")];
+        sets.extend(extra.iter().map(|s| s.to_string()));
+        Scenario::load(None, &sets).unwrap()
+    };
+    let s = set(&[]);
+    let c = &s.control;
+    assert_eq!(c.follower, pathreel::scenario::FollowerKind::Mppi);
+    assert_eq!(
+        (c.rate_hz, c.goal_tolerance_m, c.prune_distance_m),
+        (20.0, 0.2, 1.8)
+    );
+    assert_eq!(
+        (c.mppi.time_steps, c.mppi.batch_size, c.mppi.vx_max),
+        (40, 500, 0.6)
+    );
+    assert_eq!(c.mppi.critics.len(), 4);
+    assert_eq!(c.mppi.CostCritic.cost_weight, 4.0);
+    assert_eq!(c.mppi.GoalCritic.threshold_to_consider, 1.2);
+    // Keys the file leaves out keep pathreel's (nav2_bringup's) defaults.
+    assert_eq!(c.mppi.vx_std, 0.2);
+    assert_eq!(c.costmap.robot_radius, Some(0.4));
+    assert_eq!(
+        (c.costmap.inflation_radius, c.costmap.cost_scaling_factor),
+        (0.8, 4.0)
+    );
+    for unused in ["FollowPath.visualize", "CostCritic.inflation_layer_name"] {
+        assert!(
+            s.warnings.iter().any(|w| w.contains(unused)),
+            "{unused} not listed: {:?}",
+            s.warnings
+        );
+    }
+    let s = set(&[
+        "control.mppi.batch_size=300",
+        "control.goal_tolerance_m=0.1",
+    ]);
+    assert_eq!(
+        (s.control.mppi.batch_size, s.control.goal_tolerance_m),
+        (300, 0.1)
+    );
+    let s = set(&["control.nav2_controller=Precise"]);
+    let c = &s.control;
+    assert_eq!(
+        c.follower,
+        pathreel::scenario::FollowerKind::RegulatedPurePursuit
+    );
+    assert_eq!(c.regulated_pure_pursuit.max_linear_vel, 0.4);
+    assert_eq!(c.regulated_pure_pursuit.lookahead_dist, 0.5);
+}

@@ -445,4 +445,7 @@ pub(super) enum BenchTarget {
     /// A* against the `pathfinding` crate on a 2048² random map and a ROS map; the warehouse
     /// world's physics and frame cost against the article's.
     Plan,
+    /// µs per control cycle of every follower on the Husky's closed loop, MPPI with Nav2's
+    /// defaults (batch 2000 × 56 steps, eight critics).
+    Control,
 }

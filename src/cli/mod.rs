@@ -48,6 +48,7 @@ fn write_out(text: std::fmt::Arguments<'_>) {
 }
 
 mod bench;
+mod bench_control;
 mod compare;
 mod doctor;
 mod experiments;
@@ -169,6 +170,9 @@ struct ScenarioArgs {
 impl ScenarioArgs {
     fn load(&self) -> pathreel::Result<Scenario> {
         let scenario = pathreel::run::load_scenario(self.scenario.as_deref(), &self.overrides)?;
+        for warning in &scenario.warnings {
+            eprintln!("warning: {warning}");
+        }
         for warning in pathreel::run::shadowed_overrides(&scenario, &self.overrides) {
             eprintln!("warning: {warning}");
         }
@@ -414,6 +418,7 @@ pub fn main() -> Result<ExitCode> {
                 bench::bench_render(&scenario, repeat.max(1), antialias.into(), frames_only)?
             }
             BenchTarget::Plan => bench::bench_plan(repeat.max(1), json)?,
+            BenchTarget::Control => bench_control::bench_control(&scenario, repeat.max(1), json)?,
         },
     }
     Ok(ExitCode::SUCCESS)

@@ -20,6 +20,7 @@ mod control;
 mod keys;
 mod map;
 mod nav2;
+mod nav2_params;
 mod physics;
 mod planner;
 mod render;
@@ -41,6 +42,7 @@ pub use nav2::{
     CostCriticParams, CostmapParams, CriticParams, MPPI_CRITICS, MPPI_MAX_STATES, MppiParams,
     PathCriticParams, RppParams,
 };
+pub use nav2_params::NAV2_PLUGINS;
 use physics::PhysicsPatch;
 pub use physics::{PhysicsParams, WallBoxes};
 use planner::PlannerPatch;
@@ -161,6 +163,10 @@ pub struct Scenario {
     /// The scenario file read on top of the embedded default, if any.
     #[serde(skip)]
     pub source: Option<PathBuf>,
+    /// What loading noticed but did not refuse: the keys of a Nav2 params file that no follower
+    /// uses.
+    #[serde(skip)]
+    pub warnings: Vec<String>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -265,6 +271,7 @@ impl Scenario {
             runs: patch.runs.ok_or_else(|| missing("runs"))?,
             base_dir: PathBuf::from("."),
             source: None,
+            warnings: Vec::new(),
         };
         scenario.validate(origin)?;
         Ok(scenario)
@@ -272,6 +279,14 @@ impl Scenario {
 
     /// The article's experiment with a scenario file read on top of it.
     pub fn from_file(path: &Path) -> Result<Self> {
+        let mut scenario = Self::article()?;
+        scenario.read_file(path)?;
+        Ok(scenario)
+    }
+
+    /// Reads the scenario file `path` on top of this scenario; its folder becomes the base of
+    /// relative paths.
+    fn read_file(&mut self, path: &Path) -> Result<()> {
         let text = std::fs::read_to_string(path).map_err(|e| {
             let why = match e.kind() {
                 std::io::ErrorKind::NotFound => "no such file".to_string(),
@@ -279,26 +294,55 @@ impl Scenario {
             };
             ScenarioError::new(path.display().to_string(), why)
         })?;
-        let mut scenario = Self::article()?;
-        scenario.merge_toml(&path.display().to_string(), &text)?;
-        scenario.base_dir = path
+        self.merge_toml(&path.display().to_string(), &text)?;
+        self.base_dir = path
             .parent()
             .map(Path::to_path_buf)
             .filter(|p| !p.as_os_str().is_empty())
             .unwrap_or_else(|| PathBuf::from("."));
-        scenario.source = Some(path.to_path_buf());
-        Ok(scenario)
+        self.source = Some(path.to_path_buf());
+        Ok(())
     }
 
     /// Loads `path` if given, else the embedded default, then applies `overrides` (`KEY=VALUE`).
+    /// Where the result names a Nav2 params file (`control.nav2_params`), that file is read
+    /// first and the scenario and the overrides on top of it, so that their keys win.
     pub fn load(path: Option<&Path>, overrides: &[String]) -> Result<Self> {
-        let mut scenario = match path {
-            Some(path) => Self::from_file(path)?,
-            None => Self::article()?,
+        let load = |nav2: Option<(&str, &str)>| -> Result<Self> {
+            let mut scenario = Self::article()?;
+            if let Some((origin, toml)) = nav2 {
+                scenario.merge_toml(origin, toml)?;
+            }
+            if let Some(path) = path {
+                scenario.read_file(path)?;
+            }
+            for assignment in overrides {
+                scenario.set(assignment)?;
+            }
+            Ok(scenario)
         };
-        for assignment in overrides {
-            scenario.set(assignment)?;
-        }
+        let scenario = load(None)?;
+        let Some(file) = &scenario.control.nav2_params else {
+            return Ok(scenario);
+        };
+        let yaml_path = scenario.base_dir.join(file);
+        let shown = yaml_path.display().to_string();
+        let text = std::fs::read_to_string(&yaml_path).map_err(|e| {
+            ScenarioError::new(
+                "`control.nav2_params`",
+                format!("cannot read the Nav2 params file {shown}: {e}"),
+            )
+        })?;
+        let controller = &scenario.control.nav2_controller;
+        let patch =
+            nav2_params::read(&text, controller).map_err(|why| ScenarioError::new(&shown, why))?;
+        let origin = format!("{shown}: controller_server.{controller}");
+        let mut scenario = load(Some((&origin, &patch.toml)))?;
+        scenario.warnings = patch
+            .unused
+            .iter()
+            .map(|key| format!("{shown}: `{key}` is not used by pathreel's follower"))
+            .collect();
         Ok(scenario)
     }
 

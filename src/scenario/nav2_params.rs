@@ -1,0 +1,274 @@
+//! `control.nav2_params`: a Nav2 params file (YAML) read as it is. Its `controller_server`'s
+//! controller (`control.nav2_controller`, Nav2's `FollowPath` by default) picks the follower by
+//! its `plugin` and fills `[control.mppi]` or `[control.regulated_pure_pursuit]`;
+//! `controller_frequency` is `control.rate_hz`, the goal checker's `xy_goal_tolerance`
+//! `control.goal_tolerance_m`, the path handler's `prune_distance` `control.prune_distance_m`,
+//! and the local costmap's `robot_radius`, `resolution` and inflation layer `[control.costmap]`.
+//! The result is a TOML patch the scenario reads *before* its own keys, so those win.
+
+use serde_yaml::Value;
+
+use super::nav2::{CostCriticParams, CriticParams, MppiParams, PathCriticParams, RppParams};
+
+/// Nav2's plugin names of the followers pathreel has, and the follower each is.
+pub const NAV2_PLUGINS: [(&str, &str); 2] = [
+    ("nav2_mppi_controller::MPPIController", "mppi"),
+    (
+        "nav2_regulated_pure_pursuit_controller::RegulatedPurePursuitController",
+        "regulated_pure_pursuit",
+    ),
+];
+
+/// What a params file gives: the TOML patch and the keys no follower uses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Nav2Patch {
+    /// TOML text of `[control]` and its tables.
+    pub toml: String,
+    /// The controller's keys pathreel does not use, as `controller_server.….KEY`.
+    pub unused: Vec<String>,
+}
+
+/// Reads the params file text `yaml` (named `origin` in errors) for the controller `controller`.
+pub fn read(yaml: &str, controller: &str) -> Result<Nav2Patch, String> {
+    let root: Value = serde_yaml::from_str(yaml).map_err(|e| format!("not YAML: {e}"))?;
+    let server = root
+        .get("controller_server")
+        .and_then(|s| s.get("ros__parameters"))
+        .ok_or("has no `controller_server.ros__parameters`: not a Nav2 params file with a controller server")?;
+    let Some(follow) = server.get(controller) else {
+        let names = listed(server.get("controller_plugins"));
+        return Err(format!(
+            "its controller_server has no controller `{controller}` (`control.nav2_controller`); \
+             its controller_plugins: {}",
+            if names.is_empty() {
+                "none".to_string()
+            } else {
+                names.join(", ")
+            }
+        ));
+    };
+    let plugin = follow.get("plugin").and_then(Value::as_str).unwrap_or("");
+    let Some(&(_, follower)) = NAV2_PLUGINS.iter().find(|(name, _)| *name == plugin) else {
+        return Err(format!(
+            "`controller_server.{controller}.plugin` is {plugin:?}, which pathreel does not \
+             implement: it has {}",
+            NAV2_PLUGINS.map(|(name, _)| name).join(" and ")
+        ));
+    };
+    let mut control = vec![format!("follower = {}", toml_string(follower))];
+    if let Some(rate) = server.get("controller_frequency").and_then(number) {
+        control.push(format!("rate_hz = {rate}"));
+    }
+    for checker in listed(server.get("goal_checker_plugins")) {
+        if let Some(tolerance) = server
+            .get(&checker)
+            .and_then(|c| c.get("xy_goal_tolerance"))
+            .and_then(number)
+        {
+            control.push(format!("goal_tolerance_m = {tolerance}"));
+            break;
+        }
+    }
+    for handler in listed(server.get("path_handler_plugins")) {
+        if let Some(d) = server
+            .get(&handler)
+            .and_then(|h| h.get("prune_distance"))
+            .and_then(number)
+        {
+            control.push(format!("prune_distance_m = {d}"));
+        }
+    }
+    let mut toml = format!("[control]\n{}\n", control.join("\n"));
+    toml.push_str(&costmap(&root));
+    let prefix = format!("controller_server.{controller}");
+    let mut unused = Vec::new();
+    let Value::Mapping(keys) = follow else {
+        return Err(format!("`{prefix}` is not a table of parameters"));
+    };
+    if follower == "mppi" {
+        toml.push_str("[control.mppi]\n");
+        let mut critics = String::new();
+        for (key, value) in keys {
+            let key = key.as_str().unwrap_or("");
+            if key == "plugin" {
+                continue;
+            }
+            if let Some(keys) = critic_keys(key) {
+                critics.push_str(&format!("[control.mppi.{key}]\n"));
+                table(
+                    value,
+                    keys,
+                    &format!("{prefix}.{key}"),
+                    &mut critics,
+                    &mut unused,
+                );
+            } else {
+                entry(
+                    key,
+                    value,
+                    field_names(MppiParams::KEYS),
+                    &prefix,
+                    &mut toml,
+                    &mut unused,
+                );
+            }
+        }
+        toml.push_str(&critics);
+    } else {
+        toml.push_str("[control.regulated_pure_pursuit]\n");
+        table(
+            follow,
+            field_names(RppParams::KEYS),
+            &prefix,
+            &mut toml,
+            &mut unused,
+        );
+    }
+    Ok(Nav2Patch { toml, unused })
+}
+
+/// `[control.costmap]` from the local costmap: its `robot_radius`, `resolution` and the first
+/// inflation layer's radius and scaling.
+fn costmap(root: &Value) -> String {
+    let Some(local) = root
+        .get("local_costmap")
+        .and_then(|c| c.get("local_costmap"))
+        .and_then(|c| c.get("ros__parameters"))
+    else {
+        return String::new();
+    };
+    let mut lines = Vec::new();
+    for (from, to) in [
+        ("robot_radius", "robot_radius"),
+        ("resolution", "resolution"),
+    ] {
+        if let Some(v) = local.get(from).and_then(number) {
+            lines.push(format!("{to} = {v}"));
+        }
+    }
+    for layer in listed(local.get("plugins")) {
+        let Some(l) = local.get(&layer) else { continue };
+        if l.get("plugin").and_then(Value::as_str) == Some("nav2_costmap_2d::InflationLayer") {
+            for key in ["inflation_radius", "cost_scaling_factor"] {
+                if let Some(v) = l.get(key).and_then(number) {
+                    lines.push(format!("{key} = {v}"));
+                }
+            }
+            break;
+        }
+    }
+    format!("[control.costmap]\n{}\n", lines.join("\n"))
+}
+
+/// The keys of a critic's table, for a critic pathreel has.
+fn critic_keys(name: &str) -> Option<Vec<&'static str>> {
+    let keys = match name {
+        "CostCritic" => CostCriticParams::KEYS,
+        "PathAlignCritic" | "PathFollowCritic" | "PathAngleCritic" => PathCriticParams::KEYS,
+        "ConstraintCritic"
+        | "GoalCritic"
+        | "GoalAngleCritic"
+        | "PreferForwardCritic"
+        | "TwirlingCritic" => CriticParams::KEYS,
+        _ => return None,
+    };
+    Some(field_names(keys))
+}
+
+fn field_names(keys: &'static [(&'static str, &'static str)]) -> Vec<&'static str> {
+    keys.iter()
+        .map(|(key, _)| key.rsplit('.').next().unwrap_or(key))
+        .collect()
+}
+
+/// Every `KEY: value` of `value` (a mapping) that `known` names, as TOML lines; the others into
+/// `unused`.
+fn table(
+    value: &Value,
+    known: Vec<&str>,
+    prefix: &str,
+    out: &mut String,
+    unused: &mut Vec<String>,
+) {
+    let Value::Mapping(keys) = value else {
+        unused.push(prefix.to_string());
+        return;
+    };
+    for (key, value) in keys {
+        let key = key.as_str().unwrap_or("");
+        if key != "plugin" {
+            entry(key, value, known.clone(), prefix, out, unused);
+        }
+    }
+}
+
+fn entry(
+    key: &str,
+    value: &Value,
+    known: Vec<&str>,
+    prefix: &str,
+    out: &mut String,
+    unused: &mut Vec<String>,
+) {
+    match (known.contains(&key), toml_value(value)) {
+        (true, Some(v)) => out.push_str(&format!("{key} = {v}\n")),
+        _ => unused.push(format!("{prefix}.{key}")),
+    }
+}
+
+/// A YAML scalar or list of scalars as TOML.
+fn toml_value(value: &Value) -> Option<String> {
+    match value {
+        Value::Bool(b) => Some(b.to_string()),
+        Value::Number(n) => Some(n.to_string()),
+        Value::String(s) => Some(toml_string(s)),
+        Value::Sequence(items) => {
+            let items: Option<Vec<String>> = items.iter().map(toml_value).collect();
+            Some(format!("[{}]", items?.join(", ")))
+        }
+        _ => None,
+    }
+}
+
+fn toml_string(s: &str) -> String {
+    toml::Value::String(s.to_string()).to_string()
+}
+
+fn number(value: &Value) -> Option<f64> {
+    value.as_f64().or_else(|| value.as_i64().map(|i| i as f64))
+}
+
+/// A list of names, or one name alone (Nav2 takes both).
+fn listed(value: Option<&Value>) -> Vec<String> {
+    match value {
+        Some(Value::Sequence(items)) => items
+            .iter()
+            .filter_map(|v| v.as_str().map(String::from))
+            .collect(),
+        Some(Value::String(s)) => vec![s.clone()],
+        _ => Vec::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_files_are_named() {
+        assert!(read("a: [", "FollowPath").unwrap_err().contains("not YAML"));
+        assert!(
+            read("planner_server: {}", "FollowPath")
+                .unwrap_err()
+                .contains("controller_server")
+        );
+        let dwb = "controller_server:\n  ros__parameters:\n    FollowPath:\n      plugin: dwb_core::DWBLocalPlanner\n";
+        let e = read(dwb, "FollowPath").unwrap_err();
+        assert!(
+            e.contains("dwb_core::DWBLocalPlanner") && e.contains("MPPIController"),
+            "{e}"
+        );
+        let e = read(dwb, "Other").unwrap_err();
+        assert!(e.contains("`Other`"), "{e}");
+    }
+}
