@@ -1,6 +1,7 @@
 // pathreel's one scene shader: Lambert lighting with ambient, a procedural ground grid, and unlit
 // lines. The vertex colour's alpha selects the material: 1 lit, 2 ground with grid, 0 unlit.
-// `vs_shadow` draws a shadow map's casters; `fs_shade` darkens the ground under a shade patch
+// `fs_translucent` draws unlit lines whose normal's x is their opacity (blended over what is
+// there: MPPI's sampled trajectories). `vs_shadow` draws a shadow map's casters; `fs_shade` darkens the ground under a shade patch
 // by the shadow maps (see src/render/shadow.rs).
 
 struct Camera {
@@ -51,6 +52,11 @@ fn vs_main(v: VertexIn) -> VertexOut {
     out.normal = v.normal;
     out.colour = v.colour;
     return out;
+}
+
+@fragment
+fn fs_translucent(in: VertexOut) -> @location(0) vec4<f32> {
+    return vec4<f32>(in.colour.rgb, in.normal.x);
 }
 
 @fragment

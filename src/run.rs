@@ -15,7 +15,7 @@ use crate::planar::{Pose2, WheelSpeeds};
 use crate::scenario::{ControlParams, Mode, RunSpec, Scenario};
 use crate::sensing::{self, Localizer};
 use crate::sim::{Robot, build_robot};
-use crate::trace::{Metrics, Sample, SegmentEnd, Trace};
+use crate::trace::{Metrics, Prediction, Sample, SegmentEnd, Trace};
 
 /// Loads the scenario (`path` on top of the embedded default, then `overrides`) and checks what
 /// the scenario alone cannot: that its map and the map of every run parse into a grid.
@@ -76,6 +76,7 @@ pub fn run(robot: &mut dyn Robot, plan: &Plan, scenario: &Scenario, mode: Mode) 
     let mut localizer = sensing::for_mode(mode, control.tread_m);
     let shape = control::costmap_shape(scenario);
     let mut controller = control::for_mode(mode, plan, control, shape)?;
+    controller.keep_samples(scenario.render.mppi_samples as usize);
     Ok(drive(
         robot,
         controller.as_mut(),
@@ -109,6 +110,12 @@ pub fn drive(
         recorder.fix = localizer.take_new_fix().or(recorder.fix);
         controller.set_position_sigma(localizer.position_sigma_m());
         let command = controller.step(t, measured);
+        if let Some(samples) = controller.samples() {
+            recorder.trace.predictions.push(Prediction {
+                t_s: t,
+                samples: samples.clone(),
+            });
+        }
         let estimate = (!localizer.is_truth()).then_some(measured);
         recorder.sample(robot, t, command.wheels, estimate);
         robot.set_wheels(command.wheels);
@@ -192,6 +199,7 @@ impl Recorder {
                 samples: Vec::new(),
                 segment_ends: Vec::new(),
                 breaks: Vec::new(),
+                predictions: Vec::new(),
                 metrics: Metrics::default(),
             },
             contact_steps: 0,
@@ -317,6 +325,7 @@ impl Prepared {
                 None => {
                     let shape = control::costmap_shape(&scenario);
                     own = control::for_mode(spec.mode, &plan, &scenario.control, shape)?;
+                    own.keep_samples(scenario.render.mppi_samples as usize);
                     own.as_mut()
                 }
             };

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 
-use crate::control::SegmentKind;
+use crate::control::{MppiSamples, SegmentKind};
 use crate::plan::{Footprint, Plan};
 pub use crate::planar::LinkPose;
 use crate::planar::{Pose2, WheelSpeeds, wrap};
@@ -129,6 +129,20 @@ pub struct Trace {
     pub breaks: Vec<usize>,
     /// What the run measured.
     pub metrics: Metrics,
+    /// What a sampling follower (MPPI) considered at each control tick, where the scenario asks
+    /// to draw it (`render.mppi_samples`): not in the CSV.
+    #[serde(skip)]
+    pub predictions: Vec<Prediction>,
+}
+
+/// Some of the trajectories a sampling follower rolled out at one control tick, and its optimal
+/// one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Prediction {
+    /// The tick (s).
+    pub t_s: f64,
+    /// The trajectories.
+    pub samples: MppiSamples,
 }
 
 /// The JSON report of a run: robot, mode and the metrics, flat.
@@ -423,6 +437,7 @@ impl Trace {
             samples: Vec::new(),
             segment_ends: Vec::new(),
             breaks: Vec::new(),
+            predictions: Vec::new(),
             metrics: Metrics::default(),
         };
         let number = |line: usize, field: &str| -> Result<f64, String> {

@@ -1039,3 +1039,71 @@ fn shadows_darken_the_ground_beside_robots_and_walls_and_only_there() {
     );
     assert_eq!(map_changed, 0, "the map panel has no shadows");
 }
+
+#[test]
+fn mppis_samples_are_drawn_ahead_of_its_robot_and_nowhere_else() {
+    // The ideal robot driven by MPPI for 12 s; the frame at 10 s with and without its samples.
+    let frame = |samples: u32| {
+        let mut scenario = Scenario::article().unwrap();
+        for set in [
+            format!("render.mppi_samples={samples}"),
+            "control.timeout_s=12".into(),
+        ] {
+            scenario.set(&set).unwrap();
+        }
+        let spec = pathreel::RunSpec::new(
+            "mppi",
+            pathreel::RobotKind::Ideal,
+            pathreel::Mode::Closed,
+            &["control.follower=mppi"],
+        );
+        let comparison = one_run_comparison(&scenario, spec);
+        let kept = &comparison.runs[0].record.trace.predictions;
+        assert_eq!(kept.is_empty(), samples == 0, "{} ticks kept", kept.len());
+        if let Some(p) = kept.first() {
+            assert_eq!(p.samples.sampled.len(), samples as usize * p.samples.steps);
+            assert_eq!(p.samples.optimal.len(), p.samples.steps);
+        }
+        let mut r = ComparisonRenderer::new(&comparison, small(960, 480)).unwrap();
+        (r.render(10.0).unwrap(), r.panels().to_vec())
+    };
+    let ((with, panels), (without, _)) = (frame(20), frame(0));
+    // The pixels the samples change in a panel, and the box around them.
+    let changed = |[x0, y0, w, h]: [u32; 4]| {
+        let (mut n, mut bbox) = (0, [u32::MAX, u32::MAX, 0, 0]);
+        for y in y0..y0 + h {
+            for x in x0..x0 + w {
+                let i = ((y * with.width + x) * 4) as usize;
+                let d: i32 = (0..3)
+                    .map(|c| (i32::from(with.rgba[i + c]) - i32::from(without.rgba[i + c])).abs())
+                    .sum();
+                if d > 30 {
+                    n += 1;
+                    bbox = [
+                        bbox[0].min(x),
+                        bbox[1].min(y),
+                        bbox[2].max(x),
+                        bbox[3].max(y),
+                    ];
+                }
+            }
+        }
+        (
+            n,
+            [
+                bbox[2].saturating_sub(bbox[0]),
+                bbox[3].saturating_sub(bbox[1]),
+            ],
+        )
+    };
+    for (kind, rect) in panels {
+        // Just ahead of the robot in its chase view and on the map (MPPI's horizon is 2.8 s,
+        // 1.4 m at its 0.5 m/s): some pixels, all within a small part of the panel.
+        let (n, [bw, bh]) = changed(rect);
+        assert!(n > 10, "{kind:?}: {n} pixels");
+        assert!(
+            bw < rect[2] / 4 && bh < rect[3] / 4,
+            "{kind:?}: spread over {bw} × {bh}"
+        );
+    }
+}

@@ -74,6 +74,14 @@ impl Controller for GoalHeading {
     fn set_position_sigma(&mut self, sigma_m: f64) {
         self.follower.set_position_sigma(sigma_m);
     }
+
+    fn keep_samples(&mut self, n: usize) {
+        self.follower.keep_samples(n);
+    }
+
+    fn samples(&self) -> Option<&super::MppiSamples> {
+        self.follower.samples()
+    }
 }
 
 #[cfg(test)]

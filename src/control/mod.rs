@@ -98,6 +98,15 @@ pub trait Controller {
     /// How uncertain the poses it is given are, as their position σ per axis (m): a follower
     /// stops that much further inside its goal tolerance (see [`Arrival`]).
     fn set_position_sigma(&mut self, _sigma_m: f64) {}
+
+    /// Keeps `n` of the trajectories it samples each cycle, for drawing (a sampling follower,
+    /// MPPI; the others have none).
+    fn keep_samples(&mut self, _n: usize) {}
+
+    /// The trajectories kept from its last cycle (see [`Controller::keep_samples`]).
+    fn samples(&self) -> Option<&MppiSamples> {
+        None
+    }
 }
 
 /// A feedback follower that decides anew at every control tick: its wheel speeds for a measured
@@ -120,6 +129,14 @@ trait TickFollower {
 
     /// Its goal check.
     fn arrival(&mut self) -> &mut Arrival;
+
+    /// See [`Controller::keep_samples`].
+    fn keep_samples(&mut self, _n: usize) {}
+
+    /// See [`Controller::samples`].
+    fn samples(&self) -> Option<&MppiSamples> {
+        None
+    }
 }
 
 impl<T: TickFollower> Controller for T {
@@ -145,6 +162,14 @@ impl<T: TickFollower> Controller for T {
 
     fn set_position_sigma(&mut self, sigma_m: f64) {
         self.arrival().set_position_sigma(sigma_m);
+    }
+
+    fn keep_samples(&mut self, n: usize) {
+        TickFollower::keep_samples(self, n);
+    }
+
+    fn samples(&self) -> Option<&MppiSamples> {
+        TickFollower::samples(self)
     }
 }
 

@@ -166,17 +166,6 @@ impl Mppi {
         }
     }
 
-    /// Keeps the first `n` sampled trajectories and the optimal one of every cycle for
-    /// [`Mppi::samples`].
-    pub fn keep_samples(&mut self, n: usize) {
-        self.keep_samples = n.min(self.batch);
-    }
-
-    /// The trajectories kept from the last cycle (see [`Mppi::keep_samples`]).
-    pub fn samples(&self) -> &MppiSamples {
-        &self.samples
-    }
-
     /// One control cycle at `pose`: the body speed and yaw rate to command.
     pub fn cycle(&mut self, pose: Pose2) -> (f64, f64) {
         self.plan.update(pose);
@@ -999,6 +988,14 @@ impl TickFollower for Mppi {
 
     fn arrival(&mut self) -> &mut Arrival {
         &mut self.arrival
+    }
+
+    fn keep_samples(&mut self, n: usize) {
+        self.keep_samples = n.min(self.batch);
+    }
+
+    fn samples(&self) -> Option<&MppiSamples> {
+        (self.keep_samples > 0 && !self.samples.optimal.is_empty()).then_some(&self.samples)
     }
 }
 

@@ -327,6 +327,7 @@ pub fn replay(spec: &RunSpec, scenario: &Scenario, plan: &Plan) -> Result<Trace>
         samples,
         segment_ends: Vec::new(),
         breaks,
+        predictions: Vec::new(),
         metrics: Metrics::default(),
     };
     trace.metrics = Metrics::from_trace(&trace, plan, &scenario.control);

@@ -156,6 +156,7 @@ mod tests {
                 .collect(),
             segment_ends: Vec::new(),
             breaks: Vec::new(),
+            predictions: Vec::new(),
             metrics: Metrics::default(),
         }
     }

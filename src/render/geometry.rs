@@ -256,6 +256,43 @@ pub fn map_pen(width_m: f32, m_per_px: f32) -> Pen {
     Pen::new(width_m, 0.25 * m_per_px)
 }
 
+/// How opaque MPPI's sampled trajectories are drawn, and its optimal one.
+pub const SAMPLE_OPACITY: [f32; 2] = [0.4, 0.9];
+
+/// MPPI's trajectories of one tick as translucent strokes: the samples with `pens[0]`, the
+/// optimal one with `pens[1]` (their vertices for the translucent pipeline: the normal's x
+/// is the opacity).
+pub fn mppi_samples(
+    b: &mut MeshBuilder,
+    samples: &crate::control::MppiSamples,
+    pens: [&Pen; 2],
+    z: f32,
+    colour: [f32; 4],
+) {
+    let as_points = |line: &[[f32; 2]]| -> Vec<Point> {
+        line.iter()
+            .map(|p| [f64::from(p[0]), f64::from(p[1])])
+            .collect()
+    };
+    let lines = samples
+        .sampled
+        .chunks(samples.steps.max(1))
+        .map(|line| (line, 0))
+        .chain([(&samples.optimal[..], 1)]);
+    for (line, kind) in lines {
+        let start = b.vertices.len();
+        b.stroke(
+            &as_points(line),
+            pens[kind],
+            z + 0.001 * kind as f32,
+            colour,
+        );
+        for v in &mut b.vertices[start..] {
+            v.normal = [SAMPLE_OPACITY[kind], 0.0, 1.0];
+        }
+    }
+}
+
 /// A planar point as the renderer's f32 vector.
 pub fn to_vec2(p: Point) -> Vec2 {
     Vec2::new(p[0] as f32, p[1] as f32)

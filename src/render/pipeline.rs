@@ -28,6 +28,8 @@ pub(super) struct ScenePipeline {
     pub(super) shadow_pipeline: wgpu::RenderPipeline,
     /// The shade patches: multiply what is drawn under them by the light that reaches there.
     pub(super) shade_pipeline: wgpu::RenderPipeline,
+    /// Translucent unlit lines (MPPI's samples): blended over what is there, hiding nothing.
+    pub(super) translucent_pipeline: wgpu::RenderPipeline,
     /// The shadow maps, their sampler and uniform (group 1 of the shade patches).
     pub(super) shadow_layout: wgpu::BindGroupLayout,
     pub(super) camera_buffer: wgpu::Buffer,
@@ -194,6 +196,13 @@ impl ScenePipeline {
             depth: (DEPTH_FORMAT, false, LessEqual),
             ..scene(None, LessEqual)
         });
+        let translucent_pipeline = make(Stage {
+            label: "translucent",
+            fragment: Some("fs_translucent"),
+            blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+            depth: (DEPTH_FORMAT, false, LessEqual),
+            ..scene(None, LessEqual)
+        });
         let shadow_pipeline = make(Stage {
             label: "shadow casters",
             vertex: "vs_shadow",
@@ -228,6 +237,7 @@ impl ScenePipeline {
             world_pipeline,
             shadow_pipeline,
             shade_pipeline,
+            translucent_pipeline,
             shadow_layout,
             camera_buffer,
             camera_bind_group,

@@ -19,10 +19,14 @@ use super::scene::{
     MapDrawing, SceneDrawing, grid_spacing_m, link_poses_at, robot_buffer, trace_height,
 };
 use super::shadow::{Shadows, towards_sun};
+use super::stroke::Pen;
 use super::*;
 
 /// The chase views' ambient share of the light.
 const CHASE_AMBIENT: f32 = 0.45;
+
+/// How wide MPPI's sampled trajectories are drawn in the chase views (m); the optimal one, 3×.
+const SAMPLE_WIDTH_M: f32 = 0.03;
 
 /// Where the per-frame vertices of one draw went in the robot buffer.
 pub(super) type Range = std::ops::Range<u32>;
@@ -50,6 +54,11 @@ pub struct ComparisonRenderer<'a> {
     pub(super) shade_range: Range,
     /// Per map panel: its robots, tails and end marks.
     pub(super) map_ranges: Vec<Range>,
+    /// MPPI's trajectories of the frame's tick in the chase views, and per map panel.
+    pub(super) chase_samples: Range,
+    pub(super) map_samples: Vec<Range>,
+    /// Per map panel: the pens of its MPPI samples (thin, and the optimal one).
+    pub(super) map_pens: Vec<[Pen; 2]>,
     /// Per panel: its view-projection matrix for the current frame.
     pub(super) view_projs: Vec<Mat4>,
     pub(super) panels: Vec<(PanelKind, [u32; 4])>,
@@ -153,6 +162,9 @@ impl<'a> ComparisonRenderer<'a> {
             plot,
             robot_ranges: Vec::new(),
             chase_range: 0..0,
+            chase_samples: 0..0,
+            map_samples: Vec::new(),
+            map_pens: Vec::new(),
             shade_range: 0..0,
             map_ranges: Vec::new(),
             view_projs: Vec::new(),
@@ -323,6 +335,17 @@ impl<'a> ComparisonRenderer<'a> {
                 if !moving.is_empty() {
                     pass.draw(moving, 0..1);
                 }
+                // MPPI's samples, blended over what is drawn.
+                let samples = if kind == PanelKind::Map {
+                    self.map_samples[map_index - 1].clone()
+                } else {
+                    self.chase_samples.clone()
+                };
+                if !samples.is_empty() {
+                    pass.set_pipeline(&self.pipeline.translucent_pipeline);
+                    pass.draw(samples, 0..1);
+                    pass.set_pipeline(&self.pipeline.pipeline);
+                }
                 // Last, the shadows on the ground of a chase view: over what is drawn there.
                 if let (Some(shadows), PanelKind::Chase(_)) = (&self.shadows, kind) {
                     pass.set_pipeline(&self.pipeline.shade_pipeline);
@@ -441,6 +464,22 @@ impl<'a> ComparisonRenderer<'a> {
     }
 
     /// Poses both robots and writes the cameras for time `t_s`.
+    /// Every MPPI run's trajectories of its last tick at or before `t_s`, appended to the
+    /// frame's moving vertices: their range.
+    fn samples_at(&mut self, t_s: f64, pens: [&Pen; 2], z: f32) -> Range {
+        let start = self.robot_scratch.len() as u32;
+        let mut b = MeshBuilder::default();
+        for (run, drawing) in self.comparison.runs.iter().zip(&self.scene.runs) {
+            let predictions = &run.record.trace.predictions;
+            let shown = predictions.partition_point(|p| p.t_s <= t_s);
+            if let Some(prediction) = shown.checked_sub(1).map(|i| &predictions[i]) {
+                geometry::mppi_samples(&mut b, &prediction.samples, pens, z, drawing.colour);
+            }
+        }
+        self.robot_scratch.append(&mut b.vertices);
+        start..self.robot_scratch.len() as u32
+    }
+
     fn upload(&mut self, t_s: f64) {
         self.robot_scratch.clear();
         self.robot_ranges.clear();
@@ -480,6 +519,13 @@ impl<'a> ComparisonRenderer<'a> {
         }
         self.robot_scratch.append(&mut b.vertices);
         self.chase_range = start..self.robot_scratch.len() as u32;
+        // MPPI's trajectories of the tick, thin and translucent above every trace.
+        let pens = [
+            Pen::new(SAMPLE_WIDTH_M, geometry::STROKE_TOLERANCE_M),
+            Pen::new(2.5 * SAMPLE_WIDTH_M, geometry::STROKE_TOLERANCE_M),
+        ];
+        let z = trace_height(MAX_RUNS);
+        self.chase_samples = self.samples_at(t_s, [&pens[0], &pens[1]], z);
         // The robots' shadow map fitted to where they are, and their shade patches.
         let start = self.robot_scratch.len() as u32;
         if let Some(shadows) = &mut self.shadows {
@@ -493,6 +539,8 @@ impl<'a> ComparisonRenderer<'a> {
         // Each map panel: the robots above everything (true scale, at least `MAP_ROBOT_PX`
         // long), tails at its line width, end marks.
         self.map_ranges.clear();
+        self.map_samples.clear();
+        self.map_pens.clear();
         for map in &self.maps {
             let start = self.robot_scratch.len() as u32;
             let mut b = MeshBuilder::default();
@@ -547,6 +595,18 @@ impl<'a> ComparisonRenderer<'a> {
             }
             self.robot_scratch.append(&mut b.vertices);
             self.map_ranges.push(start..self.robot_scratch.len() as u32);
+            let pens = [
+                geometry::map_pen(1.5 * map.m_per_px, map.m_per_px),
+                geometry::map_pen(3.0 * map.m_per_px, map.m_per_px),
+            ];
+            self.map_pens.push(pens);
+        }
+        // The maps' MPPI samples, after all else of theirs.
+        let z = geometry::map_lift(WALL_HEIGHT_M) + trace_height(MAX_RUNS);
+        for pens in std::mem::take(&mut self.map_pens) {
+            let range = self.samples_at(t_s, [&pens[0], &pens[1]], z);
+            self.map_samples.push(range);
+            self.map_pens.push(pens);
         }
         let needed = std::mem::size_of_val(self.robot_scratch.as_slice()) as u64;
         if needed > self.scene.robot_buffer.size() {

@@ -11,5 +11,8 @@ section! {
         /// The sun's shadows of the robots and walls on the ground of the chase views. Default
         /// true.
         shadows: bool,
+        /// MPPI runs: draw this many of the trajectories sampled at each control tick, and the
+        /// optimal one, thin and translucent in the chase and map views (0: none). Default 0.
+        mppi_samples: u32,
     }
 }

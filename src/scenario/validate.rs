@@ -197,6 +197,13 @@ impl Scenario {
                 true,
             ),
             (
+                "render.mppi_samples",
+                f64::from(self.render.mppi_samples),
+                0.0,
+                200.0,
+                true,
+            ),
+            (
                 "control.prune_distance_m",
                 c.prune_distance_m,
                 0.0,
