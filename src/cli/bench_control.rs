@@ -68,6 +68,8 @@ struct ControlTiming {
     run_wall_s: f64,
     us_per_step_over_heading: Option<f64>,
     reached: bool,
+    time_s: f64,
+    max_deviation_m: f64,
     wall_contact_steps: usize,
 }
 
@@ -110,22 +112,24 @@ pub(super) fn bench_control(scenario: &Scenario, repeat: usize, json: bool) -> R
         "follower",
         "cycles",
         "µs/cycle",
-        "run s",
+        "wall s",
         "µs/step extra",
-        "reached, contacts"
+        "reached, time, max deviation, contacts"
     );
     for t in &timings {
         let extra = t
             .us_per_step_over_heading
             .map_or("–".to_string(), |u| format!("{u:.1}"));
         outln!(
-            "{:<24} {:>7} {:>12.2} {:>10.2} {:>14}  {}, {}",
+            "{:<24} {:>7} {:>12.2} {:>10.2} {:>14}  {}, {:.2} s, {:.3} m, {}",
             t.follower,
             t.cycles,
             t.us_per_cycle,
             t.run_wall_s,
             extra,
             t.reached,
+            t.time_s,
+            t.max_deviation_m,
             t.wall_contact_steps
         );
     }
@@ -155,6 +159,8 @@ fn time_follower(scenario: &Scenario, follower: &str) -> Result<ControlTiming> {
         run_wall_s,
         us_per_step_over_heading: None,
         reached: m.reached,
+        time_s: m.time_s,
+        max_deviation_m: m.max_deviation_m,
         wall_contact_steps: m.wall_contact_steps,
     })
 }

@@ -7,13 +7,13 @@
 //!
 //! The samples are laid out time-major (`[t * batch + b]`) in `f32`, as Nav2's, relative to the
 //! robot's position, so that every pass over them is a straight loop over the batch. The noise
-//! comes from a seeded ChaCha8 stream: the same scenario, the same run, to the bit.
+//! comes from a seeded xoshiro256++ stream: the same scenario, the same run, to the bit.
 
 use std::sync::Arc;
 
 use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
+use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::kinematics::{inverse, limit};
 use super::local_plan::{LocalPlan, SpeedEstimate};
@@ -103,7 +103,7 @@ pub struct Mppi {
     circumscribed_cost: f32,
     arrival: Arrival,
     speed: SpeedEstimate,
-    rng: ChaCha8Rng,
+    rng: Xoshiro256PlusPlus,
     sequence_vx: Vec<f32>,
     sequence_wz: Vec<f32>,
     history: [[f32; 2]; 4],
@@ -149,7 +149,7 @@ impl Mppi {
             costmap,
             arrival: Arrival::new(params),
             speed: SpeedEstimate::default(),
-            rng: ChaCha8Rng::seed_from_u64(p.seed),
+            rng: Xoshiro256PlusPlus::seed_from_u64(p.seed),
             sequence_vx: vec![0.0; steps],
             sequence_wz: vec![0.0; steps],
             history: [[0.0; 2]; 4],
@@ -331,20 +331,32 @@ impl Mppi {
         for t in 0..self.steps {
             let row = t * b..(t + 1) * b;
             let (vx, wz) = (&r.vx[row.clone()], &r.wz[row.clone()]);
-            let (before, now) = r.x.split_at_mut(t * b);
-            let x_prev = (t > 0).then(|| &before[(t - 1) * b..]);
-            for (i, x) in now[..b].iter_mut().enumerate() {
-                *x = x_prev.map_or(0.0, |p| p[i]) + vx[i] * self.cos[i] * dt;
-            }
-            let (before, now) = r.y.split_at_mut(t * b);
-            let y_prev = (t > 0).then(|| &before[(t - 1) * b..]);
-            for (i, y) in now[..b].iter_mut().enumerate() {
-                *y = y_prev.map_or(0.0, |p| p[i]) + vx[i] * self.sin[i] * dt;
-            }
-            let (before, now) = r.yaw.split_at_mut(t * b);
-            let yaw_prev = (t > 0).then(|| &before[(t - 1) * b..]);
-            for (i, yaw) in now[..b].iter_mut().enumerate() {
-                *yaw = yaw_prev.map_or(yaw0, |p| p[i]) + wz[i] * dt;
+            let (cos, sin) = (&self.cos[..b], &self.sin[..b]);
+            if t == 0 {
+                for ((((x, y), yaw), &v), &w) in r.x[..b]
+                    .iter_mut()
+                    .zip(&mut r.y[..b])
+                    .zip(&mut r.yaw[..b])
+                    .zip(vx)
+                    .zip(wz)
+                {
+                    *x = v * cos[0] * dt;
+                    *y = v * sin[0] * dt;
+                    *yaw = yaw0 + w * dt;
+                }
+            } else {
+                let previous = (t - 1) * b..t * b;
+                for (now, before) in [(&mut r.x, cos), (&mut r.y, sin)] {
+                    let (done, ahead) = now.split_at_mut(t * b);
+                    let last = &done[previous.clone()];
+                    for (((p, &l), &v), &c) in ahead[..b].iter_mut().zip(last).zip(vx).zip(before) {
+                        *p = l + v * c * dt;
+                    }
+                }
+                let (done, ahead) = r.yaw.split_at_mut(t * b);
+                for ((p, &l), &w) in ahead[..b].iter_mut().zip(&done[previous]).zip(wz) {
+                    *p = l + w * dt;
+                }
             }
             if polynomial {
                 for ((c, s), &w) in self.cos.iter_mut().zip(self.sin.iter_mut()).zip(wz) {
@@ -354,7 +366,12 @@ impl Mppi {
                     *s = s0 * cd + c0 * sd;
                 }
             } else {
-                for ((c, s), &yaw) in self.cos.iter_mut().zip(self.sin.iter_mut()).zip(&now[..b]) {
+                for ((c, s), &yaw) in self
+                    .cos
+                    .iter_mut()
+                    .zip(self.sin.iter_mut())
+                    .zip(&r.yaw[row])
+                {
                     (*s, *c) = yaw.sin_cos();
                 }
             }
@@ -576,14 +593,15 @@ fn small_sin_cos(a: f32) -> (f32, f32) {
     let a2 = a * a;
     let sin = a
         * (1.0
-            - a2 / 6.0
-                * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0 * (1.0 - a2 / 110.0)))));
+            + a2 * (-1.0 / 6.0
+                + a2 * (1.0 / 120.0
+                    + a2 * (-1.0 / 5040.0 + a2 * (1.0 / 362_880.0 - a2 * (1.0 / 39_916_800.0))))));
     let cos = 1.0
-        - a2 / 2.0
-            * (1.0
-                - a2 / 12.0
-                    * (1.0
-                        - a2 / 30.0 * (1.0 - a2 / 56.0 * (1.0 - a2 / 90.0 * (1.0 - a2 / 132.0)))));
+        + a2 * (-0.5
+            + a2 * (1.0 / 24.0
+                + a2 * (-1.0 / 720.0
+                    + a2 * (1.0 / 40_320.0
+                        + a2 * (-1.0 / 3_628_800.0 + a2 * (1.0 / 479_001_600.0))))));
     (sin, cos)
 }
 
