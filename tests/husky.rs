@@ -2,6 +2,7 @@
 //! carry the quirks of real-world files.
 
 use std::path::{Path, PathBuf};
+use std::process::Command;
 
 use pathreel::experiments::{Report, article_report};
 use pathreel::model::{Geometry, LoadOptions, RobotModel, mesh::load_mesh};
@@ -273,4 +274,77 @@ fn an_expanded_urdf_with_xacro_in_its_comments_loads_unchanged() {
     );
     let e = RobotModel::from_str(&bare, &path, &options).unwrap_err();
     assert!(e.to_string().contains("xacro"), "{e}");
+}
+
+#[test]
+fn a_collada_mesh_through_package_path_is_drawn_in_its_own_colour() {
+    // The URDF lies outside its package: without robot.package_path the package is not found.
+    let urdf =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/urdf_elsewhere/dae_bot.urdf");
+    let out = Command::new(env!("CARGO_BIN_EXE_pathreel"))
+        .args(["--set", &format!("robot.urdf={}", urdf.display())])
+        .args(["--set", "control.timeout_s=5", "run"])
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{e}");
+    let e = pathreel::run::load_scenario(None, &[format!("robot.urdf={}", urdf.display())])
+        .and_then(|s| pathreel::sim::build_robot(RobotKind::Husky, &s, &Plan::from_scenario(&s)?))
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
+    assert!(
+        e.contains("`dae_bot`") && e.contains("robot.package_path"),
+        "{e}"
+    );
+    // With it, the box is drawn in its COLLADA material's colour (the URDF says yellow): the
+    // same frame with the material turned green turns those pixels green.
+    let dir = tempfile::tempdir().unwrap();
+    let copy = |colour: &str, name: &str| {
+        let package = dir.path().join(name).join("dae_bot");
+        std::fs::create_dir_all(package.join("meshes")).unwrap();
+        let robots = fixture("dae_bot");
+        std::fs::copy(robots.join("package.xml"), package.join("package.xml")).unwrap();
+        let dae = std::fs::read_to_string(robots.join("meshes/body.dae")).unwrap();
+        std::fs::write(
+            package.join("meshes/body.dae"),
+            dae.replace("0.8 0.1 0.1 1", colour),
+        )
+        .unwrap();
+        package.parent().unwrap().to_path_buf()
+    };
+    let frame = |packages: &Path| {
+        let png = packages.join("frame.png");
+        let out = Command::new(env!("CARGO_BIN_EXE_pathreel"))
+            .args(["--set", &format!("robot.urdf={}", urdf.display())])
+            .args([
+                "--set",
+                &format!("robot.package_path=[{:?}]", packages.display().to_string()),
+            ])
+            .args([
+                "frame", "--time", "4", "--layout", "chase", "--width", "320", "--height",
+            ])
+            .args(["240", "--out", png.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        image::open(&png).unwrap().to_rgb8()
+    };
+    let (red, green) = (
+        frame(&copy("0.8 0.1 0.1 1", "red")),
+        frame(&copy("0.1 0.8 0.1 1", "green")),
+    );
+    let turned = red
+        .pixels()
+        .zip(green.pixels())
+        .filter(|(r, g)| {
+            let (r, g) = (r.0.map(i32::from), g.0.map(i32::from));
+            r[0] > r[1] + 60 && g[1] > g[0] + 60
+        })
+        .count();
+    assert!(turned > 300, "{turned} pixels turned from red to green");
 }

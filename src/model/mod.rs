@@ -198,9 +198,23 @@ impl RobotModel {
         }
     }
 
-    /// The robot a scenario names in `robot.urdf` (a built-in, or a path from its folder).
+    /// The robot a scenario names in `robot.urdf` (a built-in, or a path from its folder), its
+    /// packages looked for in `robot.package_path` first.
     pub fn for_scenario(scenario: &Scenario) -> Result<Self> {
-        Self::load(&scenario.robot.urdf, scenario.urdf_path().as_deref())
+        match scenario.urdf_path() {
+            None => Self::load(&scenario.robot.urdf, None),
+            Some(path) => {
+                let options = LoadOptions {
+                    package_search_path: scenario
+                        .robot
+                        .package_path
+                        .iter()
+                        .map(|p| scenario.base_dir.join(p))
+                        .collect(),
+                };
+                Self::from_file(&path, &options)
+            }
+        }
     }
 
     /// Reads a URDF file.

@@ -61,13 +61,46 @@ fn preview(text: &str) -> String {
     text.chars().take(40).collect()
 }
 
-/// Finds mesh files named in a URDF: relative, absolute, `file://` and `package://` paths.
+/// Finds mesh files named in a URDF: relative, absolute, `file://` and `package://` paths. A
+/// package is looked for as ROS does: a folder of its name holding a `package.xml` in the
+/// folders given (`robot.package_path`) and in `ROS_PACKAGE_PATH`'s (searched a few levels
+/// down, as a workspace's `src/REPO/PACKAGE`), then `share/NAME` under each of
+/// `AMENT_PREFIX_PATH`'s prefixes, then the URDF's own folder and those above it.
 pub(super) struct MeshResolver {
     /// The URDF itself, which errors name.
     urdf: PathBuf,
     /// The URDF's folder (`builtin:husky` for the shipped robot).
     base: PathBuf,
     search: Vec<PathBuf>,
+    ament: Vec<PathBuf>,
+}
+
+/// How many folders down a package search looks (a workspace's `src/REPO/PACKAGE` is 3).
+const PACKAGE_DEPTH: usize = 4;
+
+/// The folder of package `name` under `dir`: `dir/name` or one further down, holding a
+/// `package.xml`.
+fn find_package(dir: &Path, name: &str, depth: usize) -> Option<PathBuf> {
+    let here = dir.join(name);
+    if here.join("package.xml").is_file() {
+        return Some(here);
+    }
+    if dir.file_name().is_some_and(|n| n == name) && dir.join("package.xml").is_file() {
+        return Some(dir.to_path_buf());
+    }
+    if depth == 0 {
+        return None;
+    }
+    let mut children: Vec<PathBuf> = std::fs::read_dir(dir)
+        .ok()?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_dir())
+        .collect();
+    // The same answer on every machine, whatever order the folder lists in.
+    children.sort();
+    children
+        .iter()
+        .find_map(|child| find_package(child, name, depth - 1))
 }
 
 impl MeshResolver {
@@ -81,29 +114,37 @@ impl MeshResolver {
                 .unwrap_or_else(|| PathBuf::from("."))
         };
         let mut search = options.package_search_path.clone();
-        if let Ok(ros) = std::env::var("ROS_PACKAGE_PATH") {
-            search.extend(std::env::split_paths(&ros));
-        }
+        let from_env = |name: &str| {
+            std::env::var_os(name)
+                .map(|v| std::env::split_paths(&v).collect::<Vec<_>>())
+                .unwrap_or_default()
+        };
+        search.extend(from_env("ROS_PACKAGE_PATH"));
         MeshResolver {
             urdf: urdf_path.to_path_buf(),
             base,
             search,
+            ament: from_env("AMENT_PREFIX_PATH"),
         }
     }
 
-    /// The file a URDF `filename` refers to. A `package://` path that is found nowhere resolves to
-    /// its first candidate, so the error names a concrete path.
-    pub(super) fn resolve(&self, filename: &str) -> PathBuf {
+    /// The file a URDF `filename` refers to; `Err` names a `package://` package found nowhere and
+    /// where it was looked for.
+    pub(super) fn resolve(&self, filename: &str) -> Result<PathBuf, String> {
         if self.base == Path::new(BUILTIN_HUSKY) {
-            return PathBuf::from(format!("{BUILTIN_HUSKY}/{filename}"));
+            return Ok(PathBuf::from(format!("{BUILTIN_HUSKY}/{filename}")));
         }
         if let Some(path) = filename.strip_prefix("file://") {
-            return self.base.join(path);
+            return Ok(self.base.join(path));
         }
         let Some(package_path) = filename.strip_prefix("package://") else {
-            return self.base.join(filename);
+            return Ok(self.base.join(filename));
         };
         let (package, inner) = package_path.split_once('/').unwrap_or((package_path, ""));
+        if let Some(root) = self.package(package) {
+            return Ok(root.join(inner));
+        }
+        // No package.xml anywhere: a file laid out under the package's name, or beside the URDF.
         let mut candidates = vec![self.base.join(inner)];
         for ancestor in self.base.ancestors() {
             candidates.push(ancestor.join(package).join(inner));
@@ -113,13 +154,48 @@ impl MeshResolver {
         }
         for dir in &self.search {
             candidates.push(dir.join(package).join(inner));
-            candidates.push(dir.join(inner));
         }
-        candidates
+        if let Some(found) = candidates.iter().find(|c| c.is_file()) {
+            return Ok(found.clone());
+        }
+        let shown = |dirs: &[PathBuf]| {
+            if dirs.is_empty() {
+                "none".to_string()
+            } else {
+                dirs.iter()
+                    .map(|d| d.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            }
+        };
+        Err(format!(
+            "package `{package}` of `{filename}` was not found: no folder `{package}` holding a \
+             package.xml in robot.package_path and ROS_PACKAGE_PATH ({}), under \
+             AMENT_PREFIX_PATH's share/ ({}), or above the URDF ({}); point `robot.package_path` \
+             at the folder that holds it",
+            shown(&self.search),
+            shown(&self.ament),
+            self.base.display()
+        ))
+    }
+
+    /// The folder of package `name`, as ROS finds it.
+    fn package(&self, name: &str) -> Option<PathBuf> {
+        self.search
             .iter()
-            .find(|c| c.is_file())
-            .unwrap_or(&candidates[0])
-            .clone()
+            .find_map(|dir| find_package(dir, name, PACKAGE_DEPTH))
+            .or_else(|| {
+                self.ament
+                    .iter()
+                    .map(|prefix| prefix.join("share").join(name))
+                    .find(|share| share.join("package.xml").is_file())
+            })
+            .or_else(|| {
+                self.base.ancestors().find_map(|a| {
+                    let named = a.file_name().is_some_and(|n| n == name);
+                    (named && a.join("package.xml").is_file()).then(|| a.to_path_buf())
+                })
+            })
     }
 }
 
@@ -160,7 +236,7 @@ fn geometry(g: &urdf_rs::Geometry, resolver: &MeshResolver) -> Result<Geometry, 
                 ));
             }
             Geometry::Mesh {
-                path: resolver.resolve(filename),
+                path: resolver.resolve(filename)?,
                 scale,
             }
         }
@@ -393,11 +469,11 @@ mod tests {
         let resolver = MeshResolver::new(&package.join("urdf/r.urdf"), &LoadOptions::default());
         assert_eq!(
             resolver.resolve("package://my_robot/meshes/a.stl"),
-            package.join("meshes/a.stl")
+            Ok(package.join("meshes/a.stl"))
         );
         assert_eq!(
             resolver.resolve("../meshes/a.stl"),
-            package.join("urdf/../meshes/a.stl")
+            Ok(package.join("urdf/../meshes/a.stl"))
         );
         let elsewhere = tempfile::tempdir().unwrap();
         let options = LoadOptions {
@@ -406,7 +482,27 @@ mod tests {
         let resolver = MeshResolver::new(&elsewhere.path().join("r.urdf"), &options);
         assert_eq!(
             resolver.resolve("package://my_robot/meshes/a.stl"),
-            package.join("meshes/a.stl")
+            Ok(package.join("meshes/a.stl"))
         );
+        // A package.xml marks a package wherever it lies below a search folder; none anywhere
+        // is an error naming the package and the folders.
+        let workspace = tempfile::tempdir().unwrap();
+        let deep = workspace.path().join("src/robots_repo/deep_bot");
+        std::fs::create_dir_all(&deep).unwrap();
+        std::fs::write(deep.join("package.xml"), "<package/>").unwrap();
+        let options = LoadOptions {
+            package_search_path: vec![workspace.path().to_path_buf()],
+        };
+        let resolver = MeshResolver::new(&elsewhere.path().join("r.urdf"), &options);
+        assert_eq!(
+            resolver.resolve("package://deep_bot/meshes/m.dae"),
+            Ok(deep.join("meshes/m.dae"))
+        );
+        let e = resolver.resolve("package://no_bot/m.stl").unwrap_err();
+        assert!(
+            e.contains("`no_bot`") && e.contains("robot.package_path"),
+            "{e}"
+        );
+        assert!(e.contains(&workspace.path().display().to_string()), "{e}");
     }
 }

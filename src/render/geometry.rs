@@ -213,11 +213,15 @@ impl MeshBuilder {
         );
     }
 
-    /// A triangle mesh placed by `pose`.
+    /// A triangle mesh placed by `pose`, in `colour` where the mesh has no colours of its own.
     pub fn mesh(&mut self, pose: &Pose, mesh: &mesh::TriMesh, colour: [f32; 4]) {
         for t in mesh.indices.chunks_exact(3) {
             for &i in t {
                 let i = i as usize;
+                let colour = mesh
+                    .colours
+                    .get(i)
+                    .map_or(colour, |&[r, g, b]| [r, g, b, colour[3]]);
                 self.vertices.push(Vertex {
                     position: (pose * Vector::from_array(mesh.positions[i])).to_array(),
                     normal: (pose.rotation * Vector::from_array(mesh.normals[i])).to_array(),

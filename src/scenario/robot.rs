@@ -17,5 +17,10 @@ section! {
         left_wheels: Vec<String>,
         /// Joint names of the right drive wheels; empty by default, as `left_wheels`.
         right_wheels: Vec<String>,
+        /// Folders (relative to the scenario file's) searched for the packages that the URDF's
+        /// `package://NAME/…` paths name: a folder `NAME` holding a `package.xml`, a few levels
+        /// down (a ROS workspace's `src`); then `ROS_PACKAGE_PATH`, `AMENT_PREFIX_PATH`'s
+        /// `share/NAME`, and the URDF's folders. Empty by default.
+        package_path: Vec<String>,
     }
 }
