@@ -348,3 +348,51 @@ fn a_collada_mesh_through_package_path_is_drawn_in_its_own_colour() {
         .count();
     assert!(turned > 300, "{turned} pixels turned from red to green");
 }
+
+#[test]
+fn a_xacro_description_expands_with_its_arguments_and_packages_and_drives() {
+    let xacro = fixture("dae_bot/urdf/dae_bot.urdf.xacro");
+    let scenario = |args: &str| {
+        Scenario::load(
+            None,
+            &[
+                format!("robot.urdf={}", xacro.display()),
+                format!("robot.xacro_args={{{args}}}"),
+            ],
+        )
+        .unwrap()
+    };
+    let model = RobotModel::for_scenario(&scenario("")).unwrap();
+    let wheels = model.drive_wheels_of(&scenario("").robot).unwrap();
+    assert_eq!((wheels.left.len(), wheels.right.len()), (2, 2));
+    assert!((wheels.radius_m - 0.17).abs() < 1e-6, "{}", wheels.radius_m);
+    assert!(model.link_index("mast").is_none());
+    let with = scenario("wheel_radius = \"0.2\", with_mast = \"true\"");
+    let model = RobotModel::for_scenario(&with).unwrap();
+    let wheels = model.drive_wheels_of(&with.robot).unwrap();
+    assert!((wheels.radius_m - 0.2).abs() < 1e-6, "{}", wheels.radius_m);
+    assert!(model.link_index("mast").is_some());
+    // The body is the package's COLLADA box, found through $(find) and package:// alike.
+    let base = &model.links[model.link_index("base_link").unwrap()];
+    let Geometry::Mesh { path, .. } = &base.visuals[0].geometry else {
+        panic!("{:?}", base.visuals)
+    };
+    assert!(
+        path.is_file() && path.ends_with("dae_bot/meshes/body.dae"),
+        "{path:?}"
+    );
+    // And it drives: the Husky's closed loop on the article's map, on this description.
+    let s = scenario("");
+    let plan = Plan::from_scenario(&s).unwrap();
+    let mut robot = build_robot(RobotKind::Husky, &s, &plan).unwrap();
+    let trace = pathreel::run(robot.as_mut(), &plan, &s, Mode::Closed).unwrap();
+    assert!(trace.metrics.reached, "{:?}", trace.metrics);
+    // A bad argument is the file's error, named.
+    let e = RobotModel::for_scenario(&scenario("with_mast = \"maybe\""))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("dae_bot.urdf.xacro") && e.contains("xacro"),
+        "{e}"
+    );
+}

@@ -1,23 +1,25 @@
 //! Robot descriptions: a URDF read into links, joints, shapes and colours.
 //!
-//! Loading is layered: read a file → expand xacro leftovers → parse (urdf-rs) → a pure conversion
-//! (`RobotModel::from_urdf`) that is testable without files. Mesh files are resolved to paths at
-//! conversion and read only when drawn ([`mesh::load_mesh`]).
+//! Loading is layered: read a file → expand xacro (`xacro`: a `.xacro` file or one that still
+//! holds xacro, by the `xacro-rs` crate; else only the `$(optenv …)` / `$(env …)` leftovers of
+//! generated URDFs) → parse (urdf-rs) → a pure conversion (`RobotModel::from_urdf`) that is
+//! testable without files. Mesh files and packages are resolved to paths at conversion and read
+//! only when drawn ([`mesh::load_mesh`]).
 //!
 //! # Limitations
-//! - Only `$(optenv NAME default…)` and `$(env NAME)` xacro leftovers are expanded; a real xacro
-//!   file (macros, `xacro:include`) must be expanded with ROS's `xacro` first. XML comments are
-//!   not looked in, so a URDF as xacro writes it (the source's comments kept, `$(find …)` in
-//!   them) loads as it is.
+//! - xacro is what `xacro-rs` implements: properties, arguments, macros with blocks, includes,
+//!   conditionals, expressions, `$(find)`, `$(arg)`, `$(env)`, `$(optenv)`; not `xacro:element`
+//!   or `xacro:attribute`. XML comments are not looked in, so a URDF as xacro writes it (the
+//!   source's comments kept, `$(find …)` in them) loads as it is.
 //! - Joints: fixed, continuous and revolute. Prismatic, floating, planar and spherical joints are
 //!   treated as fixed, with a warning; joint limits, dynamics and mimic joints are ignored.
 //! - Collision shapes: boxes, cylinders, spheres and capsules exactly; OBJ and STL collision
-//!   meshes become their convex hulls. Visual meshes may be OBJ or STL; COLLADA (`.dae`) visuals
-//!   are drawn as placeholders.
-//! - Textures are ignored; a visual's colour is its material's `rgba`.
+//!   meshes become their convex hulls. Meshes may be OBJ, STL or COLLADA (`.dae`).
+//! - Textures are ignored; a visual's colour is its material's `rgba`, or a COLLADA mesh's own.
 
 pub mod mesh;
 mod urdf;
+mod xacro;
 
 use std::path::{Path, PathBuf};
 
@@ -174,6 +176,8 @@ pub struct LoadOptions {
     /// Folders searched for `package://NAME/…` meshes, after the URDF's folder and its parents.
     /// Default: none (plus `ROS_PACKAGE_PATH` when set).
     pub package_search_path: Vec<PathBuf>,
+    /// The arguments a xacro file is expanded with (`robot.xacro_args`). Default: none.
+    pub xacro_args: Vec<(String, String)>,
 }
 
 impl RobotModel {
@@ -211,6 +215,12 @@ impl RobotModel {
                         .iter()
                         .map(|p| scenario.base_dir.join(p))
                         .collect(),
+                    xacro_args: scenario
+                        .robot
+                        .xacro_args
+                        .iter()
+                        .map(|(k, v)| (k.clone(), v.clone()))
+                        .collect(),
                 };
                 Self::from_file(&path, &options)
             }
@@ -223,16 +233,26 @@ impl RobotModel {
             path: path.into(),
             message: format!("cannot read the URDF: {e}"),
         })?;
-        Self::from_str(&text, path, options)
+        Self::parse(&text, path, true, options)
     }
 
     /// Parses URDF text; `path` is where it came from (meshes are resolved against its folder).
     pub fn from_str(text: &str, path: &Path, options: &LoadOptions) -> Result<Self> {
+        Self::parse(text, path, false, options)
+    }
+
+    /// Parses URDF or xacro text from `path` (read from there again by xacro when `on_disk`, so
+    /// that its relative includes resolve).
+    fn parse(text: &str, path: &Path, on_disk: bool, options: &LoadOptions) -> Result<Self> {
         let robot_error = |message: String| Error::Robot {
             path: path.into(),
             message,
         };
-        let expanded = expand_xacro_leftovers(text).map_err(robot_error)?;
+        let expanded = if xacro::needed(text, path) {
+            xacro::expand(text, path, on_disk, options).map_err(robot_error)?
+        } else {
+            expand_xacro_leftovers(text).map_err(robot_error)?
+        };
         let parsed = urdf_rs::read_from_string(&expanded).map_err(|e| {
             let at = xml_error_position(&expanded).map_or(String::new(), |(line, column, what)| {
                 format!(" at line {line}, column {column} ({what})")

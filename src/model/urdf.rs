@@ -66,6 +66,7 @@ fn preview(text: &str) -> String {
 /// folders given (`robot.package_path`) and in `ROS_PACKAGE_PATH`'s (searched a few levels
 /// down, as a workspace's `src/REPO/PACKAGE`), then `share/NAME` under each of
 /// `AMENT_PREFIX_PATH`'s prefixes, then the URDF's own folder and those above it.
+#[derive(Debug, Clone)]
 pub(super) struct MeshResolver {
     /// The URDF itself, which errors name.
     urdf: PathBuf,
@@ -144,6 +145,7 @@ impl MeshResolver {
         if let Some(root) = self.package(package) {
             return Ok(root.join(inner));
         }
+        let not_found = self.package_root(package).unwrap_err();
         // No package.xml anywhere: a file laid out under the package's name, or beside the URDF.
         let mut candidates = vec![self.base.join(inner)];
         for ancestor in self.base.ancestors() {
@@ -158,6 +160,14 @@ impl MeshResolver {
         if let Some(found) = candidates.iter().find(|c| c.is_file()) {
             return Ok(found.clone());
         }
+        Err(format!("`{filename}`: {not_found}"))
+    }
+
+    /// The folder of package `name`; `Err` says where it was looked for.
+    pub(super) fn package_root(&self, name: &str) -> Result<PathBuf, String> {
+        if let Some(root) = self.package(name) {
+            return Ok(root);
+        }
         let shown = |dirs: &[PathBuf]| {
             if dirs.is_empty() {
                 "none".to_string()
@@ -169,7 +179,7 @@ impl MeshResolver {
             }
         };
         Err(format!(
-            "package `{package}` of `{filename}` was not found: no folder `{package}` holding a \
+            "package `{name}` was not found: no folder `{name}` holding a \
              package.xml in robot.package_path and ROS_PACKAGE_PATH ({}), under \
              AMENT_PREFIX_PATH's share/ ({}), or above the URDF ({}); point `robot.package_path` \
              at the folder that holds it",
@@ -478,6 +488,7 @@ mod tests {
         let elsewhere = tempfile::tempdir().unwrap();
         let options = LoadOptions {
             package_search_path: vec![dir.path().to_path_buf()],
+            ..Default::default()
         };
         let resolver = MeshResolver::new(&elsewhere.path().join("r.urdf"), &options);
         assert_eq!(
@@ -492,6 +503,7 @@ mod tests {
         std::fs::write(deep.join("package.xml"), "<package/>").unwrap();
         let options = LoadOptions {
             package_search_path: vec![workspace.path().to_path_buf()],
+            ..Default::default()
         };
         let resolver = MeshResolver::new(&elsewhere.path().join("r.urdf"), &options);
         assert_eq!(

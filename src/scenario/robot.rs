@@ -22,5 +22,8 @@ section! {
         /// down (a ROS workspace's `src`); then `ROS_PACKAGE_PATH`, `AMENT_PREFIX_PATH`'s
         /// `share/NAME`, and the URDF's folders. Empty by default.
         package_path: Vec<String>,
+        /// The arguments a xacro description is expanded with, as `{ name = "value" }` (ROS's
+        /// `xacro robot.urdf.xacro name:=value`). Empty by default.
+        xacro_args: std::collections::BTreeMap<String, String>,
     }
 }
