@@ -43,8 +43,11 @@ def test_a_python_heading_follower_reproduces_the_built_in_one_to_the_digit(robo
     assert python.label == f"{robot} python"
     for column, values in built_in.trace.items():
         assert np.array_equal(values, python.trace[column]), column
-    assert python.metrics == built_in.metrics
-    assert python.metrics["reached"]
+    # The same numbers; only the follower's name says which drove.
+    ours, theirs = python.metrics, built_in.metrics
+    assert (ours.pop("follower"), theirs.pop("follower")) == ("python", "heading")
+    assert ours == theirs
+    assert ours["reached"]
 
 
 def test_traces_and_metrics_equal_the_clis(tmp_path):
