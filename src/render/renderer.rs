@@ -226,12 +226,12 @@ impl<'a> ComparisonRenderer<'a> {
         let device = &self.gpu.device;
         let mut encoder = device.create_command_encoder(&Default::default());
         if let Some(shadows) = &self.shadows {
-            let ranges: Vec<Range> = self.robot_ranges.iter().map(|r| r.0.clone()).collect();
+            let ranges = self.robot_ranges.iter().map(|r| r.0.clone());
             shadows.cast_robots(
                 &mut encoder,
                 &self.pipeline,
                 self.panels.len() + 1,
-                (&self.scene.robot_buffer, &ranges),
+                (&self.scene.robot_buffer, ranges),
             );
         }
         let backdrop = self.targets.backdrop.as_ref();
@@ -668,7 +668,7 @@ impl<'a> ComparisonRenderer<'a> {
         if let Some(shadows) = &self.shadows {
             let panels = self.panels.len();
             write(panels, shadows.walls_light(), 1.0, [0.0; 4], Vector::Z);
-            write(panels + 1, shadows.robots_light, 1.0, [0.0; 4], Vector::Z);
+            write(panels + 1, shadows.robots_light(), 1.0, [0.0; 4], Vector::Z);
         }
         self.gpu
             .queue

@@ -127,7 +127,7 @@ pub(super) struct Shadows {
     walls_view: wgpu::TextureView,
     robots_view: wgpu::TextureView,
     /// The robots' map's light this frame (see [`Shadows::fit_robots`]).
-    pub(super) robots_light: Mat4,
+    robots_light: Mat4,
     uniform: wgpu::Buffer,
     pub(super) bind_group: wgpu::BindGroup,
     walls_buffer: wgpu::Buffer,
@@ -223,6 +223,11 @@ impl Shadows {
         self.walls_light
     }
 
+    /// The robots' light this frame, for the camera slot their map is drawn with.
+    pub(super) fn robots_light(&self) -> Mat4 {
+        self.robots_light
+    }
+
     /// Fits the robots' map to the robots of this frame (bounding spheres: centre, radius m):
     /// the square around them, its side a whole number of quarter-octaves and its centre on
     /// the map's texel grid, so that from frame to frame the texels stay put.
@@ -294,20 +299,21 @@ impl Shadows {
     }
 
     /// Draws the robots' shadow map from `buffer`'s `ranges` (the posed robots); the camera slot
-    /// `slot` must hold this frame's [`Shadows::robots_light`].
+    /// `slot` must hold this frame's [`Shadows::robots_light`]; `ranges` are the robots'
+    /// vertices in `buffer`.
     pub(super) fn cast_robots(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         pipeline: &ScenePipeline,
         slot: usize,
-        (buffer, ranges): (&wgpu::Buffer, &[std::ops::Range<u32>]),
+        (buffer, ranges): (&wgpu::Buffer, impl Iterator<Item = std::ops::Range<u32>>),
     ) {
         let mut pass = shadow_pass(encoder, &self.robots_view);
         pass.set_pipeline(&pipeline.shadow_pipeline);
         pass.set_bind_group(0, &pipeline.camera_bind_group, &[slot_offset(slot)]);
         pass.set_vertex_buffer(0, buffer.slice(..));
-        for range in ranges.iter().filter(|r| !r.is_empty()) {
-            pass.draw(range.clone(), 0..1);
+        for range in ranges.filter(|r| !r.is_empty()) {
+            pass.draw(range, 0..1);
         }
     }
 }
