@@ -182,20 +182,14 @@ impl Mppi {
             self.last_command[0].clamp(vx + self.period_s * ax_min, vx + self.period_s * ax_max),
             self.last_command[1].clamp(wz - self.period_s * az, wz + self.period_s * az),
         ];
-        let mut attempts = 0;
-        loop {
-            let failed = (0..self.p.iteration_count).fold(false, |_, _| self.iterate(pose, start));
-            if !failed || attempts >= 1 {
-                if failed {
-                    // Nav2 gives up on the cycle: stop, start afresh next time.
-                    self.reset();
-                    return (0.0, 0.0);
-                }
-                break;
-            }
-            // Every trajectory collides: start the sequence afresh and try once more.
+        // Nav2's fallback: where every trajectory collides, start the sequence afresh and try
+        // once more; failing again, stand still this cycle and start afresh the next.
+        if self.optimize(pose, start) {
             self.reset();
-            attempts += 1;
+            if self.optimize(pose, start) {
+                self.reset();
+                return (0.0, 0.0);
+            }
         }
         let offset = usize::from(self.shift);
         let command = [self.sequence_vx[offset], self.sequence_wz[offset]];
@@ -244,6 +238,15 @@ impl Mppi {
             );
         }
         path.length = along;
+    }
+
+    /// The cycle's `iteration_count` iterations; true when every trajectory of the last collides.
+    fn optimize(&mut self, pose: Pose2, start: [f32; 2]) -> bool {
+        let mut failed = false;
+        for _ in 0..self.p.iteration_count {
+            failed = self.iterate(pose, start);
+        }
+        failed
     }
 
     /// One optimisation iteration; true when every trajectory collides.

@@ -57,8 +57,6 @@ pub struct ComparisonRenderer<'a> {
     /// MPPI's trajectories of the frame's tick in the chase views, and per map panel.
     pub(super) chase_samples: Range,
     pub(super) map_samples: Vec<Range>,
-    /// Per map panel: the pens of its MPPI samples (thin, and the optimal one).
-    pub(super) map_pens: Vec<[Pen; 2]>,
     /// Per panel: its view-projection matrix for the current frame.
     pub(super) view_projs: Vec<Mat4>,
     pub(super) panels: Vec<(PanelKind, [u32; 4])>,
@@ -164,7 +162,6 @@ impl<'a> ComparisonRenderer<'a> {
             chase_range: 0..0,
             chase_samples: 0..0,
             map_samples: Vec::new(),
-            map_pens: Vec::new(),
             shade_range: 0..0,
             map_ranges: Vec::new(),
             view_projs: Vec::new(),
@@ -540,7 +537,6 @@ impl<'a> ComparisonRenderer<'a> {
         // long), tails at its line width, end marks.
         self.map_ranges.clear();
         self.map_samples.clear();
-        self.map_pens.clear();
         for map in &self.maps {
             let start = self.robot_scratch.len() as u32;
             let mut b = MeshBuilder::default();
@@ -595,18 +591,14 @@ impl<'a> ComparisonRenderer<'a> {
             }
             self.robot_scratch.append(&mut b.vertices);
             self.map_ranges.push(start..self.robot_scratch.len() as u32);
-            let pens = [
-                geometry::map_pen(1.5 * map.m_per_px, map.m_per_px),
-                geometry::map_pen(3.0 * map.m_per_px, map.m_per_px),
-            ];
-            self.map_pens.push(pens);
         }
-        // The maps' MPPI samples, after all else of theirs.
+        // The maps' MPPI samples, after all else of theirs, 1.5 px thin (the optimal one 3 px).
         let z = geometry::map_lift(WALL_HEIGHT_M) + trace_height(MAX_RUNS);
-        for pens in std::mem::take(&mut self.map_pens) {
+        for i in 0..self.maps.len() {
+            let m_per_px = self.maps[i].m_per_px;
+            let pens = [1.5, 3.0].map(|px| geometry::map_pen(px * m_per_px, m_per_px));
             let range = self.samples_at(t_s, [&pens[0], &pens[1]], z);
             self.map_samples.push(range);
-            self.map_pens.push(pens);
         }
         let needed = std::mem::size_of_val(self.robot_scratch.as_slice()) as u64;
         if needed > self.scene.robot_buffer.size() {
