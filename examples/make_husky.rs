@@ -36,9 +36,25 @@ impl Mesh {
     }
 
     /// A prism along y whose cross-section in the x-z plane is the closed polygon `outline`
-    /// (counter-clockwise seen from +y), from y0 to y1.
+    /// (either way round), from y0 to y1, its faces wound counter-clockwise seen from outside.
     fn prism_y(&mut self, outline: &[[f32; 2]], y0: f32, y1: f32) {
+        let (y0, y1) = (y0.min(y1), y0.max(y1));
+        // Twice the outline's signed area in the x-z plane (positive: counter-clockwise seen
+        // from -y, as x runs right and z up): the sides and caps below are wound for that way.
         let n = outline.len();
+        let area: f32 = (0..n)
+            .map(|i| {
+                let ([ax, az], [bx, bz]) = (outline[i], outline[(i + 1) % n]);
+                ax * bz - bx * az
+            })
+            .sum();
+        let reversed: Vec<[f32; 2]>;
+        let outline = if area < 0.0 {
+            reversed = outline.iter().rev().copied().collect();
+            &reversed[..]
+        } else {
+            outline
+        };
         let centre = outline
             .iter()
             .fold([0.0, 0.0], |s, p| [s[0] + p[0], s[1] + p[1]]);
@@ -47,7 +63,7 @@ impl Mesh {
             let [ax, az] = outline[i];
             let [bx, bz] = outline[(i + 1) % n];
             // Side wall.
-            self.quad([ax, y0, az], [bx, y0, bz], [bx, y1, bz], [ax, y1, az]);
+            self.quad([ax, y1, az], [bx, y1, bz], [bx, y0, bz], [ax, y0, az]);
             // Caps (fans from the centre).
             self.triangles
                 .push([[centre[0], y1, centre[1]], [bx, y1, bz], [ax, y1, az]]);
