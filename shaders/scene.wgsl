@@ -1,5 +1,6 @@
 // pathreel's one scene shader: Lambert lighting with ambient, a procedural ground grid, and unlit
-// lines. The vertex colour's alpha selects the material: 1 lit, 2 ground with grid, 0 unlit.
+// lines. The vertex colour's alpha selects the material: 1 lit, 2 ground with grid, 0 unlit
+// (`fs_main`; `fs_lit` is the same without the grid, for draws that hold no ground).
 // `fs_translucent` draws unlit lines whose normal's x is their opacity (blended over what is
 // there: MPPI's sampled trajectories). `vs_shadow` draws a shadow map's casters; `fs_shade` darkens the ground under a shade patch
 // by the shadow maps (see src/render/shadow.rs).
@@ -59,6 +60,27 @@ fn fs_translucent(in: VertexOut) -> @location(0) vec4<f32> {
     return vec4<f32>(in.colour.rgb, in.normal.x);
 }
 
+// Lambert lighting with ambient; a back face is lit as seen (its normal turned round).
+fn lambert(in: VertexOut, front: bool, base: vec3<f32>) -> vec4<f32> {
+    var n = normalize(in.normal);
+    if (!front) {
+        n = -n;
+    }
+    let ambient = camera.light.w;
+    let diffuse = max(dot(n, camera.light.xyz), 0.0);
+    return vec4<f32>(base * (ambient + (1.0 - ambient) * diffuse), 1.0);
+}
+
+// Every material but the ground's grid, which a CPU adapter would work out for every pixel
+// whatever its material (both sides of a branch run there): for what is drawn without the ground.
+@fragment
+fn fs_lit(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    if (in.colour.a < 0.5) {
+        return vec4<f32>(in.colour.rgb, 1.0);
+    }
+    return lambert(in, front, in.colour.rgb);
+}
+
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let material = in.colour.a;
@@ -77,13 +99,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
         let line = max(coverage.x, coverage.y);
         base = mix(base, base * camera.grid.z, line);
     }
-    var n = normalize(in.normal);
-    if (!front) {
-        n = -n;
-    }
-    let ambient = camera.light.w;
-    let diffuse = max(dot(n, camera.light.xyz), 0.0);
-    return vec4<f32>(base * (ambient + (1.0 - ambient) * diffuse), 1.0);
+    return lambert(in, front, base);
 }
 
 // A shadow map's caster: its position in the sun's view (the camera slot holds the sun's).

@@ -121,8 +121,9 @@ impl MeshBuilder {
     /// A cylinder along the local z axis (URDF's convention), placed by `pose`.
     pub fn cylinder(&mut self, pose: &Pose, radius: f32, length: f32, colour: [f32; 4]) {
         let segments = 24;
+        // The last segment ends where the first begins, exactly: the surface is closed.
         let ring = |i: usize| {
-            let a = i as f32 / segments as f32 * TAU;
+            let a = (i % segments) as f32 / segments as f32 * TAU;
             Vector::new(a.cos(), a.sin(), 0.0)
         };
         let half = length / 2.0;
@@ -150,9 +151,14 @@ impl MeshBuilder {
     /// A sphere (latitude-longitude), placed by `pose`, its centre offset `z` along local z.
     pub fn sphere(&mut self, pose: &Pose, radius: f32, z: f32, colour: [f32; 4]) {
         let (rings, segments) = (8, 16);
+        // The last segment ends where the first begins and the poles are points, exactly: the
+        // surface is closed.
         let point = |i: usize, j: usize| {
+            if i == rings {
+                return -Vector::Z;
+            }
             let theta = i as f32 / rings as f32 * std::f32::consts::PI;
-            let phi = j as f32 / segments as f32 * TAU;
+            let phi = (j % segments) as f32 / segments as f32 * TAU;
             Vector::new(
                 theta.sin() * phi.cos(),
                 theta.sin() * phi.sin(),
@@ -578,10 +584,14 @@ pub struct LinkPart {
     pub link: usize,
     /// Vertices in the link frame.
     pub vertices: Vec<Vertex>,
+    /// A closed solid seen from outside ([`super::solid::is_closed_solid`]): its back faces
+    /// need not be drawn.
+    pub solid: bool,
 }
 
-/// The robot's visuals as meshes in their link frames. A mesh that cannot be read becomes a small
-/// magenta box, and a warning names it.
+/// The robot's visuals as meshes in their link frames, the closed solids first (in link order
+/// within each kind). A mesh that cannot be read becomes a small magenta box, and a warning names
+/// it.
 pub fn robot_parts(model: &RobotModel) -> (Vec<LinkPart>, Vec<String>) {
     let mut parts = Vec::new();
     let mut warnings = Vec::new();
@@ -615,10 +625,12 @@ pub fn robot_parts(model: &RobotModel) -> (Vec<LinkPart>, Vec<String>) {
         if !b.vertices.is_empty() {
             parts.push(LinkPart {
                 link: link_index,
+                solid: super::solid::is_closed_solid(&b.vertices),
                 vertices: b.vertices,
             });
         }
     }
+    parts.sort_by_key(|part| !part.solid);
     (parts, warnings)
 }
 

@@ -16,16 +16,23 @@ pub(super) const UNIFORM_STRIDE: u64 = 256;
 pub(super) struct ScenePipeline {
     /// For what is drawn in order: a fragment passes where it is as near as what is there.
     pub(super) pipeline: wgpu::RenderPipeline,
+    /// The same with back faces culled: robots' parts that are closed solids.
+    pub(super) solid_pipeline: wgpu::RenderPipeline,
     /// For drawing front to back: what is drawn in the reverse of the order it stands for,
     /// a fragment passing only where it is strictly nearer. That keeps what is seen (the
     /// nearest, and at a tie the later in the original order), while the ground, drawn last,
     /// is not shaded where walls, mud, the path or a trace cover it.
     pub(super) reversed_pipeline: wgpu::RenderPipeline,
     /// The same with back faces culled, for the worlds: closed, outward-wound shapes whose
-    /// triangles are stored in reverse order (see [`reverse_triangles`]).
+    /// triangles are stored in reverse order (see [`reverse_triangles`]), the ground with its
+    /// grid.
     pub(super) world_pipeline: wgpu::RenderPipeline,
+    /// The same for what holds no ground (the chase views' tiles): no grid worked out.
+    pub(super) tiles_pipeline: wgpu::RenderPipeline,
     /// Depth only, from the sun: draws a shadow map's casters.
     pub(super) shadow_pipeline: wgpu::RenderPipeline,
+    /// The same with the faces turned from the sun culled, for closed solids.
+    pub(super) solid_shadow_pipeline: wgpu::RenderPipeline,
     /// The shade patches: multiply what is drawn under them by the light that reaches there.
     pub(super) shade_pipeline: wgpu::RenderPipeline,
     /// Translucent unlit lines (MPPI's samples): blended over what is there, hiding nothing.
@@ -166,19 +173,25 @@ impl ScenePipeline {
             })
         };
         use wgpu::CompareFunction::{Less, LessEqual};
+        // Everything but the worlds' ground is drawn without the grid's work.
         let scene = |cull_mode, compare| Stage {
             label: "scene",
             layout: &pipeline_layout,
             vertex: "vs_main",
-            fragment: Some("fs_main"),
+            fragment: Some("fs_lit"),
             blend: None,
             cull_mode,
             depth: (DEPTH_FORMAT, true, compare),
             samples,
         };
         let reversed_pipeline = make(scene(None, Less));
-        let world_pipeline = make(scene(Some(wgpu::Face::Back), Less));
+        let tiles_pipeline = make(scene(Some(wgpu::Face::Back), Less));
+        let world_pipeline = make(Stage {
+            fragment: Some("fs_main"),
+            ..scene(Some(wgpu::Face::Back), Less)
+        });
         let pipeline = make(scene(None, LessEqual));
+        let solid_pipeline = make(scene(Some(wgpu::Face::Back), LessEqual));
         let shade_pipeline = make(Stage {
             label: "shade",
             layout: &shade_layout,
@@ -203,14 +216,16 @@ impl ScenePipeline {
             depth: (DEPTH_FORMAT, false, LessEqual),
             ..scene(None, LessEqual)
         });
-        let shadow_pipeline = make(Stage {
+        let shadow = |cull_mode| Stage {
             label: "shadow casters",
             vertex: "vs_shadow",
             fragment: None,
             depth: (shadow::SHADOW_FORMAT, true, LessEqual),
             samples: 1,
-            ..scene(None, LessEqual)
-        });
+            ..scene(cull_mode, LessEqual)
+        };
+        let shadow_pipeline = make(shadow(None));
+        let solid_shadow_pipeline = make(shadow(Some(wgpu::Face::Back)));
 
         let camera_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("cameras"),
@@ -236,6 +251,9 @@ impl ScenePipeline {
             reversed_pipeline,
             world_pipeline,
             shadow_pipeline,
+            solid_shadow_pipeline,
+            solid_pipeline,
+            tiles_pipeline,
             shade_pipeline,
             translucent_pipeline,
             shadow_layout,

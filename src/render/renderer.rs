@@ -31,6 +31,25 @@ const SAMPLE_WIDTH_M: f32 = 0.03;
 /// Where the per-frame vertices of one draw went in the robot buffer.
 pub(super) type Range = std::ops::Range<u32>;
 
+/// A run's robot posed for the frame: where its vertices went in the robot buffer (its closed
+/// solids, drawn without back faces, then the rest) and its bounding sphere.
+pub(super) struct PosedRobot {
+    pub(super) solid: Range,
+    pub(super) open: Range,
+    pub(super) centre: Vector,
+    /// m
+    pub(super) radius: f32,
+}
+
+impl PosedRobot {
+    /// Its draws: each range with whether its back faces may be skipped.
+    pub(super) fn draws(&self) -> impl Iterator<Item = (Range, bool)> {
+        [(self.solid.clone(), true), (self.open.clone(), false)]
+            .into_iter()
+            .filter(|(range, _)| !range.is_empty())
+    }
+}
+
 /// Renders frames of one comparison.
 pub struct ComparisonRenderer<'a> {
     pub(super) gpu: Gpu,
@@ -46,8 +65,8 @@ pub struct ComparisonRenderer<'a> {
     pub(super) maps: Vec<MapDrawing>,
     pub(super) plot: Option<plot::PlotData>,
     pub(super) robot_scratch: Vec<Vertex>,
-    /// Per run: its vertex range in the robot buffer and its bounding sphere (centre, radius m).
-    pub(super) robot_ranges: Vec<(Range, Vector, f32)>,
+    /// Per run: its robot as posed for the frame.
+    pub(super) robots: Vec<PosedRobot>,
     /// The chase views' run flags, trace tails and beliefs' outlines.
     pub(super) chase_range: Range,
     /// The robots' shade patches of this frame (where there are shadows).
@@ -158,7 +177,7 @@ impl<'a> ComparisonRenderer<'a> {
             scene,
             maps,
             plot,
-            robot_ranges: Vec::new(),
+            robots: Vec::new(),
             chase_range: 0..0,
             chase_samples: 0..0,
             map_samples: Vec::new(),
@@ -223,12 +242,14 @@ impl<'a> ComparisonRenderer<'a> {
         let device = &self.gpu.device;
         let mut encoder = device.create_command_encoder(&Default::default());
         if let Some(shadows) = &self.shadows {
-            let ranges = self.robot_ranges.iter().map(|r| r.0.clone());
             shadows.cast_robots(
                 &mut encoder,
                 &self.pipeline,
                 self.panels.len() + 1,
-                (&self.scene.robot_buffer, ranges),
+                (
+                    &self.scene.robot_buffer,
+                    self.robots.iter().flat_map(PosedRobot::draws),
+                ),
             );
         }
         let backdrop = self.targets.backdrop.as_ref();
@@ -307,13 +328,14 @@ impl<'a> ComparisonRenderer<'a> {
                         draw_ribbon(&mut pass, ribbon, t_s);
                     }
                     // The tiles the camera can see, then the ground.
-                    pass.set_pipeline(&self.pipeline.world_pipeline);
+                    pass.set_pipeline(&self.pipeline.tiles_pipeline);
                     pass.set_vertex_buffer(0, self.scene.world_buffer.slice(..));
                     for (range, centre, radius) in &self.scene.world_tiles {
                         if sphere_visible(&self.view_projs[i], *centre, *radius) {
                             pass.draw(range.clone(), 0..1);
                         }
                     }
+                    pass.set_pipeline(&self.pipeline.world_pipeline);
                     pass.draw(self.scene.ground_range.clone(), 0..1);
                     pass.set_pipeline(&self.pipeline.pipeline);
                 }
@@ -322,13 +344,21 @@ impl<'a> ComparisonRenderer<'a> {
                 let meshes = if kind == PanelKind::Map {
                     &[][..]
                 } else {
-                    &self.robot_ranges[..]
+                    &self.robots[..]
                 };
-                for (range, centre, radius) in meshes {
-                    if !range.is_empty() && sphere_visible(&self.view_projs[i], *centre, *radius) {
-                        pass.draw(range.clone(), 0..1);
+                for robot in meshes {
+                    if sphere_visible(&self.view_projs[i], robot.centre, robot.radius) {
+                        for (range, solid) in robot.draws() {
+                            pass.set_pipeline(if solid {
+                                &self.pipeline.solid_pipeline
+                            } else {
+                                &self.pipeline.pipeline
+                            });
+                            pass.draw(range, 0..1);
+                        }
                     }
                 }
+                pass.set_pipeline(&self.pipeline.pipeline);
                 if !moving.is_empty() {
                     pass.draw(moving, 0..1);
                 }
@@ -479,7 +509,7 @@ impl<'a> ComparisonRenderer<'a> {
 
     fn upload(&mut self, t_s: f64) {
         self.robot_scratch.clear();
-        self.robot_ranges.clear();
+        self.robots.clear();
         for (run, drawing) in self.comparison.runs.iter().zip(&self.scene.runs) {
             let poses = link_poses_at(run, &drawing.rest_poses, t_s);
             let start = self.robot_scratch.len() as u32;
@@ -492,7 +522,13 @@ impl<'a> ComparisonRenderer<'a> {
                 .iter()
                 .map(|v| Vector::from_array(v.position).distance(centre))
                 .fold(0.0, f32::max);
-            self.robot_ranges.push((start..end, centre, radius));
+            let split = start + drawing.solid_vertices;
+            self.robots.push(PosedRobot {
+                solid: start..split,
+                open: split..end,
+                centre,
+                radius,
+            });
         }
         // The chase views' flags over the robots and the traces' growing tails: nothing of a
         // run's colour reaches out from under a robot wider than its trace.
@@ -527,7 +563,7 @@ impl<'a> ComparisonRenderer<'a> {
         let start = self.robot_scratch.len() as u32;
         if let Some(shadows) = &mut self.shadows {
             let spheres: Vec<(Vector, f32)> =
-                self.robot_ranges.iter().map(|&(_, c, r)| (c, r)).collect();
+                self.robots.iter().map(|r| (r.centre, r.radius)).collect();
             shadows.fit_robots(&spheres);
             shadows.write_uniform(&self.gpu.queue, CHASE_AMBIENT);
             shadows.robot_patches(&spheres, &mut self.robot_scratch);

@@ -61,7 +61,10 @@ impl TraceRibbon {
 }
 
 pub(super) struct RunDrawing {
+    /// The closed solids first ([`geometry::robot_parts`]).
     pub(super) parts: Vec<LinkPart>,
+    /// How many of the posed parts' vertices are the solids'.
+    pub(super) solid_vertices: u32,
     /// The model's links at rest, for placing robots simulated without links.
     pub(super) rest_poses: Vec<Pose>,
     pub(super) chase: ChaseTrack,
@@ -231,8 +234,14 @@ impl SceneDrawing {
             let (parts, part_warnings) = robot_parts(&run.model);
             warnings.extend(part_warnings);
             robot_vertices += parts.iter().map(|p| p.vertices.len()).sum::<usize>();
+            let solid_vertices = parts
+                .iter()
+                .filter(|p| p.solid)
+                .map(|p| p.vertices.len() as u32)
+                .sum();
             runs.push(RunDrawing {
                 parts,
+                solid_vertices,
                 rest_poses: run.model.rest_poses(),
                 chase: ChaseTrack::new(&run.record.trace, chase),
                 colour: geometry::tagged(run.record.colour, geometry::UNLIT),

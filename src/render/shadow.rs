@@ -298,21 +298,28 @@ impl Shadows {
         }
     }
 
-    /// Draws the robots' shadow map from `buffer`'s `ranges` (the posed robots); the camera slot
-    /// `slot` must hold this frame's [`Shadows::robots_light`]; `ranges` are the robots'
-    /// vertices in `buffer`.
+    /// Draws the robots' shadow map from `buffer`'s `ranges` (the posed robots: each range of
+    /// vertices with whether it is closed solids, whose faces turned from the sun are skipped);
+    /// the camera slot `slot` must hold this frame's [`Shadows::robots_light`].
     pub(super) fn cast_robots(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         pipeline: &ScenePipeline,
         slot: usize,
-        (buffer, ranges): (&wgpu::Buffer, impl Iterator<Item = std::ops::Range<u32>>),
+        (buffer, ranges): (
+            &wgpu::Buffer,
+            impl Iterator<Item = (std::ops::Range<u32>, bool)>,
+        ),
     ) {
         let mut pass = shadow_pass(encoder, &self.robots_view);
-        pass.set_pipeline(&pipeline.shadow_pipeline);
         pass.set_bind_group(0, &pipeline.camera_bind_group, &[slot_offset(slot)]);
         pass.set_vertex_buffer(0, buffer.slice(..));
-        for range in ranges.filter(|r| !r.is_empty()) {
+        for (range, solid) in ranges.filter(|r| !r.0.is_empty()) {
+            pass.set_pipeline(if solid {
+                &pipeline.solid_shadow_pipeline
+            } else {
+                &pipeline.shadow_pipeline
+            });
             pass.draw(range, 0..1);
         }
     }
