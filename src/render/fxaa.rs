@@ -180,6 +180,7 @@ fn mix(a: Lanes, b: Lanes, t: f32) -> Lanes {
 }
 
 /// The colour at (x, y) in pixel units (pixel centres at +0.5), clamped to the image.
+#[inline(always)]
 fn bilinear(rgba: &[u8], w: usize, h: usize, x: f32, y: f32) -> Lanes {
     let x = (x - 0.5).clamp(0.0, (w - 1) as f32);
     let y = (y - 0.5).clamp(0.0, (h - 1) as f32);

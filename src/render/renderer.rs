@@ -321,8 +321,25 @@ impl<'a> ComparisonRenderer<'a> {
                         draw_ribbon(&mut pass, ribbon, t_s);
                     }
                 } else {
-                    // Front to back: the traces, last run first, then the world (its buffer
-                    // is in reverse order), each passing only where strictly nearer.
+                    // Front to back. First the robots' meshes, nearest the camera: what they
+                    // hide is then not shaded, and as they are drawn passing where as near as
+                    // what is there and all after them only where strictly nearer, they still
+                    // win a tie, as drawn last would.
+                    pass.set_vertex_buffer(0, self.scene.robot_buffer.slice(..));
+                    for robot in &self.robots {
+                        if sphere_visible(&self.view_projs[i], robot.centre, robot.radius) {
+                            for (range, solid) in robot.draws() {
+                                pass.set_pipeline(if solid {
+                                    &self.pipeline.solid_pipeline
+                                } else {
+                                    &self.pipeline.pipeline
+                                });
+                                pass.draw(range, 0..1);
+                            }
+                        }
+                    }
+                    // The traces, last run first, then the world (its buffer is in reverse
+                    // order), each passing only where strictly nearer.
                     pass.set_pipeline(&self.pipeline.reversed_pipeline);
                     for ribbon in ribbons.iter().rev() {
                         draw_ribbon(&mut pass, ribbon, t_s);
@@ -337,27 +354,9 @@ impl<'a> ComparisonRenderer<'a> {
                     }
                     pass.set_pipeline(&self.pipeline.world_pipeline);
                     pass.draw(self.scene.ground_range.clone(), 0..1);
-                    pass.set_pipeline(&self.pipeline.pipeline);
                 }
+                // Then what moves: flags, tails, beliefs (and a map's robots, flat, above all).
                 pass.set_vertex_buffer(0, self.scene.robot_buffer.slice(..));
-                // The robots' meshes in the chase views; a map draws each robot flat, above.
-                let meshes = if kind == PanelKind::Map {
-                    &[][..]
-                } else {
-                    &self.robots[..]
-                };
-                for robot in meshes {
-                    if sphere_visible(&self.view_projs[i], robot.centre, robot.radius) {
-                        for (range, solid) in robot.draws() {
-                            pass.set_pipeline(if solid {
-                                &self.pipeline.solid_pipeline
-                            } else {
-                                &self.pipeline.pipeline
-                            });
-                            pass.draw(range, 0..1);
-                        }
-                    }
-                }
                 pass.set_pipeline(&self.pipeline.pipeline);
                 if !moving.is_empty() {
                     pass.draw(moving, 0..1);
