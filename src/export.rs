@@ -231,7 +231,7 @@ pub fn mcap_bytes(
             }
             kind => {
                 let s = &record.trace.samples[event.sample];
-                let tread = record.scenario.control.tread_m;
+                let tread = record.scenario.control.tread();
                 let v = (s.wheels.left + s.wheels.right) / 2.0;
                 let omega = (s.wheels.right - s.wheels.left) / tread;
                 if kind == ODOM {

@@ -12,7 +12,7 @@ use crate::control::{self, Controller, Hold};
 use crate::error::{Error, Result};
 use crate::plan::{Plan, load_map};
 use crate::planar::{Pose2, WheelSpeeds};
-use crate::scenario::{ControlParams, Mode, RunSpec, Scenario};
+use crate::scenario::{BUILTIN_HUSKY_TREAD_M, ControlParams, Mode, RunSpec, Scenario};
 use crate::sensing::{self, Localizer};
 use crate::sim::{Robot, build_robot};
 use crate::trace::{Metrics, Prediction, Sample, SegmentEnd, Trace};
@@ -70,10 +70,12 @@ fn in_origin(origin: &str, error: Error) -> Error {
 
 /// Drives `robot` along `plan` in `mode` (the mode's controller, with `scenario`'s `[control]`;
 /// the truth, or dead reckoning for `odometry`) and records what happened. Fails only where a
-/// Nav2 follower's costmap cannot be built.
+/// Nav2 follower's costmap cannot be built. The tread is `control.tread_m`, or where that is
+/// absent the builtin Husky's ([`ControlParams::tread`]): for another robot, set it (as
+/// [`execute`] does from the robot's description).
 pub fn run(robot: &mut dyn Robot, plan: &Plan, scenario: &Scenario, mode: Mode) -> Result<Trace> {
     let control = &scenario.control;
-    let mut localizer = sensing::for_mode(mode, control.tread_m);
+    let mut localizer = sensing::for_mode(mode, control.tread());
     let shape = control::costmap_shape(scenario);
     let mut controller = control::for_mode(mode, plan, control, shape)?;
     controller.keep_samples(scenario.render.mppi_samples as usize);
@@ -278,7 +280,7 @@ pub struct Prepared {
 impl Prepared {
     /// Applies the run's overrides to `base` and plans.
     pub fn new(spec: &RunSpec, base: &Scenario) -> Result<Prepared> {
-        let scenario = spec.scenario(base)?;
+        let scenario = with_robot_tread(spec.scenario(base)?)?;
         let plan = Plan::from_scenario(&scenario)?;
         Ok(Prepared {
             colour: base.colour_of(spec)?,
@@ -348,6 +350,23 @@ impl Prepared {
             colour,
         })
     }
+}
+
+/// `scenario` with `control.tread_m` filled in where it leaves it out: for `builtin:husky` the
+/// article's [`BUILTIN_HUSKY_TREAD_M`], for a description the distance between its left and
+/// right drive wheels ([`crate::model::DriveWheels::tread_m`]).
+fn with_robot_tread(mut scenario: Scenario) -> Result<Scenario> {
+    if scenario.control.tread_m.is_none() {
+        let tread = match scenario.urdf_path() {
+            None if scenario.robot.urdf == crate::model::BUILTIN_HUSKY => BUILTIN_HUSKY_TREAD_M,
+            _ => {
+                let model = crate::model::RobotModel::for_scenario(&scenario)?;
+                f64::from(model.drive_wheels_of(&scenario.robot)?.tread_m)
+            }
+        };
+        scenario.control.tread_m = Some(tread);
+    }
+    Ok(scenario)
 }
 
 /// Plans and drives one run on `base` with the run's overrides applied, by the controller of its
@@ -425,7 +444,7 @@ mod tests {
         let plan = Plan::from_scenario(&scenario).unwrap();
         let robot = IdealRobot::new(
             plan.start_pose(),
-            scenario.control.tread_m,
+            scenario.control.tread(),
             scenario.robot.footprint_m,
             &plan,
         );

@@ -349,7 +349,7 @@ fn carried(fix: Pose2, then: Pose2, now: Pose2) -> Pose2 {
 /// The pose source a run of `mode` uses: the truth for the open loop, dead reckoning for
 /// `--mode odometry`, and for the closed loop the scenario's `[sensing]` choice.
 pub fn for_run(mode: Mode, sensing: &SensingParams, control: &ControlParams) -> Box<dyn Localizer> {
-    let tread = control.tread_m;
+    let tread = control.tread();
     match (mode, sensing.source) {
         // A logged run is never driven; were it, the truth is what it logged.
         (Mode::Open | Mode::Log, _) | (Mode::Closed, SensingSource::Truth) => Box::new(Truth),

@@ -396,3 +396,48 @@ fn a_xacro_description_expands_with_its_arguments_and_packages_and_drives() {
         "{e}"
     );
 }
+
+#[test]
+fn the_tread_is_the_descriptions_unless_the_scenario_sets_it() {
+    use pathreel::RunSpec;
+    use pathreel::run::Prepared;
+    let spec = |set: &[&str]| RunSpec::new("t", RobotKind::Ideal, Mode::Open, set);
+    let tread = |base: &Scenario, set: &[&str]| {
+        Prepared::new(&spec(set), base)
+            .unwrap()
+            .scenario()
+            .control
+            .tread_m
+            .unwrap()
+    };
+    // The builtin Husky keeps the article's 0.555, though its wheel joints stand 0.5708 apart.
+    let article = Scenario::load(None, &[]).unwrap();
+    assert_eq!(article.control.tread_m, None);
+    assert_eq!(tread(&article, &[]), 0.555);
+    let husky = RobotModel::builtin_husky().unwrap();
+    let wheels = husky.drive_wheels_of(&article.robot).unwrap();
+    assert!((wheels.tread_m - 0.5708).abs() < 1e-6, "{}", wheels.tread_m);
+    // A description's own: the fixture's wheels are 0.56 m apart; the scenario's key wins.
+    let xacro = fixture("dae_bot/urdf/dae_bot.urdf.xacro");
+    let dae_bot = Scenario::load(None, &[format!("robot.urdf={}", xacro.display())]).unwrap();
+    assert!((tread(&dae_bot, &[]) - 0.56).abs() < 1e-6);
+    assert_eq!(tread(&dae_bot, &["control.tread_m=0.5"]), 0.5);
+    assert_eq!(tread(&article, &["control.tread_m=0.5"]), 0.5);
+    // The open loop's in-place turns are worked out with it: the wheels differ by the turn rate
+    // times the tread.
+    let turn_tread = |set: &[&str]| {
+        let record = Prepared::new(&spec(set), &dae_bot)
+            .unwrap()
+            .execute(None)
+            .unwrap();
+        let turn = record
+            .trace
+            .samples
+            .iter()
+            .find(|s| (s.wheels.left + s.wheels.right).abs() < 1e-9 && s.wheels.left != 0.0)
+            .expect("an in-place turn");
+        (turn.wheels.right - turn.wheels.left).abs() / record.scenario.control.omega_turn
+    };
+    assert!((turn_tread(&[]) - 0.56).abs() < 1e-6);
+    assert!((turn_tread(&["control.tread_m=0.555"]) - 0.555).abs() < 1e-9);
+}

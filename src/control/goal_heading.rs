@@ -58,7 +58,7 @@ impl Controller for GoalHeading {
         let rate = self.params.k_omega * error;
         let rate = rate.signum() * rate.abs().max(MIN_TURN_RATE_RAD_S);
         Command::tick(limit(
-            inverse(0.0, rate, self.params.tread_m),
+            inverse(0.0, rate, self.params.tread()),
             self.params.v_max,
         ))
     }

@@ -61,7 +61,7 @@ impl HeadingFollower {
         } else {
             0.0
         };
-        limit(inverse(v, omega, self.params.tread_m), self.params.v_max)
+        limit(inverse(v, omega, self.params.tread()), self.params.v_max)
     }
 }
 

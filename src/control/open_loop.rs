@@ -74,7 +74,7 @@ impl OpenLoop {
     pub fn new(waypoints: &[Point], params: &ControlParams) -> Self {
         OpenLoop {
             segments: open_loop_segments(waypoints, params),
-            tread_m: params.tread_m,
+            tread_m: params.tread(),
             next: 0,
         }
     }

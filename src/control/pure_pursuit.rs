@@ -48,12 +48,12 @@ impl PurePursuit {
         let (x, y) = (cos * dx + sin * dy, -sin * dx + cos * dy);
         let angle = y.atan2(x);
         if angle.abs() > p.rotate_to_heading_deg.to_radians() {
-            return limit(inverse(0.0, p.k_omega * angle, p.tread_m), p.v_max);
+            return limit(inverse(0.0, p.k_omega * angle, p.tread()), p.v_max);
         }
         let d2 = x * x + y * y;
         let curvature = if d2 > 1e-12 { 2.0 * y / d2 } else { 0.0 };
         let v = regulated_speed(p, curvature, to_goal);
-        limit(inverse(v, v * curvature, p.tread_m), p.v_max)
+        limit(inverse(v, v * curvature, p.tread()), p.v_max)
     }
 }
 

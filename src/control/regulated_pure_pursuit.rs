@@ -35,7 +35,7 @@ impl RegulatedPurePursuit {
         RegulatedPurePursuit {
             plan: LocalPlan::new(waypoints, costmap.resolution_m, params.prune_distance_m),
             params: params.regulated_pure_pursuit.clone(),
-            tread_m: params.tread_m,
+            tread_m: params.tread(),
             v_max: params.v_max,
             period_s: 1.0 / params.rate_hz,
             costmap,

@@ -78,7 +78,7 @@ impl Stanley {
             self.turning = false;
         }
         if self.turning {
-            return limit(inverse(0.0, p.k_omega * heading_error, p.tread_m), p.v_max);
+            return limit(inverse(0.0, p.k_omega * heading_error, p.tread()), p.v_max);
         }
         let mut v = p.v_cruise;
         if !self.path.is_last_segment() {
@@ -93,7 +93,7 @@ impl Stanley {
         }
         let v = v.max(p.min_speed.min(p.v_cruise));
         let steer = heading_error + (p.k_cross * cross_track / (v + SOFTENING_M_S)).atan();
-        limit(inverse(v, p.k_omega * steer, p.tread_m), p.v_max)
+        limit(inverse(v, p.k_omega * steer, p.tread()), p.v_max)
     }
 }
 

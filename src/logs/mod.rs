@@ -231,7 +231,7 @@ pub fn replay(spec: &RunSpec, scenario: &Scenario, plan: &Plan) -> Result<Trace>
     }
     let model = RobotModel::for_scenario(scenario)?;
     let wheels = model.drive_wheels_of(&scenario.robot)?;
-    let tread = scenario.control.tread_m;
+    let tread = scenario.control.tread();
     let rest = model.rest_poses();
     // A wheel turns forward about its axis when that axis, in the robot's frame, points left.
     let turn_sign = |j: usize| {

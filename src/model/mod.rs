@@ -168,6 +168,9 @@ pub struct DriveWheels {
     pub right: Vec<usize>,
     /// Rolling radius (m), from the wheels' collision shapes.
     pub radius_m: f32,
+    /// How far apart the two sides' wheels stand (m): the mean y of the left wheels' joints less
+    /// the right wheels', in the root link's frame at rest.
+    pub tread_m: f32,
 }
 
 /// Options for reading a URDF. Every field's default is given in its doc comment.
@@ -425,10 +428,24 @@ impl RobotModel {
                 )));
             }
         }
+        let mean_y = |side: &[usize]| {
+            side.iter()
+                .map(|&j| rest[self.joints[j].child].translation.y)
+                .sum::<f32>()
+                / side.len() as f32
+        };
+        let tread_m = mean_y(&left) - mean_y(&right);
+        if tread_m.is_nan() || tread_m <= 0.0 {
+            return Err(error(format!(
+                "the left wheels stand {:.4} m from the right ones: the left (+y) side's wheels must                  be left of the right side's (check robot.left_wheels / robot.right_wheels)",
+                tread_m
+            )));
+        }
         Ok(DriveWheels {
             left,
             right,
             radius_m,
+            tread_m,
         })
     }
 

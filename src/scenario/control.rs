@@ -8,8 +8,6 @@ use super::{Result, ScenarioError};
 section! {
     /// `[control]`: the kinematics and the controllers, shared by every robot.
     ControlParams, ControlPatch, "control" {
-        /// Distance between the left and right wheel contact lines (m). Default 0.555.
-        tread_m: f64,
         /// Wheel surface-speed limit (m/s). Default 1.0.
         v_max: f64,
         /// Forward speed on straights (m/s). Default 0.8.
@@ -66,6 +64,11 @@ section! {
         /// Goal heading: done once within this of `goal_heading_deg` (degrees). Default 2.
         heading_tolerance_deg: f64,
     } optional {
+        /// Distance between the left and right wheel contact lines the controllers, the open
+        /// loop and dead reckoning work with (m). Absent (the default): the robot's own, the
+        /// distance between its left and right drive wheels' joints (for `builtin:husky` the
+        /// article's 0.555).
+        tread_m: f64,
         /// Heading to turn to, closed loop and in place, once at the goal (degrees
         /// counter-clockwise from +x). Absent (the default): the article's behaviour, no final turn.
         goal_heading_deg: f64,
@@ -80,6 +83,18 @@ section! {
         regulated_pure_pursuit: RppParams => RppPatch,
         /// `[control.mppi]`: Nav2's MPPI.
         mppi: MppiParams => MppiPatch,
+    }
+}
+
+/// The tread of `builtin:husky` (m): what the article's controllers drive it with (its wheel
+/// joints stand 0.5708 m apart).
+pub const BUILTIN_HUSKY_TREAD_M: f64 = 0.555;
+
+impl ControlParams {
+    /// The tread to work with (m): `tread_m`, which a run fills in with its robot's own where
+    /// the scenario leaves it out; [`BUILTIN_HUSKY_TREAD_M`] before that.
+    pub fn tread(&self) -> f64 {
+        self.tread_m.unwrap_or(BUILTIN_HUSKY_TREAD_M)
     }
 }
 

@@ -34,7 +34,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use control::ControlPatch;
-pub use control::{ControlParams, FollowerKind};
+pub use control::{BUILTIN_HUSKY_TREAD_M, ControlParams, FollowerKind};
 pub use keys::{KeyDoc, key_reference, key_table_markdown};
 use map::MapPatch;
 pub use map::{MapFormat, MapParams, UnknownCells};
@@ -411,7 +411,8 @@ mod tests {
         let s = Scenario::article().unwrap();
         assert_eq!(s.map.rows.len(), 20);
         assert_eq!(s.map.cell_size_m, 1.5);
-        assert_eq!(s.control.tread_m, 0.555);
+        assert_eq!(s.control.tread_m, None);
+        assert_eq!(s.control.tread(), 0.555);
         assert_eq!(s.control.rate_hz, 20.0);
         assert_eq!(s.physics.rate_hz, 240.0);
         assert!(!s.planner.cut_corners);

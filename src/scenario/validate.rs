@@ -49,7 +49,7 @@ impl Scenario {
             ),
             ("map.cell_size_m", self.map.cell_size_m, 0.05, 1000.0, true),
             ("map.mud_weight", self.map.mud_weight, 1.0, 1000.0, true),
-            ("control.tread_m", c.tread_m, 0.01, 10.0, true),
+            ("control.tread_m", c.tread(), 0.01, 10.0, true),
             ("control.v_max", c.v_max, 0.01, 10.0, true),
             ("control.v_cruise", c.v_cruise, 0.01, 10.0, true),
             ("control.omega_turn", c.omega_turn, 0.01, 100.0, true),

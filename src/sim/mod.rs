@@ -90,7 +90,7 @@ pub fn build_robot(
         RobotKind::Ideal => Ok(Box::new(
             IdealRobot::new(
                 start,
-                scenario.control.tread_m,
+                scenario.control.tread(),
                 scenario.robot.footprint_m,
                 plan,
             )

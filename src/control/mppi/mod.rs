@@ -143,7 +143,7 @@ impl Mppi {
             dt: p.model_dt as f32,
             period_s,
             shift: (params.rate_hz.recip() - p.model_dt).abs() < 1e-6,
-            tread_m: params.tread_m,
+            tread_m: params.tread(),
             v_max: params.v_max,
             goal_tolerance_m: params.goal_tolerance_m,
             circumscribed_cost: if circumscribed > 0.0 {
