@@ -14,8 +14,8 @@ def wrap(a):
 class Follower:
     """Steers at the next waypoint; `done` once within GOAL_TOL of the last."""
 
-    def __init__(self, waypoints):
-        self.wps, self.target, self.done = waypoints, 1, False
+    def __init__(self, waypoints, tread=TREAD):
+        self.wps, self.target, self.done, self.tread = waypoints, 1, False, tread
 
     def tick(self, x, y, yaw):
         """Wheel surface speeds (left, right) in m/s for the pose (x, y, yaw)."""
@@ -31,7 +31,7 @@ class Follower:
         err = wrap(math.atan2(wps[self.target][1] - y, wps[self.target][0] - x) - yaw)
         w = K_OMEGA * err
         v = V_CRUISE if abs(err) < GATE else 0.0
-        v_l, v_r = v - w * TREAD / 2, v + w * TREAD / 2
+        v_l, v_r = v - w * self.tread / 2, v + w * self.tread / 2
         m = max(abs(v_l), abs(v_r))
         if m > V_MAX:
             v_l, v_r = v_l * V_MAX / m, v_r * V_MAX / m
