@@ -21,6 +21,7 @@ fetch() { # repo branch: every package of the repository (a folder with a packag
 }
 fetch husky/husky humble-devel
 fetch jackal/jackal foxy-devel
+fetch ros-drivers/velodyne_simulator foxy-devel # velodyne_description, which the Jackal includes
 fetch ROBOTIS-GIT/turtlebot3 main
 cargo build --release --quiet --manifest-path "$root/Cargo.toml"
 pathreel="$root/target/release/pathreel"
@@ -33,7 +34,9 @@ run() { # label urdf [--set ...]
 }
 run "Clearpath Husky" "$ws/src/husky_description/urdf/husky.urdf.xacro" \
     --set 'robot.xacro_args={gazebo_controllers="none"}'
-run "Clearpath Jackal" "$ws/src/jackal_description/urdf/jackal.urdf.xacro"
+run "Clearpath Jackal" "$ws/src/jackal_description/urdf/jackal.urdf.xacro" \
+    --set 'robot.xacro_args={gazebo_controllers="none"}'
 run "TurtleBot3 Burger (0.3 m cells, 0.2 m/s)" \
     "$ws/src/turtlebot3_description/urdf/turtlebot3_burger.urdf" \
-    --set map.cell_size_m=0.3 --set control.v_cruise=0.2 --set control.v_max=0.22
+    --set map.cell_size_m=0.3 --set control.v_cruise=0.2 --set control.v_max=0.22 \
+    --set physics.solver_iterations=8 --set physics.pgs_iterations=4
