@@ -441,3 +441,48 @@ fn the_tread_is_the_descriptions_unless_the_scenario_sets_it() {
     assert!((turn_tread(&[]) - 0.56).abs() < 1e-6);
     assert!((turn_tread(&["control.tread_m=0.555"]) - 0.555).abs() < 1e-9);
 }
+
+#[test]
+fn a_caster_robot_of_turtlebot3_size_settles_and_reaches_at_eight_substeps() {
+    // TurtleBot3 Burger's size and masses (28.5 g wheels on a 0.94 kg body), as published robots
+    // of that size are: at the default one substep of two passes it tips over while settling (see
+    // docs/robots.md); at eight of four it settles, and pure pursuit takes it through the gap.
+    let scenario = |set: &[&str]| {
+        let mut all = vec![
+            format!(
+                "robot.urdf={}",
+                fixture("caster_bot/caster_bot.urdf").display()
+            ),
+            "map.cell_size_m=0.3".to_string(),
+            "control.v_cruise=0.2".to_string(),
+            "control.v_max=0.22".to_string(),
+        ];
+        all.extend(set.iter().map(|s| s.to_string()));
+        Scenario::load(None, &all).unwrap()
+    };
+    let s = scenario(&[
+        "physics.solver_iterations=8",
+        "physics.pgs_iterations=4",
+        "control.follower=\"pure_pursuit\"",
+        "control.lookahead_m=0.2",
+    ]);
+    let model = RobotModel::for_scenario(&s).unwrap();
+    let wheels = model.drive_wheels_of(&s.robot).unwrap();
+    assert!((wheels.tread_m - 0.16).abs() < 1e-6, "{}", wheels.tread_m);
+    assert!(
+        (wheels.radius_m - 0.033).abs() < 1e-6,
+        "{}",
+        wheels.radius_m
+    );
+    let record = pathreel::run::execute(
+        &pathreel::RunSpec::new("caster", RobotKind::Husky, Mode::Closed, &[]),
+        &s,
+    )
+    .unwrap();
+    assert_eq!(
+        record.scenario.control.tread_m,
+        Some(f64::from(wheels.tread_m))
+    );
+    let m = &record.trace.metrics;
+    assert!(m.reached && m.wall_contact_steps == 0, "{m:?}");
+}
