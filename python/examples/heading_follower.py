@@ -44,7 +44,9 @@ class HeadingFollower:
         error = (math.atan2(ty - y, tx - x) - yaw + math.pi) % math.tau - math.pi
         omega = p["k_omega"] * error
         v = p["v_cruise"] if abs(error) < math.radians(p["angle_gate_deg"]) else 0.0
-        left, right = v - omega * p["tread_m"] / 2, v + omega * p["tread_m"] / 2
+        # An absent control.tread_m means the robot's own: for builtin:husky, the article's 0.555 m.
+        tread = p.get("tread_m", 0.555)
+        left, right = v - omega * tread / 2, v + omega * tread / 2
         largest = max(abs(left), abs(right))
         if largest > p["v_max"]:
             scale = p["v_max"] / largest
