@@ -2,8 +2,11 @@
 //! from the robot's progress on to `prune_distance` ahead, as dense poses (one every costmap
 //! cell, as a Nav2 planner's), and the robot's speed (from its last two poses, as odometry).
 
+use super::kinematics::{inverse, limit};
 use super::path::PathProgress;
-use crate::planar::{Point, Pose2, heading, wrap};
+use super::{Arrival, MppiSamples, TickFollower};
+use crate::planar::{Point, Pose2, WheelSpeeds, heading, wrap};
+use crate::scenario::ControlParams;
 
 /// The plan as poses `spacing_m` apart, with the robot's progress along it.
 #[derive(Debug, Clone)]
@@ -98,5 +101,97 @@ impl SpeedEstimate {
             self.wz = wrap(pose.yaw - p0.yaw) / dt;
         }
         self.last = Some((t_s, pose));
+    }
+}
+
+/// What Nav2's followers share around their own twist: the pruned plan, the speed estimate, the
+/// goal check, and the wheels a twist asks for.
+#[derive(Debug, Clone)]
+pub struct Nav2Tracking {
+    /// The plan as the controller server hands it over.
+    pub plan: LocalPlan,
+    /// The robot's speed from its poses.
+    pub speed: SpeedEstimate,
+    arrival: Arrival,
+    done: bool,
+    tread_m: f64,
+    v_max: f64,
+}
+
+impl Nav2Tracking {
+    /// Tracking `waypoints` with `params`, the plan sampled every `spacing_m` (the costmap's
+    /// resolution).
+    pub fn new(waypoints: &[Point], params: &ControlParams, spacing_m: f64) -> Self {
+        Nav2Tracking {
+            plan: LocalPlan::new(waypoints, spacing_m, params.prune_distance_m),
+            speed: SpeedEstimate::default(),
+            arrival: Arrival::new(params),
+            done: waypoints.len() < 2,
+            tread_m: params.tread(),
+            v_max: params.v_max,
+        }
+    }
+}
+
+/// A Nav2 follower: its own twist for a pose; the rest of a [`TickFollower`] is its
+/// [`Nav2Tracking`]'s.
+pub(super) trait Nav2Follower {
+    const NAME: &'static str;
+
+    fn tracking(&self) -> &Nav2Tracking;
+
+    fn tracking_mut(&mut self) -> &mut Nav2Tracking;
+
+    /// The body speed and yaw rate for `pose`.
+    fn twist(&mut self, pose: Pose2) -> (f64, f64);
+
+    /// See [`super::Controller::keep_samples`].
+    fn keep_samples(&mut self, _n: usize) {}
+
+    /// See [`super::Controller::samples`].
+    fn samples(&self) -> Option<&MppiSamples> {
+        None
+    }
+}
+
+impl<T: Nav2Follower> TickFollower for T {
+    const NAME: &'static str = <T as Nav2Follower>::NAME;
+
+    fn observe(&mut self, t_s: f64, pose: Pose2) {
+        self.tracking_mut().speed.update(t_s, pose);
+    }
+
+    fn wheels(&mut self, pose: Pose2) -> WheelSpeeds {
+        let tracking = self.tracking_mut();
+        if tracking
+            .arrival
+            .reached(pose.distance_to(tracking.plan.goal()))
+        {
+            tracking.done = true;
+            return WheelSpeeds::STOP;
+        }
+        let (v, w) = self.twist(pose);
+        let tracking = self.tracking();
+        limit(inverse(v, w, tracking.tread_m), tracking.v_max)
+    }
+
+    fn finished(&self) -> bool {
+        self.tracking().done
+    }
+
+    fn heading_for(&self) -> usize {
+        self.tracking().plan.segment() + 1
+    }
+
+    fn arrival(&mut self) -> &mut Arrival {
+        &mut self.tracking_mut().arrival
+    }
+
+    fn keep_samples(&mut self, n: usize) {
+        Nav2Follower::keep_samples(self, n);
+    }
+
+    fn samples(&self) -> Option<&MppiSamples> {
+        Nav2Follower::samples(self)
     }
 }

@@ -5,63 +5,54 @@
 
 use std::sync::Arc;
 
-use super::kinematics::{inverse, limit};
-use super::local_plan::{LocalPlan, SpeedEstimate};
-use super::{Arrival, TickFollower};
+use super::local_plan::{Nav2Follower, Nav2Tracking};
 use crate::plan::Costmap2d;
 use crate::plan::costmap2d::{
     FREE_SPACE, INSCRIBED_INFLATED_OBSTACLE, LETHAL_OBSTACLE, NO_INFORMATION,
 };
-use crate::planar::{Point, Pose2, WheelSpeeds};
+use crate::planar::{Point, Pose2};
 use crate::scenario::{ControlParams, RppParams};
 
 /// Nav2's Regulated Pure Pursuit follower.
 #[derive(Debug, Clone)]
 pub struct RegulatedPurePursuit {
-    plan: LocalPlan,
+    tracking: Nav2Tracking,
     params: RppParams,
-    tread_m: f64,
-    v_max: f64,
     period_s: f64,
     costmap: Arc<Costmap2d>,
-    arrival: Arrival,
-    speed: SpeedEstimate,
-    done: bool,
 }
 
 impl RegulatedPurePursuit {
     /// A follower of `waypoints` seeing `costmap`.
     pub fn new(waypoints: &[Point], params: &ControlParams, costmap: Arc<Costmap2d>) -> Self {
         RegulatedPurePursuit {
-            plan: LocalPlan::new(waypoints, costmap.resolution_m, params.prune_distance_m),
+            tracking: Nav2Tracking::new(waypoints, params, costmap.resolution_m),
             params: params.regulated_pure_pursuit.clone(),
-            tread_m: params.tread(),
-            v_max: params.v_max,
             period_s: 1.0 / params.rate_hz,
             costmap,
-            arrival: Arrival::new(params),
-            speed: SpeedEstimate::default(),
-            done: waypoints.len() < 2,
         }
     }
 
-    /// The body speed and yaw rate for `pose`.
-    fn twist(&mut self, pose: Pose2) -> (f64, f64) {
+    /// The body speed and yaw rate for `pose`: Nav2's regulated pure pursuit.
+    fn regulated_twist(&mut self, pose: Pose2) -> (f64, f64) {
         let p = &self.params;
-        self.plan.update(pose);
-        let speed_x = self.speed.vx;
+        self.tracking.plan.update(pose);
+        let speed_x = self.tracking.speed.vx;
         let lookahead = if p.use_velocity_scaled_lookahead_dist {
             (speed_x.abs() * p.lookahead_time).clamp(p.min_lookahead_dist, p.max_lookahead_dist)
         } else {
             p.lookahead_dist
         };
-        let carrot = to_robot(pose, lookahead_point(&self.plan.points, pose, lookahead));
+        let carrot = to_robot(
+            pose,
+            lookahead_point(&self.tracking.plan.points, pose, lookahead),
+        );
         let mut curvature = curvature_to(carrot);
         let mut rotate_target = carrot;
         if p.use_fixed_curvature_lookahead {
             let fixed = to_robot(
                 pose,
-                lookahead_point(&self.plan.points, pose, p.curvature_lookahead_dist),
+                lookahead_point(&self.tracking.plan.points, pose, p.curvature_lookahead_dist),
             );
             curvature = curvature_to(fixed);
             rotate_target = fixed;
@@ -85,7 +76,7 @@ impl RegulatedPurePursuit {
     fn rotation(&self, angle: f64) -> f64 {
         let p = &self.params;
         let sign = if angle > 0.0 { 1.0 } else { -1.0 };
-        let now = self.speed.wz;
+        let now = self.tracking.speed.wz;
         let step = p.max_angular_accel * self.period_s;
         let w = (sign * p.rotate_to_heading_angular_vel).clamp(now - step, now + step);
         let to_stop = (2.0 * p.max_angular_accel * angle.abs()).sqrt();
@@ -122,9 +113,12 @@ impl RegulatedPurePursuit {
         let mut v = cost_vel
             .min(curvature_vel)
             .max(p.regulated_linear_scaling_min_speed);
-        let remaining = self.plan.length();
+        let remaining = self.tracking.plan.length();
         if remaining < p.approach_velocity_scaling_dist {
-            let last = to_robot(pose, self.plan.points[self.plan.points.len() - 1]);
+            let last = to_robot(
+                pose,
+                self.tracking.plan.points[self.tracking.plan.points.len() - 1],
+            );
             let scaling = last[0].hypot(last[1]) / p.approach_velocity_scaling_dist;
             let approach = (v * scaling).max(p.min_approach_linear_velocity);
             v = v.min(approach);
@@ -207,32 +201,19 @@ fn lookahead_point(points: &[Point], pose: Pose2, distance: f64) -> Point {
     [a[0] + t * ex, a[1] + t * ey]
 }
 
-impl TickFollower for RegulatedPurePursuit {
+impl Nav2Follower for RegulatedPurePursuit {
     const NAME: &'static str = "regulated_pure_pursuit";
 
-    fn observe(&mut self, t_s: f64, pose: Pose2) {
-        self.speed.update(t_s, pose);
+    fn tracking(&self) -> &Nav2Tracking {
+        &self.tracking
     }
 
-    fn wheels(&mut self, pose: Pose2) -> WheelSpeeds {
-        if self.arrival.reached(pose.distance_to(self.plan.goal())) {
-            self.done = true;
-            return WheelSpeeds::STOP;
-        }
-        let (v, w) = self.twist(pose);
-        limit(inverse(v, w, self.tread_m), self.v_max)
+    fn tracking_mut(&mut self) -> &mut Nav2Tracking {
+        &mut self.tracking
     }
 
-    fn finished(&self) -> bool {
-        self.done
-    }
-
-    fn heading_for(&self) -> usize {
-        self.plan.segment() + 1
-    }
-
-    fn arrival(&mut self) -> &mut Arrival {
-        &mut self.arrival
+    fn twist(&mut self, pose: Pose2) -> (f64, f64) {
+        self.regulated_twist(pose)
     }
 }
 

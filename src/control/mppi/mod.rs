@@ -22,14 +22,12 @@ use critics::{
     path_follow, prefer_forward, twirling,
 };
 
-use super::kinematics::{inverse, limit};
-use super::local_plan::{LocalPlan, SpeedEstimate};
-use super::{Arrival, TickFollower};
+use super::local_plan::{Nav2Follower, Nav2Tracking};
 use crate::plan::Costmap2d;
 use crate::plan::costmap2d::{
     INSCRIBED_INFLATED_OBSTACLE, LETHAL_OBSTACLE, NO_INFORMATION, inflation_cost,
 };
-use crate::planar::{Point, Pose2, WheelSpeeds};
+use crate::planar::{Point, Pose2};
 use crate::scenario::{ControlParams, MppiParams};
 
 /// The sampled trajectories of the last cycle, for drawing: `batch` rows of `steps` points in
@@ -94,20 +92,16 @@ struct CriticPath {
 /// Nav2's MPPI follower.
 #[derive(Debug, Clone)]
 pub struct Mppi {
-    plan: LocalPlan,
+    tracking: Nav2Tracking,
     p: MppiParams,
     batch: usize,
     steps: usize,
     dt: f32,
     period_s: f32,
     shift: bool,
-    tread_m: f64,
-    v_max: f64,
     goal_tolerance_m: f64,
     costmap: Arc<Costmap2d>,
     circumscribed_cost: f32,
-    arrival: Arrival,
-    speed: SpeedEstimate,
     rng: Xoshiro256PlusPlus,
     sequence_vx: Vec<f32>,
     sequence_wz: Vec<f32>,
@@ -120,7 +114,6 @@ pub struct Mppi {
     scratch: Vec<f32>,
     keep_samples: usize,
     samples: MppiSamples,
-    done: bool,
 }
 
 impl Mppi {
@@ -137,14 +130,12 @@ impl Mppi {
             costmap.cost_scaling_factor,
         );
         Mppi {
-            plan: LocalPlan::new(waypoints, costmap.resolution_m, params.prune_distance_m),
+            tracking: Nav2Tracking::new(waypoints, params, costmap.resolution_m),
             batch,
             steps,
             dt: p.model_dt as f32,
             period_s,
             shift: (params.rate_hz.recip() - p.model_dt).abs() < 1e-6,
-            tread_m: params.tread(),
-            v_max: params.v_max,
             goal_tolerance_m: params.goal_tolerance_m,
             circumscribed_cost: if circumscribed > 0.0 {
                 f32::from(circumscribed_cost)
@@ -152,8 +143,6 @@ impl Mppi {
                 0.0
             },
             costmap,
-            arrival: Arrival::new(params),
-            speed: SpeedEstimate::default(),
             rng: Xoshiro256PlusPlus::seed_from_u64(p.seed),
             sequence_vx: vec![0.0; steps],
             sequence_wz: vec![0.0; steps],
@@ -166,14 +155,13 @@ impl Mppi {
             scratch: vec![0.0; batch],
             keep_samples: 0,
             samples: MppiSamples::default(),
-            done: waypoints.len() < 2,
             p,
         }
     }
 
     /// One control cycle at `pose`: the body speed and yaw rate to command.
     pub fn cycle(&mut self, pose: Pose2) -> (f64, f64) {
-        self.plan.update(pose);
+        self.tracking.plan.update(pose);
         self.prepare_path(pose);
         // Nav2's `prepare`: the speed the rollouts start from, the last command within what the
         // measured speed can reach in one period.
@@ -182,7 +170,7 @@ impl Mppi {
             self.p.ax_max as f32,
             self.p.az_max as f32,
         );
-        let (vx, wz) = (self.speed.vx as f32, self.speed.wz as f32);
+        let (vx, wz) = (self.tracking.speed.vx as f32, self.tracking.speed.wz as f32);
         let start = [
             self.last_command[0].clamp(vx + self.period_s * ax_min, vx + self.period_s * ax_max),
             self.last_command[1].clamp(wz - self.period_s * az, wz + self.period_s * az),
@@ -226,7 +214,14 @@ impl Mppi {
         path.along.clear();
         path.valid.clear();
         let mut along = 0.0f32;
-        for (i, (&p, &yaw)) in self.plan.points.iter().zip(&self.plan.yaws).enumerate() {
+        for (i, (&p, &yaw)) in self
+            .tracking
+            .plan
+            .points
+            .iter()
+            .zip(&self.tracking.plan.yaws)
+            .enumerate()
+        {
             let (x, y) = ((p[0] - pose.x) as f32, (p[1] - pose.y) as f32);
             if i > 0 {
                 along += (x - path.x[i - 1]).hypot(y - path.y[i - 1]);
@@ -630,32 +625,19 @@ fn dot(a: &[f32], b: &[f32]) -> f32 {
     partial.iter().sum::<f32>() + tail
 }
 
-impl TickFollower for Mppi {
+impl Nav2Follower for Mppi {
     const NAME: &'static str = "mppi";
 
-    fn observe(&mut self, t_s: f64, pose: Pose2) {
-        self.speed.update(t_s, pose);
+    fn tracking(&self) -> &Nav2Tracking {
+        &self.tracking
     }
 
-    fn wheels(&mut self, pose: Pose2) -> WheelSpeeds {
-        if self.arrival.reached(pose.distance_to(self.plan.goal())) {
-            self.done = true;
-            return WheelSpeeds::STOP;
-        }
-        let (v, w) = self.cycle(pose);
-        limit(inverse(v, w, self.tread_m), self.v_max)
+    fn tracking_mut(&mut self) -> &mut Nav2Tracking {
+        &mut self.tracking
     }
 
-    fn finished(&self) -> bool {
-        self.done
-    }
-
-    fn heading_for(&self) -> usize {
-        self.plan.segment() + 1
-    }
-
-    fn arrival(&mut self) -> &mut Arrival {
-        &mut self.arrival
+    fn twist(&mut self, pose: Pose2) -> (f64, f64) {
+        self.cycle(pose)
     }
 
     fn keep_samples(&mut self, n: usize) {
