@@ -314,7 +314,7 @@ impl Shadows {
         let mut pass = shadow_pass(encoder, &self.robots_view);
         pass.set_bind_group(0, &pipeline.camera_bind_group, &[slot_offset(slot)]);
         pass.set_vertex_buffer(0, buffer.slice(..));
-        for (range, solid) in ranges.filter(|r| !r.0.is_empty()) {
+        for (range, solid) in ranges {
             pass.set_pipeline(if solid {
                 &pipeline.solid_shadow_pipeline
             } else {
