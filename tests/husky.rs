@@ -445,8 +445,9 @@ fn the_tread_is_the_descriptions_unless_the_scenario_sets_it() {
 #[test]
 fn a_caster_robot_of_turtlebot3_size_settles_and_reaches_at_eight_substeps() {
     // TurtleBot3 Burger's size and masses (28.5 g wheels on a 0.94 kg body), as published robots
-    // of that size are: at the default one substep of two passes it tips over while settling (see
-    // docs/robots.md); at eight of four it settles, and pure pursuit takes it through the gap.
+    // of that size are: at the default one substep of two passes it tips over while settling (a
+    // chassis 33 times its wheels, dropped three wheel radii: docs/robots.md); at eight of four
+    // it settles, and pure pursuit takes it through the gap.
     let scenario = |set: &[&str]| {
         let mut all = vec![
             format!(
@@ -460,6 +461,19 @@ fn a_caster_robot_of_turtlebot3_size_settles_and_reaches_at_eight_substeps() {
         all.extend(set.iter().map(|s| s.to_string()));
         Scenario::load(None, &all).unwrap()
     };
+    let spec = pathreel::RunSpec::new("caster", RobotKind::Husky, Mode::Closed, &[]);
+    // Why it tips, and what to set, in the error.
+    let tipped = pathreel::run::execute(&spec, &scenario(&[]))
+        .unwrap_err()
+        .to_string();
+    for part in [
+        "tipped over while settling",
+        "is 33× its lightest wheel (28.5 g)",
+        "(3.0 wheel radii)",
+        "set them to 8 and 4",
+    ] {
+        assert!(tipped.contains(part), "{part:?} not in {tipped:?}");
+    }
     let s = scenario(&[
         "physics.solver_iterations=8",
         "physics.pgs_iterations=4",
@@ -474,11 +488,7 @@ fn a_caster_robot_of_turtlebot3_size_settles_and_reaches_at_eight_substeps() {
         "{}",
         wheels.radius_m
     );
-    let record = pathreel::run::execute(
-        &pathreel::RunSpec::new("caster", RobotKind::Husky, Mode::Closed, &[]),
-        &s,
-    )
-    .unwrap();
+    let record = pathreel::run::execute(&spec, &s).unwrap();
     assert_eq!(
         record.scenario.control.tread_m,
         Some(f64::from(wheels.tread_m))

@@ -9,10 +9,10 @@ use rapier3d::prelude::*;
 
 use super::{Contact, Robot};
 use crate::error::{Error, Result};
-use crate::model::{Geometry, JointKind, RobotModel};
+use crate::model::{DriveWheels, Geometry, JointKind, RobotModel};
 use crate::plan::{Cell, Plan};
 use crate::planar::{LinkPose, Pose2, WheelSpeeds, wrap};
-use crate::scenario::{Scenario, WallBoxes};
+use crate::scenario::{PhysicsParams, Scenario, WallBoxes};
 
 /// Friction of the ground and of the robot's collision shapes.
 const FRICTION: f32 = 1.0;
@@ -154,6 +154,15 @@ impl HuskyRobot {
                 .collect()
         };
         let encoders = [encoder(&wheels.left), encoder(&wheels.right)];
+        let built_masses = SettleMasses {
+            chassis_kg: built.masses[built.root_body],
+            wheel_kg: wheels
+                .left
+                .iter()
+                .chain(&wheels.right)
+                .map(|&j| built.masses[built.link_in_body[model.joints[j].child].0])
+                .fold(f32::INFINITY, f32::min),
+        };
         let mut robot = HuskyRobot {
             world,
             bodies: built.bodies,
@@ -177,7 +186,9 @@ impl HuskyRobot {
         for _ in 0..settle_steps {
             robot.world.step();
         }
-        robot.check_upright()?;
+        robot
+            .check_upright()
+            .map_err(|e| with_settle_hint(e, physics, &built_masses, &wheels))?;
         Ok(robot)
     }
 
@@ -243,6 +254,51 @@ struct BuiltRobot {
     colliders: Vec<ColliderHandle>,
     /// Per model joint: the impulse joint, for movable joints.
     joint_handles: Vec<Option<ImpulseJointHandle>>,
+    /// Per body: its mass (kg).
+    masses: Vec<f32>,
+}
+
+/// The chassis' mass and the lightest drive wheel's, for the settling error.
+struct SettleMasses {
+    chassis_kg: f32,
+    wheel_kg: f32,
+}
+
+/// The solver the settling error suggests: eight substeps of four passes hold a TurtleBot3's
+/// 28.5 g wheels under its 0.94 kg chassis after the spawn's drop (docs/robots.md).
+const STEADY_SUBSTEPS: usize = 8;
+const STEADY_PASSES: usize = 4;
+
+/// `error` with what to do when the robot tipped over while settling: a chassis many times its
+/// wheels' mass, dropped from the spawn height, is more than a solver of few substeps and
+/// passes holds up (rapier's impulse joints converge slowly when the masses they join differ
+/// a lot); more of both settle it.
+fn with_settle_hint(
+    error: Error,
+    physics: &PhysicsParams,
+    masses: &SettleMasses,
+    wheels: &DriveWheels,
+) -> Error {
+    let Error::Simulation(message) = error else {
+        return error;
+    };
+    if !message.contains("tipped over")
+        || (physics.solver_iterations >= STEADY_SUBSTEPS && physics.pgs_iterations >= STEADY_PASSES)
+    {
+        return Error::Simulation(message);
+    }
+    Error::Simulation(format!(
+        "{message}: its chassis ({:.3} kg) is {:.0}× its lightest wheel ({:.1} g), and it fell \
+         {SPAWN_HEIGHT_M} m ({:.1} wheel radii) onto the ground; the solver's {} × {} \
+         (physics.solver_iterations × physics.pgs_iterations) does not hold that up: set them \
+         to {STEADY_SUBSTEPS} and {STEADY_PASSES} (docs/robots.md)",
+        masses.chassis_kg,
+        masses.chassis_kg / masses.wheel_kg,
+        masses.wheel_kg * 1000.0,
+        SPAWN_HEIGHT_M / wheels.radius_m,
+        physics.solver_iterations,
+        physics.pgs_iterations,
+    ))
 }
 
 /// Adds the robot's bodies, colliders and joints at `spawn` (the root link's world pose).
@@ -277,6 +333,7 @@ fn build_robot(world: &mut PhysicsWorld, model: &RobotModel, spawn: Pose) -> Res
     heads.sort_by_key(|&h| h != model.root);
 
     let mut bodies = Vec::new();
+    let mut masses = Vec::new();
     let mut colliders = Vec::new();
     let mut link_in_body = vec![(0, Pose::IDENTITY); model.links.len()];
     for (body_index, &group_head) in heads.iter().enumerate() {
@@ -308,6 +365,7 @@ fn build_robot(world: &mut PhysicsWorld, model: &RobotModel, spawn: Pose) -> Res
                 names.join(", ")
             )));
         }
+        masses.push(mass.mass());
         let body = world.insert_body(
             RigidBodyBuilder::dynamic()
                 .pose(spawn * rest[group_head])
@@ -366,6 +424,7 @@ fn build_robot(world: &mut PhysicsWorld, model: &RobotModel, spawn: Pose) -> Res
         root_body: 0,
         colliders,
         joint_handles,
+        masses,
     })
 }
 
