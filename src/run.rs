@@ -352,20 +352,25 @@ impl Prepared {
     }
 }
 
-/// `scenario` with `control.tread_m` filled in where it leaves it out: for `builtin:husky` the
-/// article's [`BUILTIN_HUSKY_TREAD_M`], for a description the distance between its left and
-/// right drive wheels ([`crate::model::DriveWheels::tread_m`]).
-fn with_robot_tread(mut scenario: Scenario) -> Result<Scenario> {
-    if scenario.control.tread_m.is_none() {
-        let tread = match scenario.urdf_path() {
-            None if scenario.robot.urdf == crate::model::BUILTIN_HUSKY => BUILTIN_HUSKY_TREAD_M,
-            _ => {
-                let model = crate::model::RobotModel::for_scenario(&scenario)?;
-                f64::from(model.drive_wheels_of(&scenario.robot)?.tread_m)
-            }
-        };
-        scenario.control.tread_m = Some(tread);
+/// The tread (m) a run of `scenario` works with: `control.tread_m` where it is set, else for
+/// `builtin:husky` the article's [`BUILTIN_HUSKY_TREAD_M`], for a description the distance
+/// between its left and right drive wheels ([`crate::model::DriveWheels::tread_m`]).
+pub fn robot_tread_m(scenario: &Scenario) -> Result<f64> {
+    if let Some(tread) = scenario.control.tread_m {
+        return Ok(tread);
     }
+    Ok(match scenario.urdf_path() {
+        None if scenario.robot.urdf == crate::model::BUILTIN_HUSKY => BUILTIN_HUSKY_TREAD_M,
+        _ => {
+            let model = crate::model::RobotModel::for_scenario(scenario)?;
+            f64::from(model.drive_wheels_of(&scenario.robot)?.tread_m)
+        }
+    })
+}
+
+/// `scenario` with `control.tread_m` filled in ([`robot_tread_m`]) where it leaves it out.
+fn with_robot_tread(mut scenario: Scenario) -> Result<Scenario> {
+    scenario.control.tread_m = Some(robot_tread_m(&scenario)?);
     Ok(scenario)
 }
 

@@ -24,6 +24,8 @@ class HeadingFollower:
 
     def __init__(self, scenario):
         self.p = tomllib.loads(scenario.to_toml())["control"]
+        # The tread the run drives with: control.tread_m where set, else the robot's own.
+        self.tread = scenario.tread_m
 
     def reset(self, plan):
         self.waypoints = plan.waypoints.tolist()
@@ -44,9 +46,7 @@ class HeadingFollower:
         error = (math.atan2(ty - y, tx - x) - yaw + math.pi) % math.tau - math.pi
         omega = p["k_omega"] * error
         v = p["v_cruise"] if abs(error) < math.radians(p["angle_gate_deg"]) else 0.0
-        # An absent control.tread_m means the robot's own: for builtin:husky, the article's 0.555 m.
-        tread = p.get("tread_m", 0.555)
-        left, right = v - omega * tread / 2, v + omega * tread / 2
+        left, right = v - omega * self.tread / 2, v + omega * self.tread / 2
         largest = max(abs(left), abs(right))
         if largest > p["v_max"]:
             scale = p["v_max"] / largest

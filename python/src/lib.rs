@@ -139,6 +139,14 @@ impl Scenario {
         self.inner.to_toml()
     }
 
+    /// The tread (m) its runs drive with: `control.tread_m` where set, else the robot's own (the
+    /// distance between its left and right drive wheels; the article's 0.555 m for
+    /// `builtin:husky`). A bad robot description raises as a run would.
+    #[getter]
+    fn tread_m(&self) -> PyResult<f64> {
+        pathreel::run::robot_tread_m(&self.inner).map_err(to_py)
+    }
+
     /// Plans the map with A*.
     fn plan(&self) -> PyResult<Plan> {
         Ok(Plan {

@@ -85,6 +85,17 @@ def test_plan_and_scenario_chain():
     assert pure.metrics["reached"]
 
 
+def test_the_tread_is_the_robots_own_unless_the_scenario_sets_it():
+    assert pathreel.Scenario.article().tread_m == 0.555
+    caster = ROOT / "tests" / "fixtures" / "robots" / "caster_bot" / "caster_bot.urdf"
+    own = pathreel.Scenario.article().set("robot.urdf", str(caster))
+    assert abs(own.tread_m - 0.16) < 1e-6
+    assert "tread_m" not in own.to_toml()
+    assert own.set("control.tread_m", 0.2).tread_m == 0.2
+    with pytest.raises(ValueError, match="nosuch.urdf"):
+        pathreel.Scenario.article().set("robot.urdf", str(ROOT / "nosuch.urdf")).tread_m
+
+
 def test_bad_keys_and_values_raise_value_error():
     scenario = pathreel.Scenario.article()
     with pytest.raises(ValueError, match="unknown field `nosuch`"):
