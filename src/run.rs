@@ -7,14 +7,16 @@
 //! command line uses: the scenario, checked down to its map and every run's overrides.
 
 use std::path::Path;
+use std::sync::Arc;
 
 use crate::control::{self, Controller, Hold};
 use crate::error::{Error, Result};
+use crate::model::RobotModel;
 use crate::plan::{Plan, load_map};
 use crate::planar::{Pose2, WheelSpeeds};
 use crate::scenario::{BUILTIN_HUSKY_TREAD_M, ControlParams, Mode, RunSpec, Scenario};
 use crate::sensing::{self, Localizer};
-use crate::sim::{Robot, build_robot};
+use crate::sim::{Robot, build_robot_from};
 use crate::trace::{Metrics, Prediction, Sample, SegmentEnd, Trace};
 
 /// Loads the scenario (`path` on top of the embedded default, then `overrides`) and checks what
@@ -275,18 +277,22 @@ pub struct Prepared {
     scenario: Scenario,
     plan: Plan,
     colour: [u8; 3],
+    /// The robot's description, when preparing read it (for the robot's own tread): the run
+    /// builds its robot from it instead of reading it again.
+    model: Option<Arc<RobotModel>>,
 }
 
 impl Prepared {
     /// Applies the run's overrides to `base` and plans.
     pub fn new(spec: &RunSpec, base: &Scenario) -> Result<Prepared> {
-        let scenario = with_robot_tread(spec.scenario(base)?)?;
+        let (scenario, model) = with_robot_tread(spec.scenario(base)?)?;
         let plan = Plan::from_scenario(&scenario)?;
         Ok(Prepared {
             colour: base.colour_of(spec)?,
             spec: spec.clone(),
             scenario,
             plan,
+            model,
         })
     }
 
@@ -309,6 +315,7 @@ impl Prepared {
             scenario,
             plan,
             colour,
+            model,
         } = self;
         let trace = if spec.mode == Mode::Log {
             if controller.is_some() {
@@ -319,7 +326,7 @@ impl Prepared {
             }
             crate::logs::replay(&spec, &scenario, &plan)?
         } else {
-            let mut robot = build_robot(spec.robot, &scenario, &plan)?;
+            let mut robot = build_robot_from(spec.robot, model.as_deref(), &scenario, &plan)?;
             let mut localizer = sensing::for_run(spec.mode, &scenario.sensing, &scenario.control);
             let mut own;
             let controller = match controller {
@@ -356,22 +363,25 @@ impl Prepared {
 /// `builtin:husky` the article's [`BUILTIN_HUSKY_TREAD_M`], for a description the distance
 /// between its left and right drive wheels ([`crate::model::DriveWheels::tread_m`]).
 pub fn robot_tread_m(scenario: &Scenario) -> Result<f64> {
-    if let Some(tread) = scenario.control.tread_m {
-        return Ok(tread);
-    }
-    Ok(match scenario.urdf_path() {
-        None if scenario.robot.urdf == crate::model::BUILTIN_HUSKY => BUILTIN_HUSKY_TREAD_M,
-        _ => {
-            let model = crate::model::RobotModel::for_scenario(scenario)?;
-            f64::from(model.drive_wheels_of(&scenario.robot)?.tread_m)
-        }
-    })
+    Ok(with_robot_tread(scenario.clone())?.0.control.tread())
 }
 
-/// `scenario` with `control.tread_m` filled in ([`robot_tread_m`]) where it leaves it out.
-fn with_robot_tread(mut scenario: Scenario) -> Result<Scenario> {
-    scenario.control.tread_m = Some(robot_tread_m(&scenario)?);
-    Ok(scenario)
+/// `scenario` with `control.tread_m` filled in ([`robot_tread_m`]) where it leaves it out, and
+/// the robot's description when it was read for that.
+fn with_robot_tread(mut scenario: Scenario) -> Result<(Scenario, Option<Arc<RobotModel>>)> {
+    if scenario.control.tread_m.is_some() {
+        return Ok((scenario, None));
+    }
+    let (tread, model) = match scenario.urdf_path() {
+        None if scenario.robot.urdf == crate::model::BUILTIN_HUSKY => (BUILTIN_HUSKY_TREAD_M, None),
+        _ => {
+            let model = RobotModel::for_scenario(&scenario)?;
+            let tread = f64::from(model.drive_wheels_of(&scenario.robot)?.tread_m);
+            (tread, Some(Arc::new(model)))
+        }
+    };
+    scenario.control.tread_m = Some(tread);
+    Ok((scenario, model))
 }
 
 /// Plans and drives one run on `base` with the run's overrides applied, by the controller of its

@@ -85,6 +85,17 @@ pub fn build_robot(
     scenario: &Scenario,
     plan: &Plan,
 ) -> Result<Box<dyn Robot + Send>> {
+    build_robot_from(kind, None, scenario, plan)
+}
+
+/// [`build_robot`] from the scenario's robot description when `model` is it already read; else
+/// it reads it.
+pub fn build_robot_from(
+    kind: RobotKind,
+    model: Option<&RobotModel>,
+    scenario: &Scenario,
+    plan: &Plan,
+) -> Result<Box<dyn Robot + Send>> {
     let start = plan.start_pose();
     match kind {
         RobotKind::Ideal => Ok(Box::new(
@@ -97,9 +108,16 @@ pub fn build_robot(
             .with_contact_step_s(1.0 / scenario.physics.rate_hz),
         )),
         RobotKind::Husky => {
-            let model = RobotModel::for_scenario(scenario)?;
-            warn_missing_meshes(&model);
-            Ok(Box::new(HuskyRobot::new(&model, plan, scenario, start)?))
+            let read;
+            let model = match model {
+                Some(model) => model,
+                None => {
+                    read = RobotModel::for_scenario(scenario)?;
+                    &read
+                }
+            };
+            warn_missing_meshes(model);
+            Ok(Box::new(HuskyRobot::new(model, plan, scenario, start)?))
         }
     }
 }
