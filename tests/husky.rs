@@ -495,4 +495,14 @@ fn a_caster_robot_of_turtlebot3_size_settles_and_reaches_at_eight_substeps() {
     );
     let m = &record.trace.metrics;
     assert!(m.reached && m.wall_contact_steps == 0, "{m:?}");
+    // Its caster slides on the ground (a fixed link, friction 1.0) without braking the open
+    // loop's in-place turns: the first one turns 40.9° of the 45° commanded (41.2° with a
+    // frictionless caster, docs/robots.md).
+    let open = pathreel::run::execute(
+        &pathreel::RunSpec::new("caster open", RobotKind::Husky, Mode::Open, &[]),
+        &s,
+    )
+    .unwrap();
+    let turn = open.trace.metrics.first_turn_deg.unwrap();
+    assert!((40.0..46.0).contains(&turn), "{turn}");
 }
