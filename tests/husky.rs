@@ -447,7 +447,8 @@ fn a_caster_robot_of_turtlebot3_size_settles_and_reaches_at_eight_substeps() {
     // TurtleBot3 Burger's size and masses (28.5 g wheels on a 0.94 kg body), as published robots
     // of that size are: at the default one substep of two passes it tips over while settling (a
     // chassis 33 times its wheels, dropped three wheel radii: docs/robots.md); at eight of four
-    // it settles, and pure pursuit takes it through the gap.
+    // it settles, and pure pursuit, or the heading follower at a switch radius of the map's
+    // scale, takes it through the gap.
     let scenario = |set: &[&str]| {
         let mut all = vec![
             format!(
@@ -494,6 +495,17 @@ fn a_caster_robot_of_turtlebot3_size_settles_and_reaches_at_eight_substeps() {
         Some(f64::from(wheels.tread_m))
     );
     let m = &record.trace.metrics;
+    assert!(m.reached && m.wall_contact_steps == 0, "{m:?}");
+    // The article's heading follower too, with its switch radius scaled to the 0.3 m cells.
+    let heading = scenario(&[
+        "physics.solver_iterations=8",
+        "physics.pgs_iterations=4",
+        "control.r_switch_m=0.05",
+    ]);
+    let m = pathreel::run::execute(&spec, &heading)
+        .unwrap()
+        .trace
+        .metrics;
     assert!(m.reached && m.wall_contact_steps == 0, "{m:?}");
     // Its caster slides on the ground (a fixed link, friction 1.0) without braking the open
     // loop's in-place turns: the first one turns 40.9° of the 45° commanded (41.2° with a

@@ -36,8 +36,11 @@ run "Clearpath Husky" "$ws/src/husky_description/urdf/husky.urdf.xacro" \
     --set 'robot.xacro_args={gazebo_controllers="none"}'
 run "Clearpath Jackal" "$ws/src/jackal_description/urdf/jackal.urdf.xacro" \
     --set 'robot.xacro_args={gazebo_controllers="none"}'
+tb3=(--set map.cell_size_m=0.3 --set control.v_cruise=0.2 --set control.v_max=0.22
+    --set physics.solver_iterations=8 --set physics.pgs_iterations=4)
+run "TurtleBot3 Burger (0.3 m cells, 0.2 m/s, 8 substeps x 4 passes, heading, r_switch 0.05 m)" \
+    "$ws/src/turtlebot3_description/urdf/turtlebot3_burger.urdf" "${tb3[@]}" \
+    --set control.r_switch_m=0.05
 run "TurtleBot3 Burger (0.3 m cells, 0.2 m/s, 8 substeps x 4 passes, pure pursuit)" \
-    "$ws/src/turtlebot3_description/urdf/turtlebot3_burger.urdf" \
-    --set map.cell_size_m=0.3 --set control.v_cruise=0.2 --set control.v_max=0.22 \
-    --set physics.solver_iterations=8 --set physics.pgs_iterations=4 \
+    "$ws/src/turtlebot3_description/urdf/turtlebot3_burger.urdf" "${tb3[@]}" \
     --set 'control.follower="pure_pursuit"' --set control.lookahead_m=0.2
