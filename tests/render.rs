@@ -1107,3 +1107,48 @@ fn mppis_samples_are_drawn_ahead_of_its_robot_and_nowhere_else() {
         );
     }
 }
+
+#[test]
+fn a_small_robot_is_drawn_at_its_own_scale() {
+    // The builtin Husky is the measure: exactly 1, so its frames are the Husky's sizes.
+    assert_eq!(comparison().robot_scale(), 1.0);
+    // A robot of TurtleBot3's size (tread 0.16 m, wheels 0.033 m): its width over the wheels
+    // against the builtin Husky's.
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/robots/caster_bot/caster_bot.urdf");
+    let scenario = |scale: Option<&str>| {
+        let mut set = vec![
+            format!("robot.urdf={}", fixture.display()),
+            "map.cell_size_m=0.3".to_string(),
+            "control.v_cruise=0.2".to_string(),
+            "physics.solver_iterations=8".to_string(),
+            "physics.pgs_iterations=4".to_string(),
+        ];
+        set.extend(scale.map(|s| format!("render.scale={s}")));
+        Scenario::load(None, &set).unwrap()
+    };
+    let spec = pathreel::RunSpec::new(
+        "small",
+        pathreel::RobotKind::Husky,
+        pathreel::Mode::Open,
+        &[],
+    );
+    let own = one_run_comparison(&scenario(None), spec.clone());
+    let scale = own.robot_scale();
+    assert!((scale - (0.16 + 0.066) / 0.9263).abs() < 1e-4, "{scale}");
+    let frame = |comparison: &Comparison, scenario: &Scenario| {
+        let options = RenderOptions {
+            width: 240,
+            height: 120,
+            ..RenderOptions::for_scenario(scenario)
+        };
+        let mut renderer = ComparisonRenderer::new(comparison, options).unwrap();
+        renderer.render(10.0).unwrap().rgba
+    };
+    let at_own = frame(&own, &scenario(None));
+    // `render.scale` set to the same number draws the same frame; set to the Husky's, another.
+    let same = scenario(Some(&format!("{:?}", f64::from(scale))));
+    assert!(frame(&one_run_comparison(&same, spec.clone()), &same) == at_own);
+    let husky_sized = scenario(Some("1.0"));
+    assert!(frame(&one_run_comparison(&husky_sized, spec), &husky_sized) != at_own);
+}

@@ -21,6 +21,19 @@ pub struct ChaseSettings {
     pub fov_deg: f32,
 }
 
+impl ChaseSettings {
+    /// These settings with the camera's distances times `scale`, for a robot `scale` times the
+    /// Husky's size.
+    pub fn scaled(self, scale: f32) -> Self {
+        ChaseSettings {
+            behind_m: self.behind_m * scale,
+            above_m: self.above_m * scale,
+            look_ahead_m: self.look_ahead_m * scale,
+            ..self
+        }
+    }
+}
+
 impl Default for ChaseSettings {
     fn default() -> Self {
         ChaseSettings {

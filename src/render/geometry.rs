@@ -308,17 +308,18 @@ pub fn to_vec2(p: Point) -> Vec2 {
     Vec2::new(p[0] as f32, p[1] as f32)
 }
 
-/// A planned path as the orange stroke on the ground.
-pub fn path_ribbon(waypoints: &[Point]) -> Vec<Vertex> {
+/// A planned path as the orange stroke on the ground, at the chase views' `scale`.
+pub fn path_ribbon(waypoints: &[Point], scale: f32) -> Vec<Vertex> {
     let mut b = MeshBuilder::default();
-    let pen = Pen::new(PATH_WIDTH_M, STROKE_TOLERANCE_M);
+    let pen = Pen::new(PATH_WIDTH_M * scale, STROKE_TOLERANCE_M * scale);
     b.stroke(waypoints, &pen, layer::PATH, tagged(palette::PATH, UNLIT));
     b.vertices
 }
 
 /// The world the chase cameras see: ground, walls (merged into boxes), mud, the planned path,
-/// start and goal markers, and a flag over the goal.
-pub fn static_world(plan: &Plan, wall_height_m: f32) -> Vec<Vertex> {
+/// start and goal markers, and a flag over the goal; what is not the world's own (the path's
+/// width, the markers, the flag) at the chase views' `scale`.
+pub fn static_world(plan: &Plan, wall_height_m: f32, scale: f32) -> Vec<Vertex> {
     let mut b = MeshBuilder::default();
     let [x0, y0, x1, y1] = plan.bounds_m().map(|v| v as f32);
     let margin = 60.0;
@@ -329,14 +330,23 @@ pub fn static_world(plan: &Plan, wall_height_m: f32) -> Vec<Vertex> {
         tagged(palette::GROUND, GROUND),
     );
     cells(&mut b, plan, wall_height_m, 0.0);
-    b.vertices.extend(path_ribbon(&plan.waypoints));
-    markers(&mut b, plan, (0.6, 1.0), (0.0, 0.0));
+    b.vertices.extend(path_ribbon(&plan.waypoints, scale));
+    markers(&mut b, plan, (0.6 * scale, 1.0 * scale), (0.0, 0.0));
     // A pole with a flag over the goal, so the chase cameras see it from afar.
     let [gx, gy] = plan.goal().map(|v| v as f32);
-    let pole = Pose::from_translation(Vector::new(gx, gy, 0.75));
-    b.cuboid(&pole, [0.06, 0.06, 1.5], tagged(palette::WALL, LIT));
-    let flag = Pose::from_translation(Vector::new(gx + 0.25, gy, 1.32));
-    b.cuboid(&flag, [0.5, 0.02, 0.32], tagged(palette::GOAL, LIT));
+    let s = scale;
+    let pole = Pose::from_translation(Vector::new(gx, gy, 0.75 * s));
+    b.cuboid(
+        &pole,
+        [0.06 * s, 0.06 * s, 1.5 * s],
+        tagged(palette::WALL, LIT),
+    );
+    let flag = Pose::from_translation(Vector::new(gx + 0.25 * s, gy, 1.32 * s));
+    b.cuboid(
+        &flag,
+        [0.5 * s, 0.02 * s, 0.32 * s],
+        tagged(palette::GOAL, LIT),
+    );
     b.vertices
 }
 
@@ -424,8 +434,9 @@ pub fn map_lift(wall_height_m: f32) -> f32 {
 
 /// The world the map panel shows at `m_per_px` metres a pixel: as [`static_world`] seen from
 /// above, but with the path at least [`MAP_LINE_PX`] wide, the markers at least
-/// [`MAP_MARKER_PX`], both above the walls, the map's boundary outlined, and no flag.
-pub fn map_world(plan: &Plan, wall_height_m: f32, m_per_px: f32) -> Vec<Vertex> {
+/// [`MAP_MARKER_PX`], both above the walls, the map's boundary outlined, and no flag (at least
+/// as wide as the chase views draw them at `scale`).
+pub fn map_world(plan: &Plan, wall_height_m: f32, m_per_px: f32, scale: f32) -> Vec<Vertex> {
     let mut b = MeshBuilder::default();
     let [x0, y0, x1, y1] = plan.bounds_m().map(|v| v as f32);
     let margin = (x1 - x0).max(y1 - y0);
@@ -440,7 +451,7 @@ pub fn map_world(plan: &Plan, wall_height_m: f32, m_per_px: f32) -> Vec<Vertex> 
     let line = MAP_LINE_PX * m_per_px;
     b.stroke(
         &plan.waypoints,
-        &map_pen(line.max(PATH_WIDTH_M), m_per_px),
+        &map_pen(line.max(PATH_WIDTH_M * scale), m_per_px),
         lift + layer::PATH,
         tagged(palette::PATH, UNLIT),
     );
@@ -450,7 +461,7 @@ pub fn map_world(plan: &Plan, wall_height_m: f32, m_per_px: f32) -> Vec<Vertex> 
     markers(
         &mut b,
         plan,
-        (marker.max(0.6), marker.max(1.0)),
+        (marker.max(0.6 * scale), marker.max(1.0 * scale)),
         (lift + 0.003, lift + layer::MAP_GOAL),
     );
     // The boundary, drawn just outside the map so it covers none of it.
@@ -534,16 +545,24 @@ pub fn map_robot(
 }
 
 /// A flag on a mast behind a robot at `pose` (x, y, yaw): the run's colour, high enough to be
-/// seen over any robot in a chase view.
-pub fn flag(b: &mut MeshBuilder, pose: [f32; 3], colour: [f32; 4]) {
+/// seen over any robot in a chase view (at the chase views' `scale`).
+pub fn flag(b: &mut MeshBuilder, pose: [f32; 3], colour: [f32; 4], scale: f32) {
     let [x, y, yaw] = pose;
+    let s = scale;
     let (sin, cos) = yaw.sin_cos();
-    let (mx, my) = (x - 0.3 * cos, y - 0.3 * sin);
+    let (mx, my) = (x - 0.3 * s * cos, y - 0.3 * s * sin);
     let rotation = rapier3d::math::Rotation::from_rotation_z(yaw);
-    let mast = Pose::from_parts(Vector::new(mx, my, 0.55), rotation);
-    b.cuboid(&mast, [0.03, 0.03, 1.1], tagged(palette::EDGE, LIT));
-    let cloth = Pose::from_parts(Vector::new(mx - 0.2 * cos, my - 0.2 * sin, 0.98), rotation);
-    b.cuboid(&cloth, [0.4, 0.03, 0.24], colour);
+    let mast = Pose::from_parts(Vector::new(mx, my, 0.55 * s), rotation);
+    b.cuboid(
+        &mast,
+        [0.03 * s, 0.03 * s, 1.1 * s],
+        tagged(palette::EDGE, LIT),
+    );
+    let cloth = Pose::from_parts(
+        Vector::new(mx - 0.2 * s * cos, my - 0.2 * s * sin, 0.98 * s),
+        rotation,
+    );
+    b.cuboid(&cloth, [0.4 * s, 0.03 * s, 0.24 * s], colour);
 }
 
 /// The outline of a `footprint` (length, width) box at `pose` (x, y, yaw), lines `width` wide:
@@ -706,8 +725,8 @@ mod tests {
         let scenario = crate::scenario::Scenario::article().unwrap();
         let plan = Plan::from_scenario(&scenario).unwrap();
         for (name, world) in [
-            ("chase", static_world(&plan, 1.0)),
-            ("map", map_world(&plan, 1.0, 0.05)),
+            ("chase", static_world(&plan, 1.0, 1.0)),
+            ("map", map_world(&plan, 1.0, 0.05, 1.0)),
         ] {
             assert!(!world.is_empty());
             for t in world.chunks_exact(3) {

@@ -26,12 +26,13 @@ mod solid;
 pub(crate) mod stroke;
 pub(crate) mod text;
 
+use std::path::Path;
 use std::time::Duration;
 
 use rapier3d::glamx::glam::Vec3;
 
 use crate::error::{Error, Result};
-use crate::model::RobotModel;
+use crate::model::{BUILTIN_HUSKY, RobotModel};
 use crate::plan::Plan;
 use crate::run::Record;
 use crate::scenario::Scenario;
@@ -56,6 +57,9 @@ pub const MAX_RUNS: usize = 16;
 const TRACE_TOLERANCE_M: f64 = 0.01;
 /// A trace's width in the chase views (m).
 const TRACE_WIDTH_M: f32 = 0.16;
+/// The builtin Husky's width over its wheels (m): its wheel joints 2 × 0.2854 m apart and a
+/// wheel's diameter, 2 × 0.17775 m. What [`Comparison::robot_scale`] measures robots against.
+pub const HUSKY_WHEEL_SPAN_M: f32 = 2.0 * 0.2854 + 2.0 * 0.17775;
 /// The cross where a run ended on the map is 1.2 × this across (m), at least 1.2 ×
 /// `MAP_ROBOT_PX` pixels.
 const RUN_MARK_M: f32 = 1.4;
@@ -98,6 +102,10 @@ pub struct RenderOptions {
     /// The sun's shadows of robots and walls in the chase views (scenario key
     /// `render.shadows`). Default true.
     pub shadows: bool,
+    /// The chase views' scale (scenario key `render.scale`): camera distances, trace and path
+    /// widths and flags are the Husky's times this. Default `None`: the first run's robot's
+    /// ([`Comparison::robot_scale`]).
+    pub scale: Option<f32>,
 }
 
 impl Default for RenderOptions {
@@ -111,6 +119,7 @@ impl Default for RenderOptions {
             chase: ChaseSettings::default(),
             backdrop: true,
             shadows: true,
+            scale: None,
         }
     }
 }
@@ -120,6 +129,7 @@ impl RenderOptions {
     pub fn for_scenario(scenario: &Scenario) -> Self {
         RenderOptions {
             shadows: scenario.render.shadows,
+            scale: scenario.render.scale.map(|s| s as f32),
             ..Default::default()
         }
     }
@@ -196,6 +206,22 @@ impl Comparison {
             runs.push(ComparedRun { record, model });
         }
         Ok(Comparison { plan, runs, chase })
+    }
+
+    /// The chase views' scale for this comparison's robot: the first run's robot's width over
+    /// its wheels (its tread and a wheel's diameter) against the builtin Husky's
+    /// [`HUSKY_WHEEL_SPAN_M`]. 1 for the builtin Husky, and for a robot without drive wheels.
+    pub fn robot_scale(&self) -> f32 {
+        let Some(run) = self.runs.first() else {
+            return 1.0;
+        };
+        if run.model.source == Path::new(BUILTIN_HUSKY) {
+            return 1.0;
+        }
+        match run.model.drive_wheels_of(&run.record.scenario.robot) {
+            Ok(wheels) => (wheels.tread_m + 2.0 * wheels.radius_m) / HUSKY_WHEEL_SPAN_M,
+            Err(_) => 1.0,
+        }
     }
 
     /// The map's width over its height.

@@ -117,10 +117,11 @@ impl<'a> ComparisonRenderer<'a> {
             Antialias::Msaa => gpu.sample_count(COLOUR_FORMAT, 4),
             Antialias::Fxaa | Antialias::Off => 1,
         };
+        let scale = options.scale.unwrap_or_else(|| comparison.robot_scale());
         let maps: Vec<MapDrawing> = panels
             .iter()
             .filter(|(kind, _)| *kind == PanelKind::Map)
-            .map(|&(_, [_, _, w, h])| MapDrawing::new(&gpu.device, comparison, [w, h]))
+            .map(|&(_, [_, _, w, h])| MapDrawing::new(&gpu.device, comparison, [w, h], scale))
             .collect();
         let plot = panels
             .iter()
@@ -151,7 +152,7 @@ impl<'a> ComparisonRenderer<'a> {
             samples,
             backdrop,
         );
-        let scene = SceneDrawing::new(&gpu.device, comparison, options.chase, maps.len());
+        let scene = SceneDrawing::new(&gpu.device, comparison, options.chase, maps.len(), scale);
         for warning in &scene.warnings {
             eprintln!("warning: {warning}");
         }
@@ -542,19 +543,26 @@ impl<'a> ComparisonRenderer<'a> {
         {
             let pose = run.record.trace.pose_at(t_s);
             let at = [pose.x as f32, pose.y as f32, pose.yaw as f32];
-            geometry::flag(&mut b, at, drawing.colour);
+            geometry::flag(&mut b, at, drawing.colour, self.scene.scale);
             ribbon.tail(&run.record.trace, t_s, &mut b.vertices);
             if let Some(belief) = believed_pose(&run.record.trace, t_s) {
                 let z = layer::RUN_MARKER + 0.01;
-                geometry::outline(&mut b, belief, drawing.footprint, 0.06, z, drawing.colour);
+                let width = 0.06 * self.scene.scale;
+                geometry::outline(&mut b, belief, drawing.footprint, width, z, drawing.colour);
             }
         }
         self.robot_scratch.append(&mut b.vertices);
         self.chase_range = start..self.robot_scratch.len() as u32;
         // MPPI's trajectories of the tick, thin and translucent above every trace.
         let pens = [
-            Pen::new(SAMPLE_WIDTH_M, geometry::STROKE_TOLERANCE_M),
-            Pen::new(2.5 * SAMPLE_WIDTH_M, geometry::STROKE_TOLERANCE_M),
+            Pen::new(
+                SAMPLE_WIDTH_M * self.scene.scale,
+                geometry::STROKE_TOLERANCE_M,
+            ),
+            Pen::new(
+                2.5 * SAMPLE_WIDTH_M * self.scene.scale,
+                geometry::STROKE_TOLERANCE_M,
+            ),
         ];
         let z = trace_height(MAX_RUNS);
         self.chase_samples = self.samples_at(t_s, [&pens[0], &pens[1]], z);
@@ -601,7 +609,7 @@ impl<'a> ComparisonRenderer<'a> {
                 );
                 ribbon.tail(trace, t_s, &mut b.vertices);
                 if let Some(belief) = believed_pose(trace, t_s) {
-                    let width = (2.0 * map.m_per_px).max(0.06);
+                    let width = (2.0 * map.m_per_px).max(0.06 * self.scene.scale);
                     let size = drawing
                         .footprint
                         .map(|v| v.max(MAP_ROBOT_PX * map.m_per_px * 0.7));
@@ -609,8 +617,9 @@ impl<'a> ComparisonRenderer<'a> {
                     geometry::outline(&mut b, belief, size, width, z, drawing.colour);
                 }
                 if t_s >= trace.duration_s() {
-                    let size = (1.2 * RUN_MARK_M).max(1.2 * MAP_ROBOT_PX * map.m_per_px);
-                    let width = (MAP_LINE_PX * map.m_per_px).max(TRACE_WIDTH_M);
+                    let size = (1.2 * RUN_MARK_M * self.scene.scale)
+                        .max(1.2 * MAP_ROBOT_PX * map.m_per_px);
+                    let width = (MAP_LINE_PX * map.m_per_px).max(TRACE_WIDTH_M * self.scene.scale);
                     let z = lift + 0.0125;
                     let dark = geometry::tagged(palette::EDGE, geometry::UNLIT);
                     geometry::cross(&mut b, pose.position(), size, width * 1.8, z, dark);

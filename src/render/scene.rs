@@ -89,7 +89,14 @@ pub(super) struct MapDrawing {
 }
 
 impl MapDrawing {
-    pub(super) fn new(device: &wgpu::Device, comparison: &Comparison, [w, h]: [u32; 2]) -> Self {
+    /// The map panel of `w` × `h` pixels, its lines at least as wide as the chase views draw
+    /// them at `scale`.
+    pub(super) fn new(
+        device: &wgpu::Device,
+        comparison: &Comparison,
+        [w, h]: [u32; 2],
+        scale: f32,
+    ) -> Self {
         let [x0, y0, x1, y1] = comparison.plan.bounds_m().map(|v| v as f32);
         let aspect = w as f32 / h as f32;
         let margin = 0.4_f32.max((x1 - x0).max(y1 - y0) * 0.015);
@@ -104,7 +111,7 @@ impl MapDrawing {
         let cell_px = grid_spacing_m(comparison.plan.cell_size_m) / m_per_px;
         // Grid lines fade out between 8 and 4 pixels a cell.
         let visible = ((cell_px - 4.0) / 4.0).clamp(0.0, 1.0);
-        let mut world = geometry::map_world(&comparison.plan, WALL_HEIGHT_M, m_per_px);
+        let mut world = geometry::map_world(&comparison.plan, WALL_HEIGHT_M, m_per_px, scale);
         let lift = geometry::map_lift(WALL_HEIGHT_M);
         let mut drawn: Vec<&[Point]> = vec![&comparison.plan.waypoints];
         for run in &comparison.runs {
@@ -114,14 +121,17 @@ impl MapDrawing {
                 let mut b = MeshBuilder::default();
                 b.stroke(
                     waypoints,
-                    &geometry::map_pen((MAP_LINE_PX * m_per_px).max(PATH_WIDTH_M), m_per_px),
+                    &geometry::map_pen(
+                        (MAP_LINE_PX * m_per_px).max(PATH_WIDTH_M * scale),
+                        m_per_px,
+                    ),
                     lift + layer::PATH,
                     geometry::tagged(palette::PATH, geometry::UNLIT),
                 );
                 world.extend(b.vertices);
             }
         }
-        let width = (MAP_LINE_PX * m_per_px).max(TRACE_WIDTH_M);
+        let width = (MAP_LINE_PX * m_per_px).max(TRACE_WIDTH_M * scale);
         let ribbons = comparison
             .runs
             .iter()
@@ -200,16 +210,25 @@ pub(super) struct SceneDrawing {
     pub(super) robot_vertices: usize,
     /// Meshes that could not be read (drawn as placeholders).
     pub(super) warnings: Vec<String>,
+    /// The chase views' scale ([`super::RenderOptions::scale`]).
+    pub(super) scale: f32,
 }
 
 impl SceneDrawing {
+    /// The chase views' drawing: the world, and per run its robot, camera and trace, at
+    /// `scale` ([`super::RenderOptions::scale`]).
     pub(super) fn new(
         device: &wgpu::Device,
         comparison: &Comparison,
         chase: ChaseSettings,
         map_panels: usize,
+        scale: f32,
     ) -> Self {
-        let mut world = static_world(&comparison.plan, WALL_HEIGHT_M);
+        // Scaled down, the camera stays above the walls (the simulation's, which do not scale),
+        // so that it sees over them as the Husky's does.
+        let mut chase = chase.scaled(scale);
+        chase.above_m = chase.above_m.max(CAMERA_OVER_WALLS * WALL_HEIGHT_M);
+        let mut world = static_world(&comparison.plan, WALL_HEIGHT_M, scale);
         // The ground is the world's first quad: drawn on its own, last.
         let mut ground: Vec<Vertex> = world.drain(..6).collect();
         // Runs planned on their own overrides may follow another path: draw each one.
@@ -218,7 +237,7 @@ impl SceneDrawing {
             let waypoints = run.record.plan.waypoints.as_slice();
             if !drawn.contains(&waypoints) {
                 drawn.push(waypoints);
-                world.extend(geometry::path_ribbon(waypoints));
+                world.extend(geometry::path_ribbon(waypoints, scale));
             }
         }
         let (mut world, world_tiles) = tiles(&world);
@@ -252,8 +271,8 @@ impl SceneDrawing {
                 &run.record.trace,
                 run.record.colour,
                 trace_height(index),
-                Pen::new(TRACE_WIDTH_M, STROKE_TOLERANCE_M),
-                TRACE_TOLERANCE_M,
+                Pen::new(TRACE_WIDTH_M * scale, STROKE_TOLERANCE_M * scale),
+                TRACE_TOLERANCE_M * f64::from(scale),
             ));
         }
         // Each robot; per run about: its flag (72 vertices), its trace's growing tail (a piece
@@ -271,9 +290,13 @@ impl SceneDrawing {
             robot_buffer,
             robot_vertices,
             warnings,
+            scale,
         }
     }
 }
+
+/// A scaled chase camera is at least this many wall heights above the ground.
+const CAMERA_OVER_WALLS: f32 = 1.6;
 
 /// A tile of the world: its vertices in the buffer and its bounding sphere (centre, radius m).
 pub(super) type Tile = (std::ops::Range<u32>, Vector, f32);

@@ -197,6 +197,13 @@ impl Scenario {
                 true,
             ),
             (
+                "render.scale",
+                self.render.scale.unwrap_or(1.0),
+                0.01,
+                100.0,
+                true,
+            ),
+            (
                 "render.mppi_samples",
                 f64::from(self.render.mppi_samples),
                 0.0,
