@@ -14,7 +14,9 @@ use crate::error::{Error, Result};
 use crate::model::RobotModel;
 use crate::plan::{Plan, load_map};
 use crate::planar::{Pose2, WheelSpeeds};
-use crate::scenario::{BUILTIN_HUSKY_TREAD_M, ControlParams, Mode, RunSpec, Scenario};
+use crate::scenario::{
+    BUILTIN_HUSKY_FOOTPRINT_M, BUILTIN_HUSKY_TREAD_M, ControlParams, Mode, RunSpec, Scenario,
+};
 use crate::sensing::{self, Localizer};
 use crate::sim::{Robot, build_robot_from};
 use crate::trace::{Metrics, Prediction, Sample, SegmentEnd, Trace};
@@ -277,7 +279,7 @@ pub struct Prepared {
     scenario: Scenario,
     plan: Plan,
     colour: [u8; 3],
-    /// The robot's description, when preparing read it (for the robot's own tread): the run
+    /// The robot's description, when preparing read it (for the robot's own geometry): the run
     /// builds its robot from it instead of reading it again.
     model: Option<Arc<RobotModel>>,
 }
@@ -285,7 +287,7 @@ pub struct Prepared {
 impl Prepared {
     /// Applies the run's overrides to `base` and plans.
     pub fn new(spec: &RunSpec, base: &Scenario) -> Result<Prepared> {
-        let (scenario, model) = with_robot_tread(spec.scenario(base)?)?;
+        let (scenario, model) = with_robot_geometry(spec.scenario(base)?)?;
         let plan = Plan::from_scenario(&scenario)?;
         Ok(Prepared {
             colour: base.colour_of(spec)?,
@@ -363,25 +365,43 @@ impl Prepared {
 /// `builtin:husky` the article's [`BUILTIN_HUSKY_TREAD_M`], for a description the distance
 /// between its left and right drive wheels ([`crate::model::DriveWheels::tread_m`]).
 pub fn robot_tread_m(scenario: &Scenario) -> Result<f64> {
-    Ok(with_robot_tread(scenario.clone())?.0.control.tread())
+    Ok(with_robot_geometry(scenario.clone())?.0.control.tread())
 }
 
-/// `scenario` with `control.tread_m` filled in ([`robot_tread_m`]) where it leaves it out, and
+/// The footprint (m) a run of `scenario` works with: `robot.footprint_m` where it is set, else
+/// for `builtin:husky` the article's [`BUILTIN_HUSKY_FOOTPRINT_M`], for a description the box
+/// that holds its collision shapes ([`crate::sim::collision_footprint_m`]).
+pub fn robot_footprint_m(scenario: &Scenario) -> Result<[f64; 2]> {
+    Ok(with_robot_geometry(scenario.clone())?.0.robot.footprint())
+}
+
+/// `scenario` with what it leaves out of its robot's geometry filled in with the robot's own:
+/// `control.tread_m` ([`robot_tread_m`]) and `robot.footprint_m` ([`robot_footprint_m`]); and
 /// the robot's description when it was read for that.
-fn with_robot_tread(mut scenario: Scenario) -> Result<(Scenario, Option<Arc<RobotModel>>)> {
-    if scenario.control.tread_m.is_some() {
+fn with_robot_geometry(mut scenario: Scenario) -> Result<(Scenario, Option<Arc<RobotModel>>)> {
+    if scenario.control.tread_m.is_some() && scenario.robot.footprint_m.is_some() {
         return Ok((scenario, None));
     }
-    let (tread, model) = match scenario.urdf_path() {
-        None if scenario.robot.urdf == crate::model::BUILTIN_HUSKY => (BUILTIN_HUSKY_TREAD_M, None),
-        _ => {
-            let model = RobotModel::for_scenario(&scenario)?;
-            let tread = f64::from(model.drive_wheels_of(&scenario.robot)?.tread_m);
-            (tread, Some(Arc::new(model)))
-        }
-    };
-    scenario.control.tread_m = Some(tread);
-    Ok((scenario, model))
+    if scenario.urdf_path().is_none() && scenario.robot.urdf == crate::model::BUILTIN_HUSKY {
+        scenario
+            .control
+            .tread_m
+            .get_or_insert(BUILTIN_HUSKY_TREAD_M);
+        scenario
+            .robot
+            .footprint_m
+            .get_or_insert(BUILTIN_HUSKY_FOOTPRINT_M);
+        return Ok((scenario, None));
+    }
+    let model = RobotModel::for_scenario(&scenario)?;
+    if scenario.control.tread_m.is_none() {
+        let tread = model.drive_wheels_of(&scenario.robot)?.tread_m;
+        scenario.control.tread_m = Some(f64::from(tread));
+    }
+    if scenario.robot.footprint_m.is_none() {
+        scenario.robot.footprint_m = Some(crate::sim::collision_footprint_m(&model)?);
+    }
+    Ok((scenario, Some(Arc::new(model))))
 }
 
 /// Plans and drives one run on `base` with the run's overrides applied, by the controller of its
@@ -460,7 +480,7 @@ mod tests {
         let robot = IdealRobot::new(
             plan.start_pose(),
             scenario.control.tread(),
-            scenario.robot.footprint_m,
+            scenario.robot.footprint(),
             &plan,
         );
         (scenario, plan, robot)

@@ -286,7 +286,7 @@ impl Trace {
     /// Fills in [`Metrics::footprint_contact_s`]: the scenario's footprint against `plan`'s
     /// walls at its physics step, along the samples.
     pub fn measure_footprint_contact(&mut self, scenario: &Scenario, plan: &Plan) {
-        let footprint = Footprint::new(scenario.robot.footprint_m, plan);
+        let footprint = Footprint::new(scenario.robot.footprint(), plan);
         let step_s = 1.0 / scenario.physics.rate_hz;
         let totals = footprint_contact(&self.samples, &self.breaks, &footprint, step_s);
         self.metrics.footprint_contact_s = totals.last().map_or(0.0, |t| t.1);

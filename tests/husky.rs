@@ -398,6 +398,41 @@ fn a_xacro_description_expands_with_its_arguments_and_packages_and_drives() {
 }
 
 #[test]
+fn the_footprint_is_the_descriptions_unless_the_scenario_sets_it() {
+    use pathreel::RunSpec;
+    use pathreel::run::Prepared;
+    let footprint = |base: &Scenario, set: &[&str]| {
+        let spec = RunSpec::new("f", RobotKind::Ideal, Mode::Open, set);
+        Prepared::new(&spec, base)
+            .unwrap()
+            .scenario()
+            .robot
+            .footprint_m
+            .unwrap()
+    };
+    // The builtin Husky keeps the article's outline.
+    let article = Scenario::load(None, &[]).unwrap();
+    assert_eq!(article.robot.footprint_m, None);
+    assert_eq!(footprint(&article, &[]), [1.0, 0.69]);
+    // A description's own: the caster robot's chassis box reaches 0.102 m behind its frame and
+    // its wheels 0.089 m to each side, so the box centred on its frame is 0.204 × 0.178 m.
+    let caster = fixture("caster_bot/caster_bot.urdf");
+    let small = Scenario::load(None, &[format!("robot.urdf={}", caster.display())]).unwrap();
+    let [length, width] = footprint(&small, &[]);
+    assert!((length - 0.204).abs() < 1e-5, "{length}");
+    assert!((width - 0.178).abs() < 1e-4, "{width}");
+    assert_eq!(
+        pathreel::run::robot_footprint_m(&small).unwrap(),
+        [length, width]
+    );
+    // The scenario's key wins.
+    assert_eq!(
+        footprint(&small, &["robot.footprint_m=[0.3, 0.2]"]),
+        [0.3, 0.2]
+    );
+}
+
+#[test]
 fn the_tread_is_the_descriptions_unless_the_scenario_sets_it() {
     use pathreel::RunSpec;
     use pathreel::run::Prepared;

@@ -13,7 +13,7 @@ class ControllerObject(Protocol):
     def step(self, t: float, pose: Pose, plan: "Plan") -> Optional[WheelSpeeds]: ...
 
 ControllerLike = Union[Callable[[float, Pose, "Plan"], Optional[WheelSpeeds]], ControllerObject]
-ScenarioValue = Union[float, int, bool, str, Sequence[Any]]
+ScenarioValue = Union[float, int, bool, str, Sequence[Any], Mapping[str, Any]]
 
 class Scenario:
     """One experiment: the map, planner, controller, physics, sensing, robot and runs."""
@@ -25,6 +25,8 @@ class Scenario:
     def to_toml(self) -> str: ...
     @property
     def tread_m(self) -> float: ...
+    @property
+    def footprint_m(self) -> Tuple[float, float]: ...
     def plan(self) -> "Plan": ...
     def run(
         self,

@@ -55,6 +55,17 @@ fn toml_literal(value: &Bound<'_, PyAny>) -> PyResult<String> {
         let text: String = value.extract()?;
         return Ok(serde_json::to_string(&text).unwrap_or_default());
     }
+    if let Ok(table) = value.cast::<PyDict>() {
+        let parts = table
+            .iter()
+            .map(|(key, item)| {
+                let key: String = key.extract()?;
+                let key = serde_json::to_string(&key).unwrap_or_default();
+                Ok(format!("{key} = {}", toml_literal(&item)?))
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        return Ok(format!("{{ {} }}", parts.join(", ")));
+    }
     if let Ok(items) = value.try_iter() {
         let parts = items
             .map(|item| toml_literal(&item?))
@@ -66,7 +77,7 @@ fn toml_literal(value: &Bound<'_, PyAny>) -> PyResult<String> {
         return Ok(format!("{v:?}"));
     }
     Err(PyTypeError::new_err(format!(
-        "a scenario value is a number, a string, a bool or a list of them, not {}",
+        "a scenario value is a number, a string, a bool, or a list or dict of them, not {}",
         value.get_type().name()?
     )))
 }
@@ -145,6 +156,15 @@ impl Scenario {
     #[getter]
     fn tread_m(&self) -> PyResult<f64> {
         pathreel::run::robot_tread_m(&self.inner).map_err(to_py)
+    }
+
+    /// The footprint (length, width in m) its runs work with: `robot.footprint_m` where set,
+    /// else the robot's own (the box centred on its frame that holds its collision shapes; the
+    /// article's (1.0, 0.69) for `builtin:husky`).
+    #[getter]
+    fn footprint_m(&self) -> PyResult<(f64, f64)> {
+        let [length, width] = pathreel::run::robot_footprint_m(&self.inner).map_err(to_py)?;
+        Ok((length, width))
     }
 
     /// Plans the map with A*.

@@ -92,6 +92,12 @@ def test_the_tread_is_the_robots_own_unless_the_scenario_sets_it():
     assert abs(own.tread_m - 0.16) < 1e-6
     assert "tread_m" not in own.to_toml()
     assert own.set("control.tread_m", 0.2).tread_m == 0.2
+    assert pathreel.Scenario.article().footprint_m == (1.0, 0.69)
+    length, width = own.footprint_m
+    assert abs(length - 0.204) < 1e-5 and abs(width - 0.178) < 1e-4
+    # A table key takes a dict.
+    args = pathreel.Scenario.article().set("robot.xacro_args", {"gazebo_controllers": "none", "x": "1"})
+    assert '[robot.xacro_args]\ngazebo_controllers = "none"\nx = "1"\n' in args.to_toml()
     with pytest.raises(ValueError, match="nosuch.urdf"):
         pathreel.Scenario.article().set("robot.urdf", str(ROOT / "nosuch.urdf")).tread_m
 

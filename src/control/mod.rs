@@ -211,6 +211,6 @@ pub fn for_mode(
 pub fn costmap_shape(scenario: &Scenario) -> RobotShape {
     match scenario.control.costmap.robot_radius {
         Some(radius) => RobotShape::Circle(radius),
-        None => RobotShape::rectangle(scenario.robot.footprint_m),
+        None => RobotShape::rectangle(scenario.robot.footprint()),
     }
 }

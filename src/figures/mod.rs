@@ -21,7 +21,7 @@ use crate::error::{Error, Result};
 use crate::output::{ensure_writable_dir, write_atomic};
 use crate::plan::Plan;
 use crate::render::text::{PLOT_FONT, register_plot_font};
-use crate::run::run_all;
+use crate::run::{Record, run_all};
 use crate::scenario::{Mode, RobotKind, RunSpec, Scenario};
 use crate::trace::Trace;
 
@@ -62,6 +62,14 @@ pub struct FigureRuns {
     pub deviation: Vec<usize>,
 }
 
+/// The width of the first run's robot (its own where the scenario leaves `robot.footprint_m`
+/// out), else the scenario's.
+fn robot_width_m(scenario: &Scenario, records: &[Record]) -> f64 {
+    records
+        .first()
+        .map_or(scenario.robot.footprint(), |r| r.scenario.robot.footprint())[1]
+}
+
 impl FigureRuns {
     /// The scenario's own `[[runs]]` when it has them (see
     /// [`crate::experiments::has_own_runs`]), else the article's figures: the Husky open and
@@ -88,6 +96,7 @@ impl FigureRuns {
         ];
         let colours = [OPEN_COLOUR, CLOSED_COLOUR, IDEAL_COLOUR];
         let records = run_all(scenario, &specs)?;
+        let robot_width_m = robot_width_m(scenario, &records);
         let runs = records
             .into_iter()
             .zip(legends.iter().zip(colours))
@@ -101,7 +110,7 @@ impl FigureRuns {
         Ok(FigureRuns {
             plan: Plan::from_scenario(scenario)?,
             runs,
-            robot_width_m: scenario.robot.footprint_m[1],
+            robot_width_m,
             maps: vec![
                 (vec![0], "Open loop: replayed commands".into()),
                 (vec![1], "Closed loop: pose fed back at 20 Hz".into()),
@@ -114,6 +123,7 @@ impl FigureRuns {
     /// The scenario's `[[runs]]`, every run in every figure in its own colour.
     pub fn of_scenario_runs(scenario: &Scenario) -> Result<Self> {
         let records = run_all(scenario, &scenario.runs)?;
+        let robot_width_m = robot_width_m(scenario, &records);
         let all: Vec<usize> = (0..records.len()).collect();
         let runs = records
             .into_iter()
@@ -130,7 +140,7 @@ impl FigureRuns {
         Ok(FigureRuns {
             plan: Plan::from_scenario(scenario)?,
             runs,
-            robot_width_m: scenario.robot.footprint_m[1],
+            robot_width_m,
             maps: vec![(all.clone(), "Trajectories of the scenario's runs".into())],
             heading: all.clone(),
             deviation: all,

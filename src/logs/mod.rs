@@ -306,7 +306,7 @@ pub fn replay(spec: &RunSpec, scenario: &Scenario, plan: &Plan) -> Result<Trace>
             links,
         });
     }
-    let footprint = Footprint::new(scenario.robot.footprint_m, plan);
+    let footprint = Footprint::new(scenario.robot.footprint(), plan);
     let contact = footprint_contact(
         &samples,
         &breaks,

@@ -242,7 +242,7 @@ impl Comparison {
         let (mut low, mut high) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
         let mut reach: f32 = 0.5;
         for run in &self.runs {
-            let [l, w] = run.record.scenario.robot.footprint_m.map(|v| v as f32);
+            let [l, w] = run.record.scenario.robot.footprint().map(|v| v as f32);
             reach = reach.max(l.hypot(w) / 2.0 + 0.2);
             for sample in &run.record.trace.samples {
                 let [x, y] = sample.pose.position().map(|v| v as f32);

@@ -264,7 +264,7 @@ impl SceneDrawing {
                 rest_poses: run.model.rest_poses(),
                 chase: ChaseTrack::new(&run.record.trace, chase),
                 colour: geometry::tagged(run.record.colour, geometry::UNLIT),
-                footprint: run.record.scenario.robot.footprint_m.map(|v| v as f32),
+                footprint: run.record.scenario.robot.footprint().map(|v| v as f32),
             });
             chase_ribbons.push(trace_ribbon(
                 device,

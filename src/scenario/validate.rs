@@ -148,14 +148,14 @@ impl Scenario {
             ),
             (
                 "robot.footprint_m[0]",
-                self.robot.footprint_m[0],
+                self.robot.footprint()[0],
                 0.0,
                 100.0,
                 false,
             ),
             (
                 "robot.footprint_m[1]",
-                self.robot.footprint_m[1],
+                self.robot.footprint()[1],
                 0.0,
                 100.0,
                 false,

@@ -428,6 +428,33 @@ fn build_robot(world: &mut PhysicsWorld, model: &RobotModel, spawn: Pose) -> Res
     })
 }
 
+/// The robot's own footprint (m): the length and width of the smallest box centred on its root
+/// frame that holds every collision shape at rest.
+pub fn collision_footprint_m(model: &RobotModel) -> Result<[f64; 2]> {
+    let rest = model.rest_poses();
+    let mut half = [0.0_f32; 2];
+    for (link, pose) in model.links.iter().zip(&rest) {
+        for collision in &link.collisions {
+            let shape = collider_shape(&collision.geometry).map_err(|m| Error::Robot {
+                path: model.source.clone(),
+                message: format!("link `{}`: {m}", link.name),
+            })?;
+            let aabb =
+                shape.compute_aabb(&(*pose * collision.origin * shape_frame(&collision.geometry)));
+            for (axis, reach) in half.iter_mut().enumerate() {
+                *reach = reach.max(aabb.mins[axis].abs()).max(aabb.maxs[axis].abs());
+            }
+        }
+    }
+    if half[0] <= 0.0 || half[1] <= 0.0 {
+        return Err(Error::Robot {
+            path: model.source.clone(),
+            message: "the robot's collision shapes have no extent: set robot.footprint_m".into(),
+        });
+    }
+    Ok(half.map(|h| f64::from(2.0 * h)))
+}
+
 /// The parry shape of a URDF collision geometry.
 fn collider_shape(geometry: &Geometry) -> Result<SharedShape, String> {
     Ok(match *geometry {

@@ -6,7 +6,7 @@
 mod husky;
 mod ideal;
 
-pub use husky::{HuskyRobot, wall_boxes};
+pub use husky::{HuskyRobot, collision_footprint_m, wall_boxes};
 pub use ideal::IdealRobot;
 
 use crate::error::Result;
@@ -102,7 +102,7 @@ pub fn build_robot_from(
             IdealRobot::new(
                 start,
                 scenario.control.tread(),
-                scenario.robot.footprint_m,
+                scenario.robot.footprint(),
                 plan,
             )
             .with_contact_step_s(1.0 / scenario.physics.rate_hz),
