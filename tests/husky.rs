@@ -397,19 +397,20 @@ fn a_xacro_description_expands_with_its_arguments_and_packages_and_drives() {
     );
 }
 
+/// The scenario an ideal open-loop run of `base` with `set` drives on, its robot's geometry
+/// filled in.
+fn prepared_scenario(base: &Scenario, set: &[&str]) -> Scenario {
+    let spec = pathreel::RunSpec::new("prepared", RobotKind::Ideal, Mode::Open, set);
+    pathreel::run::Prepared::new(&spec, base)
+        .unwrap()
+        .scenario()
+        .clone()
+}
+
 #[test]
 fn the_footprint_is_the_descriptions_unless_the_scenario_sets_it() {
-    use pathreel::RunSpec;
-    use pathreel::run::Prepared;
-    let footprint = |base: &Scenario, set: &[&str]| {
-        let spec = RunSpec::new("f", RobotKind::Ideal, Mode::Open, set);
-        Prepared::new(&spec, base)
-            .unwrap()
-            .scenario()
-            .robot
-            .footprint_m
-            .unwrap()
-    };
+    let footprint =
+        |base: &Scenario, set: &[&str]| prepared_scenario(base, set).robot.footprint_m.unwrap();
     // The builtin Husky keeps the article's outline.
     let article = Scenario::load(None, &[]).unwrap();
     assert_eq!(article.robot.footprint_m, None);
@@ -437,14 +438,8 @@ fn the_tread_is_the_descriptions_unless_the_scenario_sets_it() {
     use pathreel::RunSpec;
     use pathreel::run::Prepared;
     let spec = |set: &[&str]| RunSpec::new("t", RobotKind::Ideal, Mode::Open, set);
-    let tread = |base: &Scenario, set: &[&str]| {
-        Prepared::new(&spec(set), base)
-            .unwrap()
-            .scenario()
-            .control
-            .tread_m
-            .unwrap()
-    };
+    let tread =
+        |base: &Scenario, set: &[&str]| prepared_scenario(base, set).control.tread_m.unwrap();
     // The builtin Husky keeps the article's 0.555, though its wheel joints stand 0.5708 apart.
     let article = Scenario::load(None, &[]).unwrap();
     assert_eq!(article.control.tread_m, None);
