@@ -186,9 +186,7 @@ impl HuskyRobot {
         for _ in 0..settle_steps {
             robot.world.step();
         }
-        robot
-            .check_upright()
-            .map_err(|e| with_settle_hint(e, physics, &built_masses, &wheels))?;
+        robot.check_upright(|tilt_deg| tipped_over(tilt_deg, physics, &built_masses, &wheels))?;
         Ok(robot)
     }
 
@@ -202,7 +200,9 @@ impl HuskyRobot {
         *self.root().position() * offset
     }
 
-    fn check_upright(&self) -> Result<()> {
+    /// An error when the robot fell through the ground or tipped over while settling; a tip is
+    /// `tipped(tilt in degrees)`.
+    fn check_upright(&self, tipped: impl FnOnce(f32) -> Error) -> Result<()> {
         let pose = self.root_pose();
         if !pose.translation.is_finite() || pose.translation.z < -0.5 {
             return Err(Error::Simulation(format!(
@@ -212,10 +212,7 @@ impl HuskyRobot {
         }
         let up = pose.rotation * Vector::Z;
         if up.z < 0.7 {
-            return Err(Error::Simulation(format!(
-                "the robot tipped over while settling (tilted {:.0}°)",
-                up.z.clamp(-1.0, 1.0).acos().to_degrees()
-            )));
+            return Err(tipped(up.z.clamp(-1.0, 1.0).acos().to_degrees()));
         }
         Ok(())
     }
@@ -269,22 +266,18 @@ struct SettleMasses {
 const STEADY_SUBSTEPS: usize = 8;
 const STEADY_PASSES: usize = 4;
 
-/// `error` with what to do when the robot tipped over while settling: a chassis many times its
-/// wheels' mass, dropped from the spawn height, is more than a solver of few substeps and
-/// passes holds up (rapier's impulse joints converge slowly when the masses they join differ
-/// a lot); more of both settle it.
-fn with_settle_hint(
-    error: Error,
+/// The error of a robot that tipped over (`tilt_deg`) while settling, with what to do: a chassis
+/// many times its wheels' mass, dropped from the spawn height, is more than a solver of few
+/// substeps and passes holds up (rapier's impulse joints converge slowly when the masses they
+/// join differ a lot); more of both settle it.
+fn tipped_over(
+    tilt_deg: f32,
     physics: &PhysicsParams,
     masses: &SettleMasses,
     wheels: &DriveWheels,
 ) -> Error {
-    let Error::Simulation(message) = error else {
-        return error;
-    };
-    if !message.contains("tipped over")
-        || (physics.solver_iterations >= STEADY_SUBSTEPS && physics.pgs_iterations >= STEADY_PASSES)
-    {
+    let message = format!("the robot tipped over while settling (tilted {tilt_deg:.0}°)");
+    if physics.solver_iterations >= STEADY_SUBSTEPS && physics.pgs_iterations >= STEADY_PASSES {
         return Error::Simulation(message);
     }
     Error::Simulation(format!(
