@@ -9,7 +9,7 @@ use rapier3d::prelude::*;
 
 use super::{Contact, Robot};
 use crate::error::{Error, Result};
-use crate::model::{DriveWheels, Geometry, JointKind, RobotModel};
+use crate::model::{Collision, DriveWheels, Geometry, JointKind, Link, RobotModel};
 use crate::plan::{Cell, Plan};
 use crate::planar::{LinkPose, Pose2, WheelSpeeds, wrap};
 use crate::scenario::{PhysicsParams, Scenario, WallBoxes};
@@ -368,11 +368,10 @@ fn build_robot(world: &mut PhysicsWorld, model: &RobotModel, spawn: Pose) -> Res
         for &link in &members {
             let offset = link_in_body[link].1;
             for collision in &model.links[link].collisions {
-                let shape = collider_shape(&collision.geometry)
-                    .map_err(|m| error(format!("link `{}`: {m}", model.links[link].name)))?;
+                let (shape, pose) = link_collider(model, &model.links[link], collision, offset)?;
                 let handle = world.insert_collider(
                     ColliderBuilder::new(shape)
-                        .position(offset * collision.origin * shape_frame(&collision.geometry))
+                        .position(pose)
                         .density(0.0)
                         .collision_groups(ROBOT_GROUPS)
                         .friction(FRICTION),
@@ -428,12 +427,8 @@ pub fn collision_footprint_m(model: &RobotModel) -> Result<[f64; 2]> {
     let mut half = [0.0_f32; 2];
     for (link, pose) in model.links.iter().zip(&rest) {
         for collision in &link.collisions {
-            let shape = collider_shape(&collision.geometry).map_err(|m| Error::Robot {
-                path: model.source.clone(),
-                message: format!("link `{}`: {m}", link.name),
-            })?;
-            let aabb =
-                shape.compute_aabb(&(*pose * collision.origin * shape_frame(&collision.geometry)));
+            let (shape, at) = link_collider(model, link, collision, *pose)?;
+            let aabb = shape.compute_aabb(&at);
             for (axis, reach) in half.iter_mut().enumerate() {
                 *reach = reach.max(aabb.mins[axis].abs()).max(aabb.maxs[axis].abs());
             }
@@ -446,6 +441,24 @@ pub fn collision_footprint_m(model: &RobotModel) -> Result<[f64; 2]> {
         });
     }
     Ok(half.map(|h| f64::from(2.0 * h)))
+}
+
+/// One of `link`'s collisions as a parry shape and the shape's pose, the link standing at
+/// `link_pose`; a shape that cannot be made is an error naming the link.
+fn link_collider(
+    model: &RobotModel,
+    link: &Link,
+    collision: &Collision,
+    link_pose: Pose,
+) -> Result<(SharedShape, Pose)> {
+    let shape = collider_shape(&collision.geometry).map_err(|m| Error::Robot {
+        path: model.source.clone(),
+        message: format!("link `{}`: {m}", link.name),
+    })?;
+    Ok((
+        shape,
+        link_pose * collision.origin * shape_frame(&collision.geometry),
+    ))
 }
 
 /// The parry shape of a URDF collision geometry.
