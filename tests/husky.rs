@@ -548,3 +548,32 @@ fn a_caster_robot_of_turtlebot3_size_settles_and_reaches_at_eight_substeps() {
     let turn = open.trace.metrics.first_turn_deg.unwrap();
     assert!((40.0..46.0).contains(&turn), "{turn}");
 }
+
+#[test]
+fn swapped_wheel_sides_are_refused_naming_the_keys() {
+    let caster = fixture("caster_bot/caster_bot.urdf");
+    let scenario = Scenario::load(
+        None,
+        &[
+            format!("robot.urdf={}", caster.display()),
+            r#"robot.left_wheels=["wheel_right_joint"]"#.to_string(),
+            r#"robot.right_wheels=["wheel_left_joint"]"#.to_string(),
+        ],
+    )
+    .unwrap();
+    let model = RobotModel::for_scenario(&scenario).unwrap();
+    let error = model
+        .drive_wheels_of(&scenario.robot)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        error.contains(
+            "stand -0.1600 m from the right ones: the left (+y) side's wheels must be left"
+        ),
+        "{error}"
+    );
+    assert!(
+        error.contains("robot.left_wheels / robot.right_wheels"),
+        "{error}"
+    );
+}

@@ -437,7 +437,8 @@ impl RobotModel {
         let tread_m = mean_y(&left) - mean_y(&right);
         if tread_m.is_nan() || tread_m <= 0.0 {
             return Err(error(format!(
-                "the left wheels stand {:.4} m from the right ones: the left (+y) side's wheels must                  be left of the right side's (check robot.left_wheels / robot.right_wheels)",
+                "the left wheels stand {:.4} m from the right ones: the left (+y) side's wheels must \
+                 be left of the right side's (check robot.left_wheels / robot.right_wheels)",
                 tread_m
             )));
         }
