@@ -7,7 +7,7 @@
 use super::costmap::squared_distance_to_walls;
 use super::grid::{Cell, Grid};
 use crate::planar::{Point, distance_to_segment};
-use crate::scenario::CostmapParams;
+use crate::scenario::{CostmapParams, GlobalCostmapParams};
 
 /// Nav2's free cell.
 pub const FREE_SPACE: u8 = 0;
@@ -92,40 +92,100 @@ impl Costmap2d {
         params: &CostmapParams,
         shape: RobotShape,
     ) -> Result<Self, String> {
-        let split = (cell_size_m / params.resolution - 1e-9).ceil().max(1.0) as usize;
+        let inflation = Inflation {
+            resolution: params.resolution,
+            radius: params.inflation_radius,
+            cost_scaling_factor: params.cost_scaling_factor,
+            resolution_key: "control.costmap.resolution",
+        };
+        Self::build(
+            grid,
+            cell_size_m,
+            &inflation,
+            shape,
+            Unknown::AsTheGridHasThem,
+        )
+    }
+
+    /// The global costmap Nav2's planner sees: the static layer from `grid` (its walls lethal; a
+    /// map file's unknown cells [`NO_INFORMATION`] with `track_unknown_space`, else free) and
+    /// the inflation layer around a robot of `shape`.
+    pub fn global(
+        grid: &Grid,
+        cell_size_m: f64,
+        params: &GlobalCostmapParams,
+        shape: RobotShape,
+    ) -> Result<Self, String> {
+        let inflation = Inflation {
+            resolution: params.resolution,
+            radius: params.inflation_radius,
+            cost_scaling_factor: params.cost_scaling_factor,
+            resolution_key: "planner.global_costmap.resolution",
+        };
+        let unknown = if params.track_unknown_space {
+            Unknown::NoInformation
+        } else {
+            Unknown::Free
+        };
+        Self::build(grid, cell_size_m, &inflation, shape, unknown)
+    }
+
+    fn build(
+        grid: &Grid,
+        cell_size_m: f64,
+        inflation: &Inflation,
+        shape: RobotShape,
+        unknown: Unknown,
+    ) -> Result<Self, String> {
+        let split = (cell_size_m / inflation.resolution - 1e-9).ceil().max(1.0) as usize;
         let resolution_m = cell_size_m / split as f64;
         let (size_x, size_y) = (grid.cols() * split, grid.rows() * split);
         if size_x.saturating_mul(size_y) > MAX_COSTMAP_CELLS {
             return Err(format!(
                 "the costmap of a {} × {} map at {resolution_m} m would have {size_x} × {size_y} \
-                 cells, more than {MAX_COSTMAP_CELLS}: raise `control.costmap.resolution`",
+                 cells, more than {MAX_COSTMAP_CELLS}: raise `{}`",
                 grid.cols(),
-                grid.rows()
+                grid.rows(),
+                inflation.resolution_key
             ));
         }
         let mut walls = vec![false; size_x * size_y];
+        let mut unknown_cells = Vec::new();
         for (y, row) in walls.chunks_exact_mut(size_x).enumerate() {
             let grid_row = grid.rows() - 1 - y / split;
             for (x, wall) in row.iter_mut().enumerate() {
-                *wall = grid.cell((grid_row, x / split)) == Cell::Wall;
+                let cell = (grid_row, x / split);
+                if unknown != Unknown::AsTheGridHasThem && grid.is_unknown(cell) {
+                    if unknown == Unknown::NoInformation {
+                        unknown_cells.push(y * size_x + x);
+                    }
+                } else {
+                    *wall = grid.cell(cell) == Cell::Wall;
+                }
             }
         }
-        let inflation_cells = (params.inflation_radius / resolution_m).ceil() as u64 + 1;
+        let inflation_cells = (inflation.radius / resolution_m).ceil() as u64 + 1;
         let cap = inflation_cells * inflation_cells;
         let squared = squared_distance_to_walls(&walls, size_y, size_x, cap);
         let inscribed = shape.inscribed_radius();
-        let scaling = params.cost_scaling_factor;
-        let costs = squared
+        let scaling = inflation.cost_scaling_factor;
+        let mut costs: Vec<u8> = squared
             .iter()
             .map(|&d2| {
                 let d = (d2 as f64).sqrt() * resolution_m;
-                if d2 >= cap || d > params.inflation_radius + 1e-9 {
+                if d2 >= cap || d > inflation.radius + 1e-9 {
                     FREE_SPACE
                 } else {
                     inflation_cost(d, d2 == 0, inscribed, scaling)
                 }
             })
             .collect();
+        // Nav2's inflation layer leaves an unknown cell unknown unless it is inscribed.
+        for i in unknown_cells {
+            if costs[i] < INSCRIBED_INFLATED_OBSTACLE {
+                costs[i] = NO_INFORMATION;
+            }
+        }
         Ok(Costmap2d {
             resolution_m,
             origin_m: grid.origin_m(),
@@ -177,6 +237,26 @@ impl Costmap2d {
         }
         worst
     }
+}
+
+/// An inflation layer's settings, and the key that sets its resolution (for errors).
+struct Inflation {
+    resolution: f64,
+    radius: f64,
+    cost_scaling_factor: f64,
+    resolution_key: &'static str,
+}
+
+/// What a map file's unknown cells are in a costmap.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Unknown {
+    /// What `map.unknown` made of them (the followers' costmap).
+    AsTheGridHasThem,
+    /// [`NO_INFORMATION`] where no wall's inscribed radius reaches, not inflated around (Nav2's
+    /// `track_unknown_space`).
+    NoInformation,
+    /// Free.
+    Free,
 }
 
 /// Nav2's inflation layer's cost at `d` metres from the nearest wall cell's centre (`on_wall`:

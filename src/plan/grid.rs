@@ -28,6 +28,9 @@ pub struct Grid {
     mud_weight: f64,
     /// The map frame position of the lower-left corner of the map (m): a ROS map's origin.
     origin_m: [f64; 2],
+    /// Which cells a map file left unknown (neither free nor occupied), row-major; `None` where
+    /// every cell is known. The cells themselves hold what `map.unknown` made of them.
+    unknown: Option<Arc<Vec<bool>>>,
     /// The start cell.
     pub start: CellIndex,
     /// The goal cell.
@@ -161,9 +164,38 @@ impl Grid {
             cells: Arc::new(cells),
             mud_weight,
             origin_m,
+            unknown: None,
             start: (0, 0),
             goal: (0, 0),
         }
+    }
+
+    /// This grid with the cells `unknown` marks (row-major) as a map file's unknown ones.
+    pub fn with_unknown(mut self, unknown: Vec<bool>) -> Self {
+        assert_eq!(unknown.len(), self.cells.len(), "one mark a cell");
+        self.unknown = unknown.iter().any(|&u| u).then(|| Arc::new(unknown));
+        self
+    }
+
+    /// Whether a map file left `cell` unknown.
+    pub fn is_unknown(&self, (row, col): CellIndex) -> bool {
+        self.unknown
+            .as_ref()
+            .is_some_and(|u| u[row * self.cols + col])
+    }
+
+    /// The smallest rectangle holding every known cell, in the map frame (min x, min y, max x,
+    /// max y; m): the whole map where every cell is known, `None` where none is.
+    pub fn known_bounds_m(&self, cell_size_m: f64) -> Option<[f64; 4]> {
+        let Some(unknown) = &self.unknown else {
+            return Some(self.bounds_m(cell_size_m));
+        };
+        let (mut r0, mut r1, mut c0, mut c1) = (usize::MAX, 0, usize::MAX, 0);
+        for (i, _) in unknown.iter().enumerate().filter(|(_, u)| !**u) {
+            let (r, c) = (i / self.cols, i % self.cols);
+            (r0, r1, c0, c1) = (r0.min(r), r1.max(r), c0.min(c), c1.max(c));
+        }
+        (r0 <= r1).then(|| self.rect_extent([r0, r1, c0, c1], cell_size_m))
     }
 
     /// Parses ASCII-art rows (`.` free, `#` wall, `~` mud, `S` start, `G` goal; S and G are free).

@@ -301,16 +301,21 @@ impl GreyPixels {
             UnknownCells::Wall => Cell::Wall,
             UnknownCells::Free => Cell::Free,
         };
-        let cells = self
+        let known: Vec<Option<bool>> = self
             .values
             .iter()
-            .map(|&(v, opaque)| match occupied(v, opaque) {
+            .map(|&(v, opaque)| occupied(v, opaque))
+            .collect();
+        let cells = known
+            .iter()
+            .map(|&k| match k {
                 Some(true) => Cell::Wall,
                 Some(false) => Cell::Free,
                 None => unknown,
             })
             .collect();
         Grid::from_cells(self.height, self.width, cells, map.mud_weight, origin_m)
+            .with_unknown(known.iter().map(Option::is_none).collect())
     }
 }
 

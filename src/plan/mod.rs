@@ -14,6 +14,7 @@ pub mod costmap2d;
 mod footprint;
 mod grid;
 pub mod map_file;
+pub mod navfn;
 
 use std::path::Path as FsPath;
 
@@ -27,7 +28,7 @@ pub use map_file::load_map;
 use crate::error::{Error, Result};
 pub use crate::planar::Point;
 use crate::planar::{Pose2, distance_to_polyline, heading};
-use crate::scenario::{MapParams, PlannerParams, Scenario, Smoothing};
+use crate::scenario::{MapParams, PlannerAlgorithm, PlannerParams, Scenario, Smoothing};
 
 /// The plan every run follows: the grid, the A* path and the waypoints derived from it.
 #[derive(Debug, Clone, PartialEq)]
@@ -125,9 +126,69 @@ impl Plan {
         })
     }
 
-    /// [`Plan::new`] on a scenario's map and planner.
+    /// The plan of a scenario's map by its planner: [`Plan::new`] (A*) or [`Plan::navfn`].
     pub fn from_scenario(scenario: &Scenario) -> Result<Self> {
-        Self::new(&scenario.map, &scenario.planner, &scenario.base_dir)
+        match scenario.planner.algorithm() {
+            PlannerAlgorithm::Astar => {
+                Self::new(&scenario.map, &scenario.planner, &scenario.base_dir)
+            }
+            PlannerAlgorithm::Navfn => {
+                let (grid, cell_size_m) = load_map(&scenario.map, &scenario.base_dir)?;
+                Self::navfn(grid, cell_size_m, scenario)
+            }
+        }
+    }
+
+    /// Nav2's NavFn on the global costmap of `grid` (`[planner.global_costmap]`, for the robot
+    /// as [`global_shape`] gives it): the path from the start to the goal, a point every half
+    /// costmap cell.
+    pub fn navfn(grid: Grid, cell_size_m: f64, scenario: &Scenario) -> Result<Self> {
+        let (map, planner) = (&scenario.map, &scenario.planner);
+        let costmap = Costmap2d::global(
+            &grid,
+            cell_size_m,
+            &planner.global_costmap,
+            global_shape(scenario),
+        )
+        .map_err(|why| Error::scenario("`planner.global_costmap.resolution`", why))?;
+        let start = map
+            .start
+            .unwrap_or_else(|| grid.cell_centre(grid.start, cell_size_m));
+        let goal = map
+            .goal
+            .unwrap_or_else(|| grid.cell_centre(grid.goal, cell_size_m));
+        let found = navfn::plan(&costmap, start, goal, &planner.navfn).map_err(|why| {
+            Error::scenario(
+                "`map.start` and `map.goal`",
+                format!(
+                    "NavFn found no path from [{}, {}] to [{}, {}]: {why} (its global costmap \
+                     keeps the robot's inscribed radius, {} m, from walls; \
+                     `planner.global_costmap`, `planner.navfn.tolerance`)",
+                    start[0],
+                    start[1],
+                    goal[0],
+                    goal[1],
+                    costmap.shape.inscribed_radius()
+                ),
+            )
+        })?;
+        let mut cells: Vec<CellIndex> = found
+            .points
+            .iter()
+            .filter_map(|&p| grid.cell_at(p, cell_size_m))
+            .collect();
+        cells.dedup();
+        Ok(Plan {
+            path: Path {
+                cells,
+                cost: found.cost,
+                expanded: found.updated,
+            },
+            grid,
+            waypoints: found.points,
+            cell_size_m,
+            start_yaw_rad: map.start_yaw_deg.map(f64::to_radians),
+        })
     }
 
     /// Where every run starts: on waypoint 0, facing waypoint 1 (or `map.start_yaw_deg`).
@@ -158,6 +219,15 @@ impl Plan {
     /// Distance from `p` to the waypoint polyline.
     pub fn deviation(&self, p: Point) -> f64 {
         distance_to_polyline(p, &self.waypoints)
+    }
+}
+
+/// The robot's outline as the global costmap sees it: `planner.global_costmap.robot_radius`,
+/// else the rectangle `robot.footprint_m`.
+pub fn global_shape(scenario: &Scenario) -> RobotShape {
+    match scenario.planner.global_costmap.robot_radius {
+        Some(radius) => RobotShape::Circle(radius),
+        None => RobotShape::rectangle(scenario.robot.footprint()),
     }
 }
 

@@ -29,6 +29,8 @@ pub fn key_reference() -> Result<Vec<KeyDoc>> {
     let sections = [
         MapParams::KEYS,
         PlannerParams::KEYS,
+        NavfnParams::KEYS,
+        GlobalCostmapParams::KEYS,
         ControlParams::KEYS,
         CostmapParams::KEYS,
         RppParams::KEYS,
@@ -37,6 +39,7 @@ pub fn key_reference() -> Result<Vec<KeyDoc>> {
         SensingParams::KEYS,
         RobotParams::KEYS,
         RenderParams::KEYS,
+        Nav2Params::KEYS,
     ];
     // The critics' tables share their key types: each critic's keys under its own name.
     let critic = |name: &'static str, keys: &'static [(&'static str, &'static str)]| {

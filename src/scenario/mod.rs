@@ -21,6 +21,7 @@ mod keys;
 mod map;
 mod nav2;
 mod nav2_params;
+mod navigator;
 mod physics;
 mod planner;
 mod render;
@@ -42,13 +43,18 @@ pub use nav2::{
     CostCriticParams, CostmapParams, CriticParams, MPPI_CRITICS, MPPI_MAX_STATES, MppiParams,
     PathCriticParams, RppParams,
 };
-pub use nav2_params::NAV2_PLUGINS;
+pub use nav2_params::{NAV2_PLANNER_PLUGINS, NAV2_PLUGINS};
+pub use navigator::Nav2Params;
+use navigator::NavigatorPatch;
 use physics::PhysicsPatch;
 pub use physics::{PhysicsParams, WallBoxes};
 use planner::PlannerPatch;
-pub use planner::{FILE_MAP_COST_RADIUS_M, FILE_MAP_INFLATION_M, PlannerParams, Smoothing};
-pub use render::RenderParams;
+pub use planner::{
+    FILE_MAP_COST_RADIUS_M, FILE_MAP_INFLATION_M, GlobalCostmapParams, NavfnParams,
+    PlannerAlgorithm, PlannerParams, Smoothing,
+};
 use render::RenderPatch;
+pub use render::{MapRegion, RegionName, RenderParams};
 use robot::RobotPatch;
 pub use robot::{BUILTIN_HUSKY_FOOTPRINT_M, RobotParams};
 pub use runs::{DEFAULT_LOG_GAP_S, RUN_PALETTE, RunSpec, parse_colour};
@@ -134,6 +140,9 @@ pub const MAX_PHYSICS_STEPS: f64 = 86_400.0 * 240.0;
 /// The most rows, and the most columns, a map may have.
 pub const MAX_MAP_SIDE: usize = 4096;
 
+/// The controller a Nav2 params file is read for when no key names one: Nav2's own default.
+pub const DEFAULT_NAV2_CONTROLLER: &str = "FollowPath";
+
 /// The embedded default scenario, as TOML text.
 pub const ARTICLE_TOML: &str = include_str!("../../assets/scenarios/article.toml");
 
@@ -154,6 +163,8 @@ pub struct Scenario {
     pub robot: RobotParams,
     /// `[render]`.
     pub render: RenderParams,
+    /// `[nav2]`.
+    pub nav2: Nav2Params,
     /// The runs a comparison shows: the first two are the left and right panels by default.
     pub runs: Vec<RunSpec>,
     /// The folder relative paths in the scenario are taken from (the file's folder; the current
@@ -186,6 +197,8 @@ struct ScenarioPatch {
     robot: Option<RobotPatch>,
     #[serde(default)]
     render: Option<RenderPatch>,
+    #[serde(default)]
+    nav2: Option<NavigatorPatch>,
     #[serde(default)]
     runs: Option<Vec<RunSpec>>,
 }
@@ -236,6 +249,9 @@ impl ScenarioPatch {
         if let Some(p) = self.render {
             p.apply(&mut to.render);
         }
+        if let Some(p) = self.nav2 {
+            p.apply(&mut to.nav2);
+        }
         if let Some(runs) = self.runs {
             to.runs = runs;
         }
@@ -268,6 +284,7 @@ impl Scenario {
                 .complete()?,
             robot: patch.robot.ok_or_else(|| missing("robot"))?.complete()?,
             render: patch.render.ok_or_else(|| missing("render"))?.complete()?,
+            nav2: patch.nav2.ok_or_else(|| missing("nav2"))?.complete()?,
             runs: patch.runs.ok_or_else(|| missing("runs"))?,
             base_dir: PathBuf::from("."),
             source: None,
@@ -322,26 +339,35 @@ impl Scenario {
             Ok(scenario)
         };
         let scenario = load(None)?;
-        let Some(file) = &scenario.control.nav2_params else {
-            return Ok(scenario);
+        // `nav2.params` and `nav2.controller`; `control.nav2_params` and
+        // `control.nav2_controller` are the older spelling.
+        let (key, file) = match (&scenario.nav2.params, &scenario.control.nav2_params) {
+            (Some(file), _) => ("nav2.params", file),
+            (None, Some(file)) => ("control.nav2_params", file),
+            (None, None) => return Ok(scenario),
         };
         let yaml_path = scenario.base_dir.join(file);
         let shown = yaml_path.display().to_string();
         let text = std::fs::read_to_string(&yaml_path).map_err(|e| {
             ScenarioError::new(
-                "`control.nav2_params`",
+                format!("`{key}`"),
                 format!("cannot read the Nav2 params file {shown}: {e}"),
             )
         })?;
-        let controller = &scenario.control.nav2_controller;
-        let patch =
-            nav2_params::read(&text, controller).map_err(|why| ScenarioError::new(&shown, why))?;
+        let controller = if scenario.nav2.controller != DEFAULT_NAV2_CONTROLLER {
+            &scenario.nav2.controller
+        } else {
+            &scenario.control.nav2_controller
+        };
+        let planner_chosen = scenario.planner.algorithm.is_some();
+        let patch = nav2_params::read(&text, controller, planner_chosen)
+            .map_err(|why| ScenarioError::new(&shown, why))?;
         let origin = format!("{shown}: controller_server.{controller}");
         let mut scenario = load(Some((&origin, &patch.toml)))?;
         scenario.warnings = patch
             .unused
             .iter()
-            .map(|key| format!("{shown}: `{key}` is not used by pathreel's follower"))
+            .map(|key| format!("{shown}: `{key}` is not used by pathreel"))
             .collect();
         Ok(scenario)
     }

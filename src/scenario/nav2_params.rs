@@ -1,10 +1,13 @@
-//! `control.nav2_params`: a Nav2 params file (YAML) read as it is. Its `controller_server`'s
-//! controller (`control.nav2_controller`, Nav2's `FollowPath` by default) picks the follower by
-//! its `plugin` and fills `[control.mppi]` or `[control.regulated_pure_pursuit]`;
-//! `controller_frequency` is `control.rate_hz`, the goal checker's `xy_goal_tolerance`
-//! `control.goal_tolerance_m`, the path handler's `prune_distance` `control.prune_distance_m`,
-//! and the local costmap's `robot_radius`, `resolution` and inflation layer `[control.costmap]`.
-//! The result is a TOML patch the scenario reads *before* its own keys, so those win.
+//! `nav2.params` (or the older `control.nav2_params`): a Nav2 params file (YAML) read as it is.
+//! Its `controller_server`'s controller (`nav2.controller`, Nav2's `FollowPath` by default)
+//! picks the follower by its `plugin` and fills `[control.mppi]` or
+//! `[control.regulated_pure_pursuit]`; `controller_frequency` is `control.rate_hz`, the goal
+//! checker's `xy_goal_tolerance` `control.goal_tolerance_m`, the path handler's `prune_distance`
+//! `control.prune_distance_m`, the progress checker's keys `[nav2]`'s, and the local costmap's
+//! `robot_radius`, `resolution` and inflation layer `[control.costmap]`. The `planner_server`'s
+//! first planner picks `planner.algorithm` by its plugin and fills `[planner.navfn]`; the global
+//! costmap fills `[planner.global_costmap]`; the `behavior_server` the behaviours' keys of
+//! `[nav2]`. The result is a TOML patch the scenario reads *before* its own keys, so those win.
 
 use serde_yaml::Value;
 
@@ -19,6 +22,9 @@ pub const NAV2_PLUGINS: [(&str, &str); 2] = [
     ),
 ];
 
+/// Nav2's planner plugins pathreel has, and the `planner.algorithm` each is.
+pub const NAV2_PLANNER_PLUGINS: [(&str, &str); 1] = [("nav2_navfn_planner::NavfnPlanner", "navfn")];
+
 /// What a params file gives: the TOML patch and the keys no follower uses.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Nav2Patch {
@@ -28,8 +34,9 @@ pub struct Nav2Patch {
     pub unused: Vec<String>,
 }
 
-/// Reads the params file text `yaml` (named `origin` in errors) for the controller `controller`.
-pub fn read(yaml: &str, controller: &str) -> Result<Nav2Patch, String> {
+/// Reads the params file text `yaml` for the controller `controller`; `planner_chosen`: the
+/// scenario names its planner itself, so the file's planner plugin is not needed.
+pub fn read(yaml: &str, controller: &str, planner_chosen: bool) -> Result<Nav2Patch, String> {
     let root: Value = serde_yaml::from_str(yaml).map_err(|e| format!("not YAML: {e}"))?;
     let server = root
         .get("controller_server")
@@ -78,10 +85,41 @@ pub fn read(yaml: &str, controller: &str) -> Result<Nav2Patch, String> {
             control.push(format!("prune_distance_m = {d}"));
         }
     }
+    let mut navigator = Vec::new();
+    let checkers = listed(
+        server
+            .get("progress_checker_plugins")
+            .or_else(|| server.get("progress_checker_plugin")),
+    );
+    if let Some(checker) = checkers.first().and_then(|name| server.get(name)) {
+        numbers(
+            checker,
+            &[
+                ("required_movement_radius", "required_movement_radius"),
+                ("movement_time_allowance", "movement_time_allowance"),
+            ],
+            &mut navigator,
+        );
+    }
+    if let Some(behaviours) = parameters(&root, &["behavior_server"]) {
+        numbers(
+            behaviours,
+            &[
+                ("max_rotational_vel", "max_rotational_vel"),
+                ("min_rotational_vel", "min_rotational_vel"),
+                ("rotational_acc_lim", "rotational_acc_lim"),
+                ("simulate_ahead_time", "simulate_ahead_time"),
+            ],
+            &mut navigator,
+        );
+    }
     let mut toml = format!("[control]\n{}\n", control.join("\n"));
+    toml.push_str(&format!("[nav2]\n{}\n", navigator.join("\n")));
+    let mut unused = Vec::new();
+    toml.push_str(&planner(&root, planner_chosen, &mut unused)?);
+    toml.push_str(&global_costmap(&root));
     toml.push_str(&costmap(&root));
     let prefix = format!("controller_server.{controller}");
-    let mut unused = Vec::new();
     let Value::Mapping(keys) = follow else {
         return Err(format!("`{prefix}` is not a table of parameters"));
     };
@@ -127,36 +165,118 @@ pub fn read(yaml: &str, controller: &str) -> Result<Nav2Patch, String> {
     Ok(Nav2Patch { toml, unused })
 }
 
-/// `[control.costmap]` from the local costmap: its `robot_radius`, `resolution` and the first
-/// inflation layer's radius and scaling.
-fn costmap(root: &Value) -> String {
-    let Some(local) = root
-        .get("local_costmap")
-        .and_then(|c| c.get("local_costmap"))
-        .and_then(|c| c.get("ros__parameters"))
-    else {
+/// `ros__parameters` of the node at `path` (`global_costmap` nests its node in its namespace).
+fn parameters<'a>(root: &'a Value, path: &[&str]) -> Option<&'a Value> {
+    path.iter()
+        .try_fold(root, |v, key| v.get(*key))?
+        .get("ros__parameters")
+}
+
+/// `TO = value` for each `(FROM, TO)` whose number `table` has.
+fn numbers(table: &Value, keys: &[(&str, &str)], out: &mut Vec<String>) {
+    for (from, to) in keys {
+        if let Some(v) = table.get(*from).and_then(number) {
+            out.push(format!("{to} = {v}"));
+        }
+    }
+}
+
+/// `[planner]` and `[planner.navfn]` from the planner server's first planner: its plugin picks
+/// the algorithm (one pathreel lacks is an error unless `chosen`), NavFn's keys fill the table.
+fn planner(root: &Value, chosen: bool, unused: &mut Vec<String>) -> Result<String, String> {
+    let Some(server) = parameters(root, &["planner_server"]) else {
+        return Ok(String::new());
+    };
+    let names = listed(server.get("planner_plugins"));
+    let name = names.first().map_or("GridBased", String::as_str);
+    let Some(entry) = server.get(name) else {
+        return Ok(String::new());
+    };
+    let plugin = entry.get("plugin").and_then(Value::as_str).unwrap_or("");
+    let Some(&(_, algorithm)) = NAV2_PLANNER_PLUGINS.iter().find(|(p, _)| *p == plugin) else {
+        if chosen {
+            return Ok(String::new());
+        }
+        return Err(format!(
+            "`planner_server.{name}.plugin` is {plugin:?}, which pathreel does not implement: \
+             it has {} (set `planner.algorithm` to plan with pathreel's own instead)",
+            NAV2_PLANNER_PLUGINS.map(|(p, _)| p).join(", ")
+        ));
+    };
+    let mut toml = if chosen {
+        String::from("[planner]\n")
+    } else {
+        format!("[planner]\nalgorithm = {}\n", toml_string(algorithm))
+    };
+    toml.push_str("[planner.navfn]\n");
+    table(
+        entry,
+        vec!["tolerance", "use_astar", "allow_unknown"],
+        &format!("planner_server.{name}"),
+        &mut toml,
+        unused,
+    );
+    Ok(toml)
+}
+
+/// `[planner.global_costmap]` from the global costmap: its `robot_radius`, `resolution`,
+/// `track_unknown_space` and the first inflation layer's radius and scaling.
+fn global_costmap(root: &Value) -> String {
+    let Some(global) = parameters(root, &["global_costmap", "global_costmap"]) else {
         return String::new();
     };
     let mut lines = Vec::new();
-    for (from, to) in [
-        ("robot_radius", "robot_radius"),
-        ("resolution", "resolution"),
-    ] {
-        if let Some(v) = local.get(from).and_then(number) {
-            lines.push(format!("{to} = {v}"));
-        }
+    numbers(
+        global,
+        &[
+            ("robot_radius", "robot_radius"),
+            ("resolution", "resolution"),
+        ],
+        &mut lines,
+    );
+    if let Some(track) = global.get("track_unknown_space").and_then(Value::as_bool) {
+        lines.push(format!("track_unknown_space = {track}"));
     }
-    for layer in listed(local.get("plugins")) {
-        let Some(l) = local.get(&layer) else { continue };
+    inflation(global, &mut lines);
+    format!("[planner.global_costmap]\n{}\n", lines.join("\n"))
+}
+
+/// The first inflation layer's radius and scaling of a costmap's parameters.
+fn inflation(costmap: &Value, lines: &mut Vec<String>) {
+    for layer in listed(costmap.get("plugins")) {
+        let Some(l) = costmap.get(&layer) else {
+            continue;
+        };
         if l.get("plugin").and_then(Value::as_str) == Some("nav2_costmap_2d::InflationLayer") {
-            for key in ["inflation_radius", "cost_scaling_factor"] {
-                if let Some(v) = l.get(key).and_then(number) {
-                    lines.push(format!("{key} = {v}"));
-                }
-            }
-            break;
+            numbers(
+                l,
+                &[
+                    ("inflation_radius", "inflation_radius"),
+                    ("cost_scaling_factor", "cost_scaling_factor"),
+                ],
+                lines,
+            );
+            return;
         }
     }
+}
+
+/// `[control.costmap]` from the local costmap: its `robot_radius`, `resolution` and the first
+/// inflation layer's radius and scaling.
+fn costmap(root: &Value) -> String {
+    let Some(local) = parameters(root, &["local_costmap", "local_costmap"]) else {
+        return String::new();
+    };
+    let mut lines = Vec::new();
+    numbers(
+        local,
+        &[
+            ("robot_radius", "robot_radius"),
+            ("resolution", "resolution"),
+        ],
+        &mut lines,
+    );
+    inflation(local, &mut lines);
     format!("[control.costmap]\n{}\n", lines.join("\n"))
 }
 
@@ -256,19 +376,61 @@ mod tests {
 
     #[test]
     fn bad_files_are_named() {
-        assert!(read("a: [", "FollowPath").unwrap_err().contains("not YAML"));
         assert!(
-            read("planner_server: {}", "FollowPath")
+            read("a: [", "FollowPath", false)
+                .unwrap_err()
+                .contains("not YAML")
+        );
+        assert!(
+            read("planner_server: {}", "FollowPath", false)
                 .unwrap_err()
                 .contains("controller_server")
         );
         let dwb = "controller_server:\n  ros__parameters:\n    FollowPath:\n      plugin: dwb_core::DWBLocalPlanner\n";
-        let e = read(dwb, "FollowPath").unwrap_err();
+        let e = read(dwb, "FollowPath", false).unwrap_err();
         assert!(
             e.contains("dwb_core::DWBLocalPlanner") && e.contains("MPPIController"),
             "{e}"
         );
-        let e = read(dwb, "Other").unwrap_err();
+        let e = read(dwb, "Other", false).unwrap_err();
         assert!(e.contains("`Other`"), "{e}");
+    }
+
+    const MPPI: &str = "controller_server:\n  ros__parameters:\n    FollowPath:\n      plugin: nav2_mppi_controller::MPPIController\n";
+
+    #[test]
+    fn the_planner_server_picks_the_planner() {
+        let smac = format!(
+            "{MPPI}planner_server:\n  ros__parameters:\n    planner_plugins: [GridBased]\n    \
+             GridBased:\n      plugin: nav2_smac_planner::SmacPlanner2D\n"
+        );
+        let e = read(&smac, "FollowPath", false).unwrap_err();
+        assert!(
+            e.contains("planner_server.GridBased.plugin")
+                && e.contains("SmacPlanner2D")
+                && e.contains("NavfnPlanner")
+                && e.contains("planner.algorithm"),
+            "{e}"
+        );
+        // A scenario that names its planner does not need the file's.
+        let patch = read(&smac, "FollowPath", true).unwrap();
+        assert!(!patch.toml.contains("algorithm"), "{}", patch.toml);
+        let navfn = format!(
+            "{MPPI}planner_server:\n  ros__parameters:\n    planner_plugins: [GridBased]\n    \
+             GridBased:\n      plugin: nav2_navfn_planner::NavfnPlanner\n      tolerance: 0.25\n      \
+             max_cycles_factor: 4\nglobal_costmap:\n  global_costmap:\n    ros__parameters:\n      \
+             robot_radius: 0.22\n      plugins: [inflation_layer]\n      inflation_layer:\n        \
+             plugin: nav2_costmap_2d::InflationLayer\n        inflation_radius: 0.55\n"
+        );
+        let patch = read(&navfn, "FollowPath", false).unwrap();
+        for line in [
+            "algorithm = \"navfn\"",
+            "tolerance = 0.25",
+            "robot_radius = 0.22",
+            "inflation_radius = 0.55",
+        ] {
+            assert!(patch.toml.contains(line), "{line} in {}", patch.toml);
+        }
+        assert_eq!(patch.unused, ["planner_server.GridBased.max_cycles_factor"]);
     }
 }

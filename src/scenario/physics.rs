@@ -17,6 +17,10 @@ section! {
         /// Gauss–Seidel passes over the joints and contacts in each substep's velocity solve.
         /// Default 2.
         pgs_iterations: usize,
+        /// A robot that tips over while settling is settled again, and run, at 8 substeps of 4
+        /// passes (at least): a light-wheeled robot as published (a TurtleBot3) stands without
+        /// a key. False: it is an error that says what to set. Default true.
+        steady_retry: bool,
     } optional {
         /// `cells` (one box per wall cell, the article's world) or `merged` (one box per
         /// rectangle of wall cells). Absent: `cells` for `map.rows`, `merged` for a map file.

@@ -14,6 +14,10 @@ section! {
         /// MPPI runs: draw this many of the trajectories sampled at each control tick, and the
         /// optimal one, thin and translucent in the chase and map views (0: none). Default 0.
         mppi_samples: u32,
+        /// What the map panel frames: `"auto"` (the map's known part and everything the runs
+        /// use, path, traces, start and goal, with a margin), `"all"` (the whole map) or
+        /// `[x0, y0, x1, y1]` in metres. Default "auto".
+        map_region: MapRegion,
     } optional {
         /// The chase views' scale: their cameras' distances, the trace's and path's widths and
         /// the flags are the Husky's times this (the map panel's lines take it too). Absent: by
@@ -21,4 +25,24 @@ section! {
         /// the builtin Husky, about 0.24 for a TurtleBot3).
         scale: f64,
     }
+}
+
+/// What the map panel frames.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum MapRegion {
+    /// `"auto"` or `"all"`.
+    Named(RegionName),
+    /// `[x0, y0, x1, y1]`: a rectangle in the map frame (m).
+    Rect([f64; 4]),
+}
+
+/// The named map regions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RegionName {
+    /// The known part of the map and what the runs use, with a margin.
+    Auto,
+    /// The whole map.
+    All,
 }

@@ -218,6 +218,98 @@ impl Scenario {
                 false,
             ),
         ];
+        let (navfn, global, n) = (
+            &self.planner.navfn,
+            &self.planner.global_costmap,
+            &self.nav2,
+        );
+        ranges.extend([
+            ("planner.navfn.tolerance", navfn.tolerance, 0.0, 100.0, true),
+            (
+                "planner.global_costmap.resolution",
+                global.resolution,
+                0.0,
+                100.0,
+                false,
+            ),
+            (
+                "planner.global_costmap.inflation_radius",
+                global.inflation_radius,
+                0.0,
+                100.0,
+                true,
+            ),
+            (
+                "planner.global_costmap.cost_scaling_factor",
+                global.cost_scaling_factor,
+                0.0,
+                1000.0,
+                true,
+            ),
+            (
+                "planner.global_costmap.robot_radius",
+                global.robot_radius.unwrap_or(1.0),
+                0.0,
+                100.0,
+                false,
+            ),
+            ("nav2.replan_hz", n.replan_hz, 0.0, 100.0, false),
+            ("nav2.goal_nearby_m", n.goal_nearby_m, 0.0, 1000.0, true),
+            (
+                "nav2.required_movement_radius",
+                n.required_movement_radius,
+                0.0,
+                100.0,
+                true,
+            ),
+            (
+                "nav2.movement_time_allowance",
+                n.movement_time_allowance,
+                0.0,
+                3600.0,
+                false,
+            ),
+            (
+                "nav2.number_of_retries",
+                f64::from(n.number_of_retries),
+                0.0,
+                1000.0,
+                true,
+            ),
+            ("nav2.spin_dist", n.spin_dist, 0.0, 100.0, false),
+            ("nav2.wait_duration", n.wait_duration, 0.0, 3600.0, true),
+            ("nav2.backup_dist", n.backup_dist, 0.0, 100.0, false),
+            ("nav2.backup_speed", n.backup_speed, 0.0, 10.0, false),
+            (
+                "nav2.max_rotational_vel",
+                n.max_rotational_vel,
+                0.0,
+                100.0,
+                false,
+            ),
+            (
+                "nav2.min_rotational_vel",
+                n.min_rotational_vel,
+                0.0,
+                100.0,
+                true,
+            ),
+            (
+                "nav2.rotational_acc_lim",
+                n.rotational_acc_lim,
+                0.0,
+                1000.0,
+                false,
+            ),
+            (
+                "nav2.simulate_ahead_time",
+                n.simulate_ahead_time,
+                0.0,
+                100.0,
+                true,
+            ),
+            ("nav2.time_allowance", n.time_allowance, 0.0, 3600.0, false),
+        ]);
         ranges.extend(nav2::nav2_ranges(
             &c.costmap,
             &c.regulated_pure_pursuit,
@@ -250,6 +342,17 @@ impl Scenario {
                 let open = if low_allowed { '[' } else { '(' };
                 return err(key, value, &format!("must be in {open}{low}, {high}]"));
             }
+        }
+        if let MapRegion::Rect([x0, y0, x1, y1]) = self.render.map_region
+            && !(x1 > x0 && y1 > y0 && [x0, y0, x1, y1].iter().all(|v| v.is_finite()))
+        {
+            return Err(ScenarioError::new(
+                origin,
+                format!(
+                    "`render.map_region` = [{x0}, {y0}, {x1}, {y1}]: a rectangle [x0, y0, x1, y1] \
+                     in metres needs x1 > x0 and y1 > y0; or give \"auto\" or \"all\""
+                ),
+            ));
         }
         // A run's own `set` is checked when its scenario is made.
         let mppi_drives = self.control.follower == FollowerKind::Mppi;

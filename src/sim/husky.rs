@@ -84,9 +84,33 @@ pub struct HuskyRobot {
 }
 
 impl HuskyRobot {
-    /// Builds the world (ground, walls, robot) and lets the robot settle at `start`.
+    /// Builds the world (ground, walls, robot) and lets the robot settle at `start`; one that
+    /// tips over is built again at [`STEADY_SUBSTEPS`] × [`STEADY_PASSES`] (at least) where
+    /// `physics.steady_retry` says so.
     pub fn new(model: &RobotModel, plan: &Plan, scenario: &Scenario, start: Pose2) -> Result<Self> {
         let physics = &scenario.physics;
+        let first = Self::settled(model, plan, scenario, start, physics);
+        let steady = PhysicsParams {
+            solver_iterations: physics.solver_iterations.max(STEADY_SUBSTEPS),
+            pgs_iterations: physics.pgs_iterations.max(STEADY_PASSES),
+            ..physics.clone()
+        };
+        match first {
+            Err(Settling::Tipped(_)) if physics.steady_retry && steady != *physics => {
+                Self::settled(model, plan, scenario, start, &steady).map_err(Settling::into_error)
+            }
+            other => other.map_err(Settling::into_error),
+        }
+    }
+
+    /// Builds the world with the solver of `physics` and lets the robot settle.
+    fn settled(
+        model: &RobotModel,
+        plan: &Plan,
+        scenario: &Scenario,
+        start: Pose2,
+        physics: &PhysicsParams,
+    ) -> std::result::Result<Self, Settling> {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -9.81);
         let params = &mut world.integration_parameters;
@@ -202,17 +226,22 @@ impl HuskyRobot {
 
     /// An error when the robot fell through the ground or tipped over while settling; a tip is
     /// `tipped(tilt in degrees)`.
-    fn check_upright(&self, tipped: impl FnOnce(f32) -> Error) -> Result<()> {
+    fn check_upright(
+        &self,
+        tipped: impl FnOnce(f32) -> Error,
+    ) -> std::result::Result<(), Settling> {
         let pose = self.root_pose();
         if !pose.translation.is_finite() || pose.translation.z < -0.5 {
-            return Err(Error::Simulation(format!(
+            return Err(Settling::Other(Error::Simulation(format!(
                 "the robot fell through the ground while settling (root at z = {:.2} m)",
                 pose.translation.z
-            )));
+            ))));
         }
         let up = pose.rotation * Vector::Z;
         if up.z < 0.7 {
-            return Err(tipped(up.z.clamp(-1.0, 1.0).acos().to_degrees()));
+            return Err(Settling::Tipped(tipped(
+                up.z.clamp(-1.0, 1.0).acos().to_degrees(),
+            )));
         }
         Ok(())
     }
@@ -239,6 +268,27 @@ impl HuskyRobot {
                 .data
                 .set_motor_velocity(JointAxis::AngX, target, MOTOR_FACTOR)
                 .set_motor_max_force(JointAxis::AngX, MOTOR_MAX_TORQUE);
+        }
+    }
+}
+
+/// Why a robot could not be built and settled: it tipped over (and may stand with a steadier
+/// solver), or anything else.
+enum Settling {
+    Tipped(Error),
+    Other(Error),
+}
+
+impl From<Error> for Settling {
+    fn from(e: Error) -> Self {
+        Settling::Other(e)
+    }
+}
+
+impl Settling {
+    fn into_error(self) -> Error {
+        match self {
+            Settling::Tipped(e) | Settling::Other(e) => e,
         }
     }
 }
@@ -278,13 +328,17 @@ fn tipped_over(
 ) -> Error {
     let message = format!("the robot tipped over while settling (tilted {tilt_deg:.0}°)");
     if physics.solver_iterations >= STEADY_SUBSTEPS && physics.pgs_iterations >= STEADY_PASSES {
-        return Error::Simulation(message);
+        return Error::Simulation(format!(
+            "{message}, even at {} × {} (physics.solver_iterations × physics.pgs_iterations)",
+            physics.solver_iterations, physics.pgs_iterations
+        ));
     }
     Error::Simulation(format!(
         "{message}: its chassis ({:.3} kg) is {:.0}× its lightest wheel ({:.1} g), and it fell \
          {SPAWN_HEIGHT_M} m ({:.1} wheel radii) onto the ground; the solver's {} × {} \
          (physics.solver_iterations × physics.pgs_iterations) does not hold that up: set them \
-         to {STEADY_SUBSTEPS} and {STEADY_PASSES} (docs/robots.md)",
+         to {STEADY_SUBSTEPS} and {STEADY_PASSES}, or leave physics.steady_retry on \
+         (docs/robots.md)",
         masses.chassis_kg,
         masses.chassis_kg / masses.wheel_kg,
         masses.wheel_kg * 1000.0,
