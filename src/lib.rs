@@ -55,6 +55,7 @@ pub mod export;
 pub mod figures;
 pub mod logs;
 pub mod model;
+pub mod navigate;
 pub mod output;
 pub mod plan;
 pub mod planar;

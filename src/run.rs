@@ -12,10 +12,12 @@ use std::sync::Arc;
 use crate::control::{self, Controller, Hold};
 use crate::error::{Error, Result};
 use crate::model::RobotModel;
-use crate::plan::{Plan, load_map};
+use crate::navigate::{Navigator, Replanner};
+use crate::plan::{Costmap2d, Plan, RobotShape, global_shape, load_map};
 use crate::planar::{Pose2, WheelSpeeds};
 use crate::scenario::{
-    BUILTIN_HUSKY_FOOTPRINT_M, BUILTIN_HUSKY_TREAD_M, ControlParams, Mode, RunSpec, Scenario,
+    BUILTIN_HUSKY_FOOTPRINT_M, BUILTIN_HUSKY_TREAD_M, ControlParams, FollowerKind, Mode,
+    PlannerAlgorithm, RunSpec, Scenario,
 };
 use crate::sensing::{self, Localizer};
 use crate::sim::{Robot, build_robot_from};
@@ -80,16 +82,73 @@ fn in_origin(origin: &str, error: Error) -> Error {
 pub fn run(robot: &mut dyn Robot, plan: &Plan, scenario: &Scenario, mode: Mode) -> Result<Trace> {
     let control = &scenario.control;
     let mut localizer = sensing::for_mode(mode, control.tread());
-    let shape = control::costmap_shape(scenario);
-    let mut controller = control::for_mode(mode, plan, control, shape)?;
-    controller.keep_samples(scenario.render.mppi_samples as usize);
-    Ok(drive(
+    let mut controller = controller_for(mode, plan, scenario)?;
+    let mut trace = drive(
         robot,
         controller.as_mut(),
         localizer.as_mut(),
         plan,
         control,
         mode,
+    );
+    trace.planner = scenario.planner.algorithm().as_str().to_string();
+    Ok(trace)
+}
+
+/// The controller a run of `mode` on `plan` uses: the mode's ([`control::for_mode`]), with
+/// Nav2's navigator above a follower where [`navigates`] says so.
+pub fn controller_for(mode: Mode, plan: &Plan, scenario: &Scenario) -> Result<Box<dyn Controller>> {
+    let shape = control::costmap_shape(scenario);
+    let mut controller = control::for_mode(mode, plan, &scenario.control, shape.clone())?;
+    if mode != Mode::Open && navigates(scenario) {
+        controller = Box::new(navigator(controller, plan, scenario, shape)?);
+    }
+    controller.keep_samples(scenario.render.mppi_samples as usize);
+    Ok(controller)
+}
+
+/// Whether a closed-loop run of `scenario` has Nav2's navigator above its follower:
+/// `nav2.recoveries`, else for Nav2's followers.
+pub fn navigates(scenario: &Scenario) -> bool {
+    scenario.nav2.recoveries.unwrap_or(matches!(
+        scenario.control.follower,
+        FollowerKind::RegulatedPurePursuit | FollowerKind::Mppi
+    ))
+}
+
+/// `follower` with Nav2's navigator above it: replanning with NavFn where the scenario plans
+/// with it, the behaviours' motions checked on the followers' costmap of a robot of `shape`.
+fn navigator(
+    follower: Box<dyn Controller>,
+    plan: &Plan,
+    scenario: &Scenario,
+    shape: RobotShape,
+) -> Result<Navigator> {
+    let control = &scenario.control;
+    let local = Costmap2d::new(&plan.grid, plan.cell_size_m, &control.costmap, shape)
+        .map_err(|why| Error::scenario("`control.costmap.resolution`", why))?;
+    let replanner = match scenario.planner.algorithm() {
+        PlannerAlgorithm::Astar => None,
+        PlannerAlgorithm::Navfn => Some(Replanner {
+            costmap: Arc::new(
+                Costmap2d::global(
+                    &plan.grid,
+                    plan.cell_size_m,
+                    &scenario.planner.global_costmap,
+                    global_shape(scenario),
+                )
+                .map_err(|why| Error::scenario("`planner.global_costmap.resolution`", why))?,
+            ),
+            navfn: scenario.planner.navfn.clone(),
+        }),
+    };
+    Ok(Navigator::new(
+        follower,
+        &plan.waypoints,
+        replanner,
+        Arc::new(local),
+        &scenario.nav2,
+        control,
     ))
 }
 
@@ -171,6 +230,9 @@ pub fn drive(
     recorder.sample(robot, t, WheelSpeeds::STOP, estimate);
     let mut trace = recorder.trace;
     trace.finished = controller.done();
+    if let Some(navigation) = controller.navigation() {
+        trace.navigation = navigation.clone();
+    }
     trace.metrics = Metrics::from_trace(&trace, plan, control);
     if !controller.done_means_arrived() {
         // Its being done says it stopped, not that it arrived: judged by where the robot ends.
@@ -207,6 +269,8 @@ impl Recorder {
                 breaks: Vec::new(),
                 predictions: Vec::new(),
                 metrics: Metrics::default(),
+                planner: String::new(),
+                navigation: Default::default(),
             },
             contact_steps: 0,
             contact_s: 0.0,
@@ -334,9 +398,7 @@ impl Prepared {
             let controller = match controller {
                 Some(given) => given,
                 None => {
-                    let shape = control::costmap_shape(&scenario);
-                    own = control::for_mode(spec.mode, &plan, &scenario.control, shape)?;
-                    own.keep_samples(scenario.render.mppi_samples as usize);
+                    own = controller_for(spec.mode, &plan, &scenario)?;
                     own.as_mut()
                 }
             };
@@ -348,6 +410,7 @@ impl Prepared {
                 &scenario.control,
                 spec.mode,
             );
+            trace.planner = scenario.planner.algorithm().as_str().to_string();
             trace.measure_footprint_contact(&scenario, &plan);
             trace
         };

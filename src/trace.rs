@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 
-use crate::control::{MppiSamples, SegmentKind};
+use crate::control::{MppiSamples, Navigation, RecoveryEvent, SegmentKind};
 use crate::plan::{Footprint, Plan};
 pub use crate::planar::LinkPose;
 use crate::planar::{Pose2, WheelSpeeds, wrap};
@@ -129,6 +129,10 @@ pub struct Trace {
     pub breaks: Vec<usize>,
     /// What the run measured.
     pub metrics: Metrics,
+    /// The planner its path came from (`astar`, `navfn`; `log` for a logged run).
+    pub planner: String,
+    /// What the navigator above the follower did (nothing, where none ran).
+    pub navigation: Navigation,
     /// What a sampling follower (MPPI) considered at each control tick, where the scenario asks
     /// to draw it (`render.mppi_samples`): not in the CSV.
     #[serde(skip)]
@@ -157,6 +161,13 @@ pub struct Report<'a> {
     /// What the run measured.
     #[serde(flatten)]
     pub metrics: &'a Metrics,
+    /// The planner its path came from.
+    pub planner: &'a str,
+    /// The navigator's recoveries (`{"t_s", "kind"}`), in time order.
+    pub recoveries: &'a [RecoveryEvent],
+    /// Where the navigator gave up: why.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub navigation_failure: Option<&'a str>,
 }
 
 impl Metrics {
@@ -280,6 +291,9 @@ impl Trace {
             mode: self.mode,
             follower: &self.controller,
             metrics: &self.metrics,
+            planner: &self.planner,
+            recoveries: &self.navigation.recoveries,
+            navigation_failure: self.navigation.failure.as_deref(),
         }
     }
 
@@ -439,6 +453,8 @@ impl Trace {
             breaks: Vec::new(),
             predictions: Vec::new(),
             metrics: Metrics::default(),
+            planner: String::new(),
+            navigation: Navigation::default(),
         };
         let number = |line: usize, field: &str| -> Result<f64, String> {
             field

@@ -82,6 +82,14 @@ impl Controller for GoalHeading {
     fn samples(&self) -> Option<&super::MppiSamples> {
         self.follower.samples()
     }
+
+    fn replan(&mut self, path: &[crate::planar::Point]) -> bool {
+        self.follower.replan(path)
+    }
+
+    fn failure(&self) -> Option<&'static str> {
+        self.follower.failure()
+    }
 }
 
 #[cfg(test)]

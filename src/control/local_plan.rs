@@ -116,6 +116,10 @@ pub struct Nav2Tracking {
     done: bool,
     tread_m: f64,
     v_max: f64,
+    spacing_m: f64,
+    prune_m: f64,
+    /// Why the last twist failed (Nav2's controller error), if it did.
+    pub failure: Option<&'static str>,
 }
 
 impl Nav2Tracking {
@@ -129,6 +133,17 @@ impl Nav2Tracking {
             done: waypoints.len() < 2,
             tread_m: params.tread(),
             v_max: params.v_max,
+            spacing_m,
+            prune_m: params.prune_distance_m,
+            failure: None,
+        }
+    }
+
+    /// Tracks `path` from now on: a new plan from the robot's position (its progress starts
+    /// at the new plan's start).
+    pub fn replan(&mut self, path: &[Point]) {
+        if path.len() >= 2 {
+            self.plan = LocalPlan::new(path, self.spacing_m, self.prune_m);
         }
     }
 }
@@ -163,6 +178,7 @@ impl<T: Nav2Follower> TickFollower for T {
 
     fn wheels(&mut self, pose: Pose2) -> WheelSpeeds {
         let tracking = self.tracking_mut();
+        tracking.failure = None;
         if tracking
             .arrival
             .reached(pose.distance_to(tracking.plan.goal()))
@@ -193,5 +209,14 @@ impl<T: Nav2Follower> TickFollower for T {
 
     fn samples(&self) -> Option<&MppiSamples> {
         Nav2Follower::samples(self)
+    }
+
+    fn replan(&mut self, path: &[Point]) -> bool {
+        self.tracking_mut().replan(path);
+        true
+    }
+
+    fn failure(&self) -> Option<&'static str> {
+        self.tracking().failure
     }
 }

@@ -22,6 +22,7 @@ pub use arrival::Arrival;
 pub use goal_heading::GoalHeading;
 pub use heading::HeadingFollower;
 pub use kinematics::{arc_step, forward, inverse, limit};
+pub use local_plan::SpeedEstimate;
 pub use mppi::{Mppi, MppiSamples};
 pub use open_loop::{OpenLoop, Segment, SegmentKind, open_loop_segments};
 pub use path::{PathProgress, Projection};
@@ -33,7 +34,7 @@ use std::sync::Arc;
 
 use crate::error::{Error, Result};
 use crate::plan::{Costmap2d, Plan, RobotShape};
-use crate::planar::{Pose2, WheelSpeeds};
+use crate::planar::{Point, Pose2, WheelSpeeds};
 use crate::scenario::{ControlParams, FollowerKind, Mode, Scenario};
 
 /// How long a command is held before the controller is asked again.
@@ -107,6 +108,55 @@ pub trait Controller {
     fn samples(&self) -> Option<&MppiSamples> {
         None
     }
+
+    /// Follows `path` (the map frame's points, from the robot on) from now on instead of the
+    /// one it was given: a navigator's new plan. False where the controller cannot.
+    fn replan(&mut self, _path: &[Point]) -> bool {
+        false
+    }
+
+    /// Why its last command failed, where it did (Nav2's controller errors: a collision ahead,
+    /// no valid trajectory); `None` while it follows.
+    fn failure(&self) -> Option<&'static str> {
+        None
+    }
+
+    /// What a navigator above the follower did: its recoveries and why it gave up.
+    fn navigation(&self) -> Option<&Navigation> {
+        None
+    }
+}
+
+/// What a navigator did over a run: the recoveries it ran and, where it gave up, why.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct Navigation {
+    /// The recoveries, in time order.
+    pub recoveries: Vec<RecoveryEvent>,
+    /// Where it gave up: why (the run failed).
+    pub failure: Option<String>,
+    /// How many times it planned again from where the robot was.
+    pub replans: usize,
+}
+
+/// One recovery: when it started and ended, and which.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct RecoveryEvent {
+    /// When it started (s).
+    pub t_s: f64,
+    /// When it ended (s): the start for an instant one.
+    #[serde(skip)]
+    pub end_s: f64,
+    /// `clear_costmaps`, `spin`, `wait` or `back_up`.
+    pub kind: &'static str,
+}
+
+impl Navigation {
+    /// The recovery running at `t_s`, if one is (not an instant one).
+    pub fn recovery_at(&self, t_s: f64) -> Option<&RecoveryEvent> {
+        self.recoveries
+            .iter()
+            .find(|r| r.end_s > r.t_s && r.t_s <= t_s && t_s < r.end_s)
+    }
 }
 
 /// A feedback follower that decides anew at every control tick: its wheel speeds for a measured
@@ -135,6 +185,16 @@ trait TickFollower {
 
     /// See [`Controller::samples`].
     fn samples(&self) -> Option<&MppiSamples> {
+        None
+    }
+
+    /// See [`Controller::replan`].
+    fn replan(&mut self, _path: &[Point]) -> bool {
+        false
+    }
+
+    /// See [`Controller::failure`].
+    fn failure(&self) -> Option<&'static str> {
         None
     }
 }
@@ -170,6 +230,14 @@ impl<T: TickFollower> Controller for T {
 
     fn samples(&self) -> Option<&MppiSamples> {
         TickFollower::samples(self)
+    }
+
+    fn replan(&mut self, path: &[Point]) -> bool {
+        TickFollower::replan(self, path)
+    }
+
+    fn failure(&self) -> Option<&'static str> {
+        TickFollower::failure(self)
     }
 }
 

@@ -66,6 +66,7 @@ impl RegulatedPurePursuit {
         };
         let carrot_dist = carrot[0].hypot(carrot[1]);
         if p.use_collision_detection && self.collision_imminent(pose, v, w, carrot_dist) {
+            self.tracking.failure = Some("collision ahead");
             return (0.0, 0.0);
         }
         (v, w)

@@ -329,6 +329,8 @@ pub fn replay(spec: &RunSpec, scenario: &Scenario, plan: &Plan) -> Result<Trace>
         breaks,
         predictions: Vec::new(),
         metrics: Metrics::default(),
+        planner: "log".into(),
+        navigation: Default::default(),
     };
     trace.metrics = Metrics::from_trace(&trace, plan, &scenario.control);
     trace.metrics.footprint_contact_s = trace.metrics.wall_contact_s;

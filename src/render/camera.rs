@@ -171,6 +171,8 @@ mod tests {
             breaks: Vec::new(),
             predictions: Vec::new(),
             metrics: Metrics::default(),
+            planner: "astar".into(),
+            navigation: Default::default(),
         }
     }
 

@@ -181,6 +181,7 @@ impl Mppi {
             self.reset();
             if self.optimize(pose, start) {
                 self.reset();
+                self.tracking.failure = Some("no valid trajectory");
                 return (0.0, 0.0);
             }
         }
