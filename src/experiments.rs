@@ -141,6 +141,9 @@ pub struct Row {
     pub first_contact_s: Option<f64>,
     /// Position at the first wall contact (m), if any.
     pub first_contact_at: Option<[f64; 2]>,
+    /// Recoveries its navigator ran (clearing, Spin, Wait, BackUp), in order.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub recoveries: Vec<&'static str>,
 }
 
 impl Row {
@@ -157,6 +160,7 @@ impl Row {
             metrics: trace.metrics.clone(),
             first_contact_s: first.map(|s| s.t_s),
             first_contact_at: first.map(|s| s.pose.position()),
+            recoveries: trace.navigation.recoveries.iter().map(|r| r.kind).collect(),
         }
     }
 }
@@ -311,6 +315,11 @@ impl Report {
             "est rms",
             "1st turn"
         ));
+        // Where a navigator recovered, the table gains a column of its recoveries.
+        let recovered = self.rows.iter().any(|r| !r.recoveries.is_empty());
+        if recovered {
+            out.insert_str(out.len() - 1, "  recoveries");
+        }
         for r in &self.rows {
             let m = &r.metrics;
             let reached = match m.believed_reached {
@@ -331,6 +340,14 @@ impl Report {
                 m.estimate_error_rms_m,
                 m.first_turn_deg.map_or("-".into(), |t| format!("{t:.1}°"))
             ));
+            if recovered {
+                let list = if r.recoveries.is_empty() {
+                    "-".to_string()
+                } else {
+                    r.recoveries.join(", ")
+                };
+                out.insert_str(out.len() - 1, &format!("  {list}"));
+            }
         }
         out.push_str(
             "(reached truly / in its own belief, where they differ; contacts: physics steps for \
@@ -401,6 +418,7 @@ mod tests {
             },
             first_contact_s: Some(20.0),
             first_contact_at: Some([14.0, 14.0]),
+            recoveries: Vec::new(),
         };
         let rows = [open];
         let all = judge(&article, &rows, &straight);

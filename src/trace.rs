@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 
-use crate::control::{MppiSamples, Navigation, RecoveryEvent, SegmentKind};
+use crate::control::{MppiSamples, Navigation, RECOVERY_KINDS, RecoveryEvent, SegmentKind};
 use crate::plan::{Footprint, Plan};
 pub use crate::planar::LinkPose;
 use crate::planar::{Pose2, WheelSpeeds, wrap};
@@ -343,12 +343,15 @@ impl Trace {
     /// The samples as CSV: one row per sample, full precision; the estimate columns repeat the
     /// truth where the controller was given the truth.
     pub fn to_csv(&self) -> String {
+        // A run whose navigator recovered has a column saying which recovery runs.
+        let recoveries = !self.navigation.recoveries.is_empty();
         let mut csv = String::from(
-            "t_s,x_m,y_m,yaw_rad,v_left,v_right,contact_steps,est_x_m,est_y_m,est_yaw_rad\n",
+            "t_s,x_m,y_m,yaw_rad,v_left,v_right,contact_steps,est_x_m,est_y_m,est_yaw_rad",
         );
+        csv.push_str(if recoveries { ",recovery\n" } else { "\n" });
         for s in &self.samples {
             let estimate = s.estimate.unwrap_or(s.pose);
-            let _ = writeln!(
+            let _ = write!(
                 csv,
                 "{},{},{},{},{},{},{},{},{},{}",
                 s.t_s,
@@ -362,6 +365,11 @@ impl Trace {
                 estimate.y,
                 estimate.yaw
             );
+            if recoveries {
+                let now = self.navigation.recovery_at(s.t_s).map_or("", |r| r.kind);
+                let _ = write!(csv, ",{now}");
+            }
+            csv.push('\n');
         }
         csv
     }
@@ -386,6 +394,15 @@ impl Trace {
         if !self.breaks.is_empty() {
             let breaks: Vec<String> = self.breaks.iter().map(usize::to_string).collect();
             let _ = writeln!(out, "# breaks: {}", breaks.join(","));
+        }
+        if !self.planner.is_empty() {
+            let _ = writeln!(out, "# planner: {}", self.planner);
+        }
+        for r in &self.navigation.recoveries {
+            let _ = writeln!(out, "# recovery: {},{},{}", r.t_s, r.end_s, r.kind);
+        }
+        if let Some(why) = &self.navigation.failure {
+            let _ = writeln!(out, "# navigation_failure: {why}");
         }
         for e in &self.segment_ends {
             let kind = match e.kind {
@@ -484,6 +501,20 @@ impl Trace {
                             .filter(|s| !s.is_empty())
                             .map(String::from)
                             .collect()
+                    }
+                    "planner" => trace.planner = value.into(),
+                    "navigation_failure" => trace.navigation.failure = Some(value.into()),
+                    "recovery" => {
+                        let f: Vec<&str> = value.split(',').collect();
+                        let kind = RECOVERY_KINDS
+                            .into_iter()
+                            .find(|k| f.get(2) == Some(k))
+                            .ok_or_else(|| format!("line {}: not a recovery: {value:?}", n + 1))?;
+                        trace.navigation.recoveries.push(RecoveryEvent {
+                            t_s: number(n, f[0])?,
+                            end_s: number(n, f[1])?,
+                            kind,
+                        });
                     }
                     "breaks" => {
                         trace.breaks = value

@@ -313,7 +313,31 @@ fn bench_plan_on(warehouse: &Scenario, repeat: usize, json: bool) -> Result<()> 
         cut,
         repeat,
     ));
+    let mut planners = Vec::new();
+    for (name, scenario) in [
+        ("article", Scenario::article()?),
+        ("warehouse", warehouse.clone()),
+    ] {
+        planners.push((
+            name,
+            pathreel::plan::bench::compare_planners(&scenario, repeat)?,
+        ));
+    }
     if !json {
+        outln!(
+            "NavFn beside A* (best of {repeat} runs each; 1 core; clearance to wall cells' centres):"
+        );
+        for (name, rows) in &planners {
+            for row in rows {
+                outln!(
+                    "  {name:<10} {:<6} {:>8.1} ms  length {:>7.2} m  clearance {:.2} m",
+                    row.planner,
+                    row.ms,
+                    row.length_m,
+                    row.clearance_m
+                );
+            }
+        }
         for t in &timings {
             outln!("{}", t.map);
             outln!(
@@ -347,8 +371,13 @@ fn bench_plan_on(warehouse: &Scenario, repeat: usize, json: bool) -> Result<()> 
     let frame_ratio = worlds[1].frame_ms / worlds[0].frame_ms;
     let physics_ratio = worlds[1].physics_steps_per_s / worlds[0].physics_steps_per_s;
     if json {
+        let planners: serde_json::Map<String, serde_json::Value> = planners
+            .iter()
+            .map(|(name, rows)| Ok((name.to_string(), serde_json::to_value(rows)?)))
+            .collect::<Result<_>>()?;
         let value = serde_json::json!({
             "maps": timings,
+            "planners": planners,
             "worlds": worlds,
             "frame_ratio": frame_ratio,
             "physics_ratio": physics_ratio,

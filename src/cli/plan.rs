@@ -57,20 +57,40 @@ pub(super) fn exec(scenario: &Scenario, json: bool) -> Result<()> {
         return Ok(());
     }
     let (start, goal) = (plan.grid.start, plan.grid.goal);
+    let navfn = scenario.planner.algorithm() == pathreel::scenario::PlannerAlgorithm::Navfn;
     outln!(
-        "A* from (row {}, col {}) to (row {}, col {}), cut_corners = {}",
+        "{} from (row {}, col {}) to (row {}, col {}){}",
+        if navfn { "NavFn" } else { "A*" },
         start.0,
         start.1,
         goal.0,
         goal.1,
-        scenario.planner.cut_corners
+        if navfn {
+            String::new()
+        } else {
+            format!(", cut_corners = {}", scenario.planner.cut_corners)
+        }
     );
     outln!("cells:    {}", plan.path.cells.len());
     outln!("cost:     {:.2}", plan.path.cost);
-    outln!("expanded: {}", plan.path.expanded);
+    outln!(
+        "{} {}",
+        if navfn { "updated: " } else { "expanded:" },
+        plan.path.expanded
+    );
     outln!("waypoints ({}):", plan.waypoints.len());
     for [x, y] in &plan.waypoints {
         outln!("  ({x:.2}, {y:.2})");
+    }
+    outln!("planners on this map (best of 3, one core):");
+    for row in pathreel::plan::bench::compare_planners(scenario, 3)? {
+        outln!(
+            "  {:<6} {:>8.1} ms  length {:>7.2} m  clearance {:.2} m",
+            row.planner,
+            row.ms,
+            row.length_m,
+            row.clearance_m
+        );
     }
     Ok(())
 }

@@ -150,6 +150,9 @@ pub struct RecoveryEvent {
     pub kind: &'static str,
 }
 
+/// The recoveries a navigator runs, by their names in reports.
+pub const RECOVERY_KINDS: [&str; 4] = ["clear_costmaps", "spin", "wait", "back_up"];
+
 impl Navigation {
     /// The recovery running at `t_s`, if one is (not an instant one).
     pub fn recovery_at(&self, t_s: f64) -> Option<&RecoveryEvent> {

@@ -23,14 +23,16 @@ use std::sync::Arc;
 
 use behaviours::{Behaviour, Cycle};
 
-use crate::control::{Command, Controller, MppiSamples, Navigation, RecoveryEvent, inverse, limit};
+use crate::control::{
+    Command, Controller, MppiSamples, Navigation, RECOVERY_KINDS, RecoveryEvent, inverse, limit,
+};
 use crate::plan::costmap2d::LETHAL_OBSTACLE;
 use crate::plan::{Costmap2d, navfn};
 use crate::planar::{Point, Pose2, WheelSpeeds};
 use crate::scenario::{ControlParams, Nav2Params, NavfnParams};
 
 /// The round robin of the tree's recoveries, in its order.
-const RECOVERIES: [&str; 4] = ["clear_costmaps", "spin", "wait", "back_up"];
+const RECOVERIES: [&str; 4] = RECOVERY_KINDS;
 
 /// What the navigator replans with: NavFn on the global costmap, to the goal.
 pub struct Replanner {

@@ -203,3 +203,81 @@ mod tests {
         }
     }
 }
+
+/// One planner's plan of a scenario's map: how long it took (best of the runs), how long the
+/// path is and how near it comes to a wall.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct PlannerRow {
+    /// `astar` or `navfn`.
+    pub planner: &'static str,
+    /// The best time of the runs (ms), the map read beforehand.
+    pub ms: f64,
+    /// The path's length (m).
+    pub length_m: f64,
+    /// The least distance from the path (sampled every 5 cm) to a wall cell's centre (m).
+    pub clearance_m: f64,
+}
+
+/// A* and NavFn on `scenario`'s map from its start to its goal, each the best of `repeat` runs on
+/// one core; a planner that finds no path is left out.
+pub fn compare_planners(
+    scenario: &crate::scenario::Scenario,
+    repeat: usize,
+) -> crate::error::Result<Vec<PlannerRow>> {
+    use crate::scenario::PlannerAlgorithm;
+    let (grid, cell_size_m) = super::load_map(&scenario.map, &scenario.base_dir)?;
+    let distance = wall_distance(&grid);
+    let mut rows = Vec::new();
+    for algorithm in [PlannerAlgorithm::Astar, PlannerAlgorithm::Navfn] {
+        let mut best = f64::INFINITY;
+        let mut plan = None;
+        for _ in 0..repeat.max(1) {
+            let mut s = scenario.clone();
+            s.planner.algorithm = Some(algorithm);
+            let started = Instant::now();
+            let result = match algorithm {
+                PlannerAlgorithm::Astar => super::Plan::new(&s.map, &s.planner, &s.base_dir),
+                PlannerAlgorithm::Navfn => super::Plan::navfn(grid.clone(), cell_size_m, &s),
+            };
+            best = best.min(started.elapsed().as_secs_f64() * 1e3);
+            plan = result.ok();
+        }
+        let Some(plan) = plan else { continue };
+        let points = &plan.waypoints;
+        let length_m = points
+            .windows(2)
+            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+            .sum();
+        let mut clearance_m = f64::INFINITY;
+        for w in points.windows(2) {
+            let steps = ((w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]) / 0.05)
+                .ceil()
+                .max(1.0);
+            for i in 0..=steps as usize {
+                let t = i as f64 / steps;
+                let p = [
+                    w[0][0] + t * (w[1][0] - w[0][0]),
+                    w[0][1] + t * (w[1][1] - w[0][1]),
+                ];
+                if let Some((r, c)) = grid.cell_at(p, cell_size_m) {
+                    let d2 = distance[r * grid.cols() + c];
+                    clearance_m = clearance_m.min((d2 as f64).sqrt() * cell_size_m);
+                }
+            }
+        }
+        rows.push(PlannerRow {
+            planner: algorithm.as_str(),
+            ms: best,
+            length_m,
+            clearance_m,
+        });
+    }
+    Ok(rows)
+}
+
+/// Every cell's squared distance to the nearest wall cell (in cells²).
+fn wall_distance(grid: &Grid) -> Vec<u64> {
+    let walls: Vec<bool> = grid.cells().iter().map(|&c| c == Cell::Wall).collect();
+    let cap = (grid.rows().max(grid.cols()) as u64 + 1).pow(2);
+    super::costmap::squared_distance_to_walls(&walls, grid.rows(), grid.cols(), cap)
+}

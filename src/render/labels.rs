@@ -32,6 +32,10 @@ impl ComparisonRenderer<'_> {
                             white,
                         ),
                     ];
+                    if let Some(recovery) = record.trace.navigation.recovery_at(t_s) {
+                        let what = recovery.kind.replace('_', " ");
+                        lines.push((format!("recovery: {what}"), [255, 200, 90]));
+                    }
                     if t_s >= record.trace.duration_s() {
                         lines.push((run_outcome(record), white));
                     }

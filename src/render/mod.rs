@@ -35,7 +35,7 @@ use crate::error::{Error, Result};
 use crate::model::{BUILTIN_HUSKY, RobotModel};
 use crate::plan::Plan;
 use crate::run::Record;
-use crate::scenario::Scenario;
+use crate::scenario::{MapRegion, RegionName, Scenario};
 use camera::ChaseSettings;
 pub use gpu::{AdapterChoice, Gpu};
 pub use labels::PanelLabel;
@@ -224,10 +224,60 @@ impl Comparison {
         }
     }
 
-    /// The map's width over its height.
+    /// The map panel's width over its height: its region's ([`Comparison::map_region_m`]).
     pub fn map_aspect(&self) -> f64 {
-        let [w, h] = self.plan.extent_m();
-        w / h
+        let [x0, y0, x1, y1] = self.map_region_m();
+        (x1 - x0) / (y1 - y0)
+    }
+
+    /// What the map panel frames (min x, min y, max x, max y; m), as the first run's
+    /// `render.map_region` says: `auto` the map's known cells and every run's path, trace,
+    /// start and goal, each grown by a margin and kept on the map (the whole map where all of
+    /// it is known and what the runs use lies inside it); `all` the whole map; or a rectangle.
+    pub fn map_region_m(&self) -> [f64; 4] {
+        let map = self.plan.bounds_m();
+        let region = self
+            .runs
+            .first()
+            .map_or(MapRegion::Named(RegionName::All), |r| {
+                r.record.scenario.render.map_region
+            });
+        match region {
+            MapRegion::Rect(rect) => rect,
+            MapRegion::Named(RegionName::All) => map,
+            MapRegion::Named(RegionName::Auto) => {
+                let cell = self.plan.cell_size_m;
+                let known = self.plan.grid.known_bounds_m(cell).unwrap_or(map);
+                let margin = (1.0 * f64::from(self.robot_scale())).max(2.0 * cell);
+                let mut used = [f64::MAX, f64::MAX, f64::MIN, f64::MIN];
+                let mut take = |[x, y]: [f64; 2]| {
+                    used = [
+                        used[0].min(x - margin),
+                        used[1].min(y - margin),
+                        used[2].max(x + margin),
+                        used[3].max(y + margin),
+                    ];
+                };
+                for run in &self.runs {
+                    run.record.plan.waypoints.iter().for_each(|&p| take(p));
+                    for sample in &run.record.trace.samples {
+                        take(sample.pose.position());
+                    }
+                }
+                let grown = [
+                    known[0].min(used[0]),
+                    known[1].min(used[1]),
+                    known[2].max(used[2]),
+                    known[3].max(used[3]),
+                ];
+                [
+                    grown[0].max(map[0]),
+                    grown[1].max(map[1]),
+                    grown[2].min(map[2]),
+                    grown[3].min(map[3]),
+                ]
+            }
+        }
     }
 
     /// The box the world's walls stand in (m): the map, up to `wall_height_m`.

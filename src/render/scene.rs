@@ -97,7 +97,7 @@ impl MapDrawing {
         [w, h]: [u32; 2],
         scale: f32,
     ) -> Self {
-        let [x0, y0, x1, y1] = comparison.plan.bounds_m().map(|v| v as f32);
+        let [x0, y0, x1, y1] = comparison.map_region_m().map(|v| v as f32);
         let aspect = w as f32 / h as f32;
         let margin = 0.4_f32.max((x1 - x0).max(y1 - y0) * 0.015);
         // The map below the panel's title strip, which its label has to itself.
