@@ -16,7 +16,7 @@ section! {
         mppi_samples: u32,
         /// What the map panel frames: `"auto"` (the map's known part and everything the runs
         /// use, path, traces, start and goal, with a margin), `"all"` (the whole map) or
-        /// `[x0, y0, x1, y1]` in metres. Default "auto".
+        /// `[x0, y0, x1, y1]` in metres. Default auto.
         map_region: MapRegion,
     } optional {
         /// The chase views' scale: their cameras' distances, the trace's and path's widths and
