@@ -167,6 +167,8 @@ fn a_loaded_urdf_drives() {
 fn load_error(name: &str) -> String {
     let mut scenario = Scenario::article().unwrap();
     scenario.robot.urdf = fixture(name).display().to_string();
+    // A robot that tips says so, rather than being settled again at a steadier solver.
+    scenario.physics.steady_retry = false;
     let plan = Plan::from_scenario(&scenario).unwrap();
     match build_robot(RobotKind::Husky, &scenario, &plan) {
         Ok(_) => panic!("{name} should not load"),
@@ -493,8 +495,8 @@ fn a_caster_robot_of_turtlebot3_size_settles_and_reaches_at_eight_substeps() {
         Scenario::load(None, &all).unwrap()
     };
     let spec = pathreel::RunSpec::new("caster", RobotKind::Husky, Mode::Closed, &[]);
-    // Why it tips, and what to set, in the error.
-    let tipped = pathreel::run::execute(&spec, &scenario(&[]))
+    // Why it tips, and what to set, in the error (with the retry at a steadier solver off).
+    let tipped = pathreel::run::execute(&spec, &scenario(&["physics.steady_retry=false"]))
         .unwrap_err()
         .to_string();
     for part in [
@@ -537,6 +539,19 @@ fn a_caster_robot_of_turtlebot3_size_settles_and_reaches_at_eight_substeps() {
         .trace
         .metrics;
     assert!(m.reached && m.wall_contact_steps == 0, "{m:?}");
+    // With no physics key it tips at the default solver, is settled again at 8 × 4 and runs
+    // exactly as the run that asked for 8 × 4.
+    let by_default = pathreel::run::execute(&spec, &scenario(&["control.r_switch_m=0.05"]))
+        .unwrap()
+        .trace;
+    assert_eq!(by_default.metrics, m);
+    assert_eq!(
+        pathreel::run::execute(&spec, &heading)
+            .unwrap()
+            .trace
+            .samples,
+        by_default.samples
+    );
     // Its caster slides on the ground (a fixed link, friction 1.0) without braking the open
     // loop's in-place turns: the first one turns 40.9° of the 45° commanded (41.2° with a
     // frictionless caster, docs/robots.md).

@@ -1,0 +1,196 @@
+//! A Nav2 user's setup end to end, on files the test makes: a sandbox map with unknown space
+//! around it, a params file in Nav2's layout, and a robot of the TurtleBot3's size and masses.
+
+mod common;
+
+use common::{input_error, pathreel};
+
+/// A 6 m × 6 m known sandbox (0.05 m cells) with a wall around it and four pillars, inside a
+/// 10 m × 10 m image whose rest is unknown (ROS grey), written as a ROS map with its YAML.
+fn sandbox(dir: &std::path::Path) -> String {
+    let side = 200usize;
+    let mut pixels = vec![205u8; side * side];
+    for row in 0..side {
+        for col in 0..side {
+            let inside = (40..160).contains(&row) && (40..160).contains(&col);
+            let border = (40..44).contains(&row)
+                || (156..160).contains(&row)
+                || (40..44).contains(&col)
+                || (156..160).contains(&col);
+            // Pillars of 0.3 m at (±0.8, ±0.8) m from the centre.
+            let pillar = [(84, 84), (84, 110), (110, 84), (110, 110)]
+                .iter()
+                .any(|&(r, c)| (r..r + 6).contains(&row) && (c..c + 6).contains(&col));
+            if inside {
+                pixels[row * side + col] = if border || pillar { 0 } else { 254 };
+            }
+        }
+    }
+    let mut pgm = format!("P5\n{side} {side}\n255\n").into_bytes();
+    pgm.extend_from_slice(&pixels);
+    std::fs::write(dir.join("sandbox.pgm"), pgm).unwrap();
+    let yaml = "image: sandbox.pgm\nresolution: 0.05\norigin: [-5.0, -5.0, 0.0]\nnegate: 0\n\
+                occupied_thresh: 0.65\nfree_thresh: 0.196\n";
+    let path = dir.join("sandbox.yaml");
+    std::fs::write(&path, yaml).unwrap();
+    path.display().to_string()
+}
+
+/// A params file in nav2_bringup's layout: NavFn, the global and local costmaps, MPPI as
+/// `FollowPath` with a few keys, the progress and goal checkers, the behaviour server.
+fn params(dir: &std::path::Path, planner_plugin: &str, allowance: f64) -> String {
+    let yaml = format!(
+        "planner_server:\n  ros__parameters:\n    planner_plugins: [\"GridBased\"]\n    \
+         GridBased:\n      plugin: \"{planner_plugin}\"\n      tolerance: 0.5\n      \
+         use_astar: false\n      allow_unknown: true\n\
+         global_costmap:\n  global_costmap:\n    ros__parameters:\n      robot_radius: 0.15\n      \
+         resolution: 0.05\n      track_unknown_space: true\n      plugins: [\"static_layer\", \
+         \"inflation_layer\"]\n      inflation_layer:\n        plugin: \
+         \"nav2_costmap_2d::InflationLayer\"\n        cost_scaling_factor: 3.0\n        \
+         inflation_radius: 0.55\n\
+         local_costmap:\n  local_costmap:\n    ros__parameters:\n      robot_radius: 0.15\n      \
+         resolution: 0.05\n      plugins: [\"inflation_layer\"]\n      inflation_layer:\n        \
+         plugin: \"nav2_costmap_2d::InflationLayer\"\n        cost_scaling_factor: 3.0\n        \
+         inflation_radius: 0.55\n\
+         controller_server:\n  ros__parameters:\n    controller_frequency: 20.0\n    \
+         progress_checker_plugins: [\"progress_checker\"]\n    goal_checker_plugins: \
+         [\"general_goal_checker\"]\n    controller_plugins: [\"FollowPath\"]\n    \
+         progress_checker:\n      plugin: \"nav2_controller::SimpleProgressChecker\"\n      \
+         required_movement_radius: 0.5\n      movement_time_allowance: {allowance}\n    \
+         general_goal_checker:\n      plugin: \"nav2_controller::SimpleGoalChecker\"\n      \
+         xy_goal_tolerance: 0.25\n    FollowPath:\n      plugin: \
+         \"nav2_mppi_controller::MPPIController\"\n      vx_max: 0.22\n      batch_size: 1000\n\
+         behavior_server:\n  ros__parameters:\n    max_rotational_vel: 1.0\n    \
+         simulate_ahead_time: 2.0\n"
+    );
+    let path = dir.join("nav2_params.yaml");
+    std::fs::write(&path, yaml).unwrap();
+    path.display().to_string()
+}
+
+fn robot() -> String {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/robots/caster_bot/caster_bot.urdf")
+        .display()
+        .to_string()
+}
+
+fn run_json(args: &[String]) -> serde_json::Value {
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let out = pathreel(&args);
+    assert!(
+        out.status.success(),
+        "pathreel {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("JSON")
+}
+
+fn setup(dir: &std::path::Path, start: &str, goal: &str, follower: Option<&str>) -> Vec<String> {
+    let mut args = vec![
+        "run".to_string(),
+        "--json".to_string(),
+        format!("--set=robot.urdf={}", robot()),
+        format!("--set=map.file={}", sandbox(dir)),
+        format!("--set=map.start={start}"),
+        format!("--set=map.goal={goal}"),
+        format!(
+            "--set=nav2.params={}",
+            params(dir, "nav2_navfn_planner::NavfnPlanner", 10.0)
+        ),
+    ];
+    if let Some(f) = follower {
+        args.push(format!("--set=control.follower={f}"));
+    }
+    args
+}
+
+#[test]
+fn the_params_file_alone_plans_with_navfn_and_reaches_with_mppi_and_rpp() {
+    let dir = tempfile::tempdir().unwrap();
+    for (start, goal) in [("[-2.0,-0.5]", "[1.8,0.5]"), ("[1.5,-1.5]", "[-1.5,1.5]")] {
+        for follower in [None, Some("regulated_pure_pursuit")] {
+            let report = run_json(&setup(dir.path(), start, goal, follower));
+            let what = format!("{start} → {goal} {follower:?}: {report}");
+            assert_eq!(report["planner"], "navfn", "{what}");
+            assert_eq!(report["follower"], follower.unwrap_or("mppi"), "{what}");
+            // No physics key: the light-wheeled robot is settled again at a steadier solver.
+            assert_eq!(report["reached"], true, "{what}");
+            assert_eq!(report["wall_contact_steps"], 0, "{what}");
+            assert!(report["goal_error_m"].as_f64().unwrap() < 0.25, "{what}");
+            assert!(report["recoveries"].is_array(), "{what}");
+        }
+    }
+}
+
+#[test]
+fn a_stuck_controller_recovers_as_the_tree_does_and_says_why_it_gave_up() {
+    // RPP's collision check in the article's narrow gap: the tree's round robin, then failure.
+    let out = pathreel(&[
+        "run",
+        "--json",
+        "--scenario",
+        "assets/scenarios/narrow_gap.toml",
+        "--set",
+        "control.follower=regulated_pure_pursuit",
+        "--set",
+        "control.goal_tolerance_m=0.25",
+    ]);
+    assert!(out.status.success());
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let kinds: Vec<&str> = report["recoveries"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["kind"].as_str().unwrap())
+        .collect();
+    assert_eq!(&kinds[..4], ["clear_costmaps", "spin", "wait", "back_up"]);
+    let why = report["navigation_failure"].as_str().unwrap();
+    assert!(
+        why.contains("after 6 recoveries") && why.contains("collision ahead"),
+        "{why}"
+    );
+    assert_eq!(report["reached"], false);
+    // The article's follower has no navigator: nothing recovered, its keys as before.
+    let out = pathreel(&["run", "--json"]);
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(report["recoveries"], serde_json::json!([]));
+    assert_eq!(report["planner"], "astar");
+    assert!(report.get("navigation_failure").is_none());
+}
+
+#[test]
+fn bad_nav2_input_names_the_key_or_the_entry() {
+    let dir = tempfile::tempdir().unwrap();
+    let smac = params(dir.path(), "nav2_smac_planner::SmacPlanner2D", 10.0);
+    let e = input_error(&["run", "--set", &format!("nav2.params={smac}")]);
+    assert!(
+        e.contains("planner_server.GridBased.plugin")
+            && e.contains("SmacPlanner2D")
+            && e.contains("NavfnPlanner"),
+        "{e}"
+    );
+    // A scenario that names its planner does not need the file's.
+    let out = pathreel(&[
+        "plan",
+        "--set",
+        &format!("nav2.params={smac}"),
+        "--set",
+        "planner.algorithm=astar",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let negative = params(dir.path(), "nav2_navfn_planner::NavfnPlanner", -1.0);
+    let e = input_error(&["run", "--set", &format!("nav2.params={negative}")]);
+    assert!(e.contains("nav2.movement_time_allowance"), "{e}");
+    let e = input_error(&["run", "--set", "render.map_region=[5, 0, 2, 10]"]);
+    assert!(
+        e.contains("render.map_region") && e.contains("x1 > x0"),
+        "{e}"
+    );
+    let e = input_error(&["run", "--set", "planner.algorithm=dijkstra"]);
+    assert!(e.contains("algorithm"), "{e}");
+}
