@@ -459,7 +459,7 @@ mod tests {
     fn the_wave_on_open_ground_follows_the_planar_update() {
         let map = open_costmap(9, 9, &[]);
         let costs = cost_array(&map, true);
-        let (pot, _) = potential(&costs, 9, 4 * 9 + 4, 1 * 9 + 1, false);
+        let (pot, _) = potential(&costs, 9, 4 * 9 + 4, 9 + 1, false);
         // One cell off along an axis: ta + hf with hf = 50, from the neighbour at 0 (its
         // other neighbours still unreached).
         assert_eq!(pot[4 * 9 + 5], 50.0);
