@@ -100,6 +100,7 @@ struct Event {
 const ODOM: u8 = 0;
 const TF: u8 = 1;
 const PATH: u8 = 2;
+const RECOVERY: u8 = 3;
 
 /// Writes every record to `path` as one MCAP file with zstd chunks (replacing it whole, never
 /// half-written) and returns the message count of each topic.
@@ -155,6 +156,16 @@ pub fn mcap_bytes(
         let odom = channel(&mut writer, odom_schema, &format!("/runs/{name}/odom"), "")?;
         let trail = channel(&mut writer, path_schema, &format!("/runs/{name}/path"), "")?;
         run_channels.push((odom, trail));
+    }
+    // A run whose navigator recovered has its recoveries as text, one message as each starts.
+    let recovered = |r: &Record| !r.trace.navigation.recoveries.is_empty();
+    let mut recovery_channels = vec![None; records.len()];
+    if records.iter().any(recovered) {
+        let string_schema = schema(&mut writer, msgs::STRING)?;
+        for (run, _) in records.iter().enumerate().filter(|(_, r)| recovered(r)) {
+            let topic = format!("/runs/{}/recovery", names[run]);
+            recovery_channels[run] = Some(channel(&mut writer, string_schema, &topic, "")?);
+        }
     }
     let mut sequence = 0u32;
     let mut write =
@@ -212,6 +223,14 @@ pub fn mcap_bytes(
                 });
             }
         }
+        for (sample, r) in record.trace.navigation.recoveries.iter().enumerate() {
+            events.push(Event {
+                time_ns: nanoseconds(r.t_s),
+                run,
+                kind: RECOVERY,
+                sample,
+            });
+        }
     }
     events.sort_unstable();
     for event in events {
@@ -220,6 +239,13 @@ pub fn mcap_bytes(
         let base = format!("{name}/base_link");
         let (odom_channel, trail_channel) = run_channels[event.run];
         let (channel, data) = match event.kind {
+            RECOVERY => {
+                let Some(channel) = recovery_channels[event.run] else {
+                    continue;
+                };
+                let kind = record.trace.navigation.recoveries[event.sample].kind;
+                (channel, msgs::encode_string(kind))
+            }
             PATH => {
                 let trail: Vec<(i64, Pose2)> = record
                     .trace
@@ -248,6 +274,7 @@ pub fn mcap_bytes(
         let topic = match event.kind {
             ODOM => format!("/runs/{name}/odom"),
             TF => "/tf".to_string(),
+            RECOVERY => format!("/runs/{name}/recovery"),
             _ => format!("/runs/{name}/path"),
         };
         *counts.entry(topic).or_insert(0) += 1;

@@ -232,6 +232,8 @@ pub fn drive(
     trace.finished = controller.done();
     if let Some(navigation) = controller.navigation() {
         trace.navigation = navigation.clone();
+        // A navigator that gave up stopped without arriving, in its own belief too.
+        trace.finished &= navigation.failure.is_none();
     }
     trace.metrics = Metrics::from_trace(&trace, plan, control);
     if !controller.done_means_arrived() {

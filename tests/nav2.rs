@@ -194,3 +194,65 @@ fn bad_nav2_input_names_the_key_or_the_entry() {
     let e = input_error(&["run", "--set", "planner.algorithm=dijkstra"]);
     assert!(e.contains("algorithm"), "{e}");
 }
+
+#[test]
+fn recoveries_go_out_in_the_mcap_as_text() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("runs.mcap");
+    let out = pathreel(&[
+        "export",
+        "--scenario",
+        "assets/scenarios/narrow_gap.toml",
+        "--set",
+        "control.follower=regulated_pure_pursuit",
+        "--set",
+        "control.goal_tolerance_m=0.25",
+        "--mcap",
+        &file.display().to_string(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::read(&file).unwrap();
+    let mut kinds = Vec::new();
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let message = message.unwrap();
+        if message.channel.topic != "/runs/closed_loop/recovery" {
+            continue;
+        }
+        let schema = message.channel.schema.as_ref().unwrap();
+        assert_eq!(schema.name, "std_msgs/msg/String");
+        // CDR: the 4-byte encapsulation, the length with its NUL, the text.
+        let data = &message.data;
+        let len = u32::from_le_bytes(data[4..8].try_into().unwrap()) as usize;
+        kinds.push(String::from_utf8(data[8..8 + len - 1].to_vec()).unwrap());
+    }
+    assert_eq!(&kinds[..4], ["clear_costmaps", "spin", "wait", "back_up"]);
+}
+
+#[test]
+fn mppi_takes_the_zigzag_corridor_and_rpp_says_where_it_gave_up() {
+    let out = pathreel(&[
+        "experiments",
+        "--json",
+        "--scenario",
+        "assets/scenarios/zigzag.toml",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = report["rows"].as_array().unwrap();
+    let row = |label: &str| rows.iter().find(|r| r["label"] == label).unwrap();
+    let mppi = row("Nav2 MPPI");
+    assert_eq!(mppi["reached"], true, "{mppi}");
+    assert_eq!(mppi["wall_contact_steps"], 0, "{mppi}");
+    let rpp = row("Nav2 RPP");
+    assert_eq!(rpp["reached"], false, "{rpp}");
+    assert_eq!(rpp["believed_reached"], false, "{rpp}");
+    assert_eq!(rpp["recoveries"][1], "spin", "{rpp}");
+}

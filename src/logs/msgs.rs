@@ -21,8 +21,12 @@ pub const PATH: &str = "nav_msgs/msg/Path";
 /// The ROS 2 type name of an occupancy grid.
 pub const OCCUPANCY_GRID: &str = "nav_msgs/msg/OccupancyGrid";
 
+/// The ROS 2 type name of a text message.
+pub const STRING: &str = "std_msgs/msg/String";
+
 /// Each message's fields as ROS 2 defines them (`pkg/Name`, fields in order).
-const DEFINITIONS: [(&str, &str); 16] = [
+const DEFINITIONS: [(&str, &str); 17] = [
+    ("std_msgs/String", "string data"),
     (
         "nav_msgs/Odometry",
         "std_msgs/Header header\nstring child_frame_id\n\
@@ -375,6 +379,13 @@ pub fn encode_odometry(ns: i64, frame: &str, child: &str, pose: Pose2, twist: [f
         w.f64(v);
     }
     put_zeros(&mut w, 36);
+    w.finish()
+}
+
+/// A String holding `text`.
+pub fn encode_string(text: &str) -> Vec<u8> {
+    let mut w = Writer::default();
+    w.string(text);
     w.finish()
 }
 
