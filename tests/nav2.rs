@@ -256,3 +256,45 @@ fn mppi_takes_the_zigzag_corridor_and_rpp_says_where_it_gave_up() {
     assert_eq!(rpp["believed_reached"], false, "{rpp}");
     assert_eq!(rpp["recoveries"][1], "spin", "{rpp}");
 }
+
+#[test]
+fn the_map_panel_frames_the_known_part_and_the_runs() {
+    use pathreel::Scenario;
+    use pathreel::render::Comparison;
+    let dir = tempfile::tempdir().unwrap();
+    let map = sandbox(dir.path());
+    let ideal = |region: &str| {
+        let mut scenario = Scenario::load(
+            None,
+            &[
+                format!("map.file={map}"),
+                "map.start=[-2.0,-0.5]".into(),
+                "map.goal=[1.8,0.5]".into(),
+                format!("render.map_region={region}"),
+            ],
+        )
+        .unwrap();
+        for run in &mut scenario.runs {
+            run.robot = pathreel::RobotKind::Ideal;
+        }
+        let records = pathreel::run::run_all(&scenario, &scenario.runs).unwrap();
+        Comparison::new(records).unwrap()
+    };
+    // The known sandbox is x, y in [-3, 3] m of a [-5, 5] m image; the runs lie inside it.
+    let [x0, y0, x1, y1] = ideal("\"auto\"").map_region_m();
+    assert!(
+        x0 < -2.9 && x0 > -4.1 && y0 < -2.9 && y0 > -4.1,
+        "{x0} {y0}"
+    );
+    assert!(x1 > 2.9 && x1 < 4.1 && y1 > 2.9 && y1 < 4.1, "{x1} {y1}");
+    assert_eq!(ideal("\"all\"").map_region_m(), [-5.0, -5.0, 5.0, 5.0]);
+    assert_eq!(
+        ideal("[-1, -2, 1, 2]").map_region_m(),
+        [-1.0, -2.0, 1.0, 2.0]
+    );
+    // Where every cell is known (the article's map), auto is the whole map.
+    let article = Scenario::article().unwrap();
+    let records = pathreel::run::run_all(&article, &article.runs).unwrap();
+    let comparison = Comparison::new(records).unwrap();
+    assert_eq!(comparison.map_region_m(), comparison.plan.bounds_m());
+}

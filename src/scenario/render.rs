@@ -28,7 +28,7 @@ section! {
 }
 
 /// What the map panel frames.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum MapRegion {
     /// `"auto"` or `"all"`.
@@ -45,4 +45,45 @@ pub enum RegionName {
     Auto,
     /// The whole map.
     All,
+}
+
+impl<'de> Deserialize<'de> for MapRegion {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct Region;
+        const EXPECTED: &str = "\"auto\", \"all\" or [x0, y0, x1, y1] in metres";
+        impl<'de> serde::de::Visitor<'de> for Region {
+            type Value = MapRegion;
+
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(EXPECTED)
+            }
+
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> std::result::Result<MapRegion, E> {
+                match v {
+                    "auto" => Ok(MapRegion::Named(RegionName::Auto)),
+                    "all" => Ok(MapRegion::Named(RegionName::All)),
+                    other => Err(E::custom(format!("{other:?}: expected {EXPECTED}"))),
+                }
+            }
+
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> std::result::Result<MapRegion, A::Error> {
+                let mut rect = Vec::new();
+                while let Some(v) = seq.next_element::<f64>()? {
+                    rect.push(v);
+                }
+                <[f64; 4]>::try_from(rect.as_slice())
+                    .map(MapRegion::Rect)
+                    .map_err(|_| {
+                        serde::de::Error::custom(format!(
+                            "{} numbers: expected {EXPECTED}",
+                            rect.len()
+                        ))
+                    })
+            }
+        }
+        d.deserialize_any(Region)
+    }
 }
