@@ -85,7 +85,7 @@ pub struct HuskyRobot {
 
 impl HuskyRobot {
     /// Builds the world (ground, walls, robot) and lets the robot settle at `start`; one that
-    /// tips over is built again at [`STEADY_SUBSTEPS`] × [`STEADY_PASSES`] (at least) where
+    /// tips over is built again at 8 substeps × 4 passes (at least) where
     /// `physics.steady_retry` says so.
     pub fn new(model: &RobotModel, plan: &Plan, scenario: &Scenario, start: Pose2) -> Result<Self> {
         let physics = &scenario.physics;
