@@ -9,6 +9,7 @@ use crate::model::{Geometry, RobotModel, mesh};
 use crate::plan::{Cell, Plan};
 use crate::planar::Point;
 
+use super::simplify::{MAX_MESH_TRIANGLES, simplified};
 use super::stroke::Pen;
 
 /// One vertex as the shader reads it. The colour's alpha selects the material (see scene.wgsl).
@@ -609,8 +610,8 @@ pub struct LinkPart {
 }
 
 /// The robot's visuals as meshes in their link frames, the closed solids first (in link order
-/// within each kind). A mesh that cannot be read becomes a small magenta box, and a warning names
-/// it.
+/// within each kind); a mesh of more than [`MAX_MESH_TRIANGLES`] is drawn simplified to that
+/// many. A mesh that cannot be read becomes a small magenta box, and a warning names it.
 pub fn robot_parts(model: &RobotModel) -> (Vec<LinkPart>, Vec<String>) {
     let mut parts = Vec::new();
     let mut warnings = Vec::new();
@@ -630,7 +631,10 @@ pub fn robot_parts(model: &RobotModel) -> (Vec<LinkPart>, Vec<String>) {
                     b.sphere(pose, *radius, -length / 2.0, colour);
                 }
                 Geometry::Mesh { path, scale } => match mesh::load_mesh(path) {
-                    Ok(m) => b.mesh(pose, &m.scaled(*scale), colour),
+                    Ok(m) => {
+                        let m = simplified(m.scaled(*scale), MAX_MESH_TRIANGLES);
+                        b.mesh(pose, &m, colour)
+                    }
                     Err(e) => {
                         warnings.push(format!(
                             "link `{}`: {e}; drawn as a magenta placeholder of its collision size",

@@ -22,6 +22,7 @@ pub(crate) mod plot;
 mod renderer;
 mod scene;
 mod shadow;
+mod simplify;
 mod solid;
 pub(crate) mod stroke;
 pub(crate) mod text;
