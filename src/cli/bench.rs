@@ -112,6 +112,27 @@ pub(super) fn bench_render(
         };
         scratch = Some((warmed(without)?, Vec::new()));
     }
+    // A scenario of the user's is timed against the article's frame, interleaved in the same go
+    // (the machines are noisy: the ratio is what to trust).
+    let article = if scenario.source.is_some() || scenario.runs != Scenario::article()?.runs {
+        let article = Scenario::article()?;
+        Some(Comparison::new(run_all(&article, &article.runs)?)?)
+    } else {
+        None
+    };
+    let mut article_renderer = match &article {
+        Some(c) => {
+            let (width, height) = c.default_size(&pathreel::render::Layout::Auto);
+            let options = RenderOptions {
+                width,
+                height,
+                antialias,
+                ..RenderOptions::default()
+            };
+            Some((warmed_renderer(c, options)?, c.duration_s(), Vec::new()))
+        }
+        None => None,
+    };
     for k in 0..frames {
         let t = duration * k as f64 / frames as f64;
         let started = Instant::now();
@@ -125,6 +146,10 @@ pub(super) fn bench_render(
         std::hint::black_box(planes.convert(&frame)?);
         yuv.push(yuv_started.elapsed());
         if let Some((r, times)) = &mut scratch {
+            times.push(r.render_timed(t)?.1.render);
+        }
+        if let Some((r, article_s, times)) = &mut article_renderer {
+            let t = *article_s * k as f64 / frames as f64;
             times.push(r.render_timed(t)?.1.render);
         }
         render.push(timing.render);
@@ -144,7 +169,15 @@ pub(super) fn bench_render(
         options.height
     );
     outln!("median of {frames} frames (ms):");
-    outln!("  render    {:7.2}", median(&mut render));
+    let render_ms = median(&mut render);
+    outln!("  render    {render_ms:7.2}");
+    if let Some((_, _, times)) = &mut article_renderer {
+        let article_ms = median(times);
+        outln!(
+            "  render    {article_ms:7.2}  the article's frame, interleaved: this one is {:.2}× it",
+            render_ms / article_ms
+        );
+    }
     outln!("  readback  {:7.2}", median(&mut readback));
     outln!("  fxaa+text {:7.2}", median(&mut finish));
     outln!("  png       {:7.2}", median(&mut encode));
