@@ -39,6 +39,9 @@ pub fn simplified(mesh: TriMesh, budget: usize) -> TriMesh {
     }
 }
 
+/// A cell's sums of positions, normals and colours, and how many vertices it holds.
+type Sums = ([f32; 3], [f32; 3], [f32; 3], f32);
+
 /// The mesh with its vertices merged per cell of side `cell` from `origin`.
 fn cluster(mesh: &TriMesh, origin: [f32; 3], cell: f32) -> TriMesh {
     let key = |p: [f32; 3]| {
@@ -47,7 +50,7 @@ fn cluster(mesh: &TriMesh, origin: [f32; 3], cell: f32) -> TriMesh {
     };
     // Each cell's new index, in order of first appearance, and its sums.
     let mut index: HashMap<(i32, i32, i32), u32> = HashMap::new();
-    let mut sums: Vec<([f32; 3], [f32; 3], [f32; 3], f32)> = Vec::new();
+    let mut sums: Vec<Sums> = Vec::new();
     let coloured = mesh.colours.len() == mesh.positions.len();
     let remap: Vec<u32> = mesh
         .positions
