@@ -10,7 +10,7 @@ use plotters::prelude::*;
 use super::{FONT, draw_png, legend, line, plot_error};
 use crate::error::Result;
 use crate::scenario::RUN_PALETTE;
-use crate::sweep::{RowResult, SweepRows, SweepSpec};
+use crate::sweep::{RowResult, SweepRows, SweepSpec, Values};
 
 /// The metrics a sweep's figure shows: (field, axis title).
 const SWEEP_METRICS: [(&str, &str); 4] = [
@@ -33,16 +33,20 @@ const LINE_BINS: usize = 1024;
 
 /// Each value's place among `values`, to look a row's value up by (a repeated value at its
 /// first place).
-fn places_of(values: &[String]) -> HashMap<&str, usize> {
+fn places_of(values: &Values) -> HashMap<String, usize> {
     let mut places = HashMap::with_capacity(values.len());
     for (i, v) in values.iter().enumerate() {
-        places.entry(v.as_str()).or_insert(i);
+        places.entry(v.into_owned()).or_insert(i);
     }
     places
 }
 
-/// For a list that repeats a value, each value's first place; `None` when none repeats.
-fn first_places(values: &[String]) -> Option<Vec<usize>> {
+/// For a list that repeats a value, each value's first place; `None` when none repeats (a
+/// range, whose values climb, never does: nothing is held for it).
+fn first_places(values: &Values) -> Option<Vec<usize>> {
+    let Values::List(values) = values else {
+        return None;
+    };
     let mut sorted: Vec<usize> = (0..values.len()).collect();
     sorted.sort_by(|&a, &b| values[a].cmp(&values[b]).then(a.cmp(&b)));
     if sorted.windows(2).all(|w| values[w[0]] != values[w[1]]) {
@@ -73,7 +77,7 @@ fn sweep_metric(row: &RowResult, field: &str) -> f64 {
 /// holds nothing per value but where a repeated value first stands.
 struct XAxis<'a> {
     /// The one varied key's values (empty with more keys or none).
-    values: &'a [String],
+    values: &'a Values,
     /// Rows per value: one for each robot and mode.
     rows_per_value: usize,
     /// Whether every value is a number.
@@ -84,14 +88,16 @@ struct XAxis<'a> {
 
 impl<'a> XAxis<'a> {
     fn new(spec: &'a SweepSpec) -> Self {
-        let values: &[String] = match spec.varied.as_slice() {
+        const NONE: &Values = &Values::List(Vec::new());
+        let values: &Values = match spec.varied.as_slice() {
             [one] => &one.values,
-            _ => &[],
+            _ => NONE,
         };
         XAxis {
             values,
             rows_per_value: (spec.robots.len() * spec.modes.len()).max(1),
-            numeric: values.iter().all(|v| v.parse::<f64>().is_ok()),
+            numeric: matches!(values, Values::Range { .. })
+                || values.iter().all(|v| v.parse::<f64>().is_ok()),
             first_places: first_places(values),
         }
     }
@@ -104,11 +110,11 @@ impl<'a> XAxis<'a> {
     fn place(&self, row: &RowResult) -> Option<usize> {
         let value = &row.row.values[0];
         let place = (row.row.index / self.rows_per_value) % self.values.len();
-        let place = if self.values[place] == *value {
+        let place = if self.values.get(place).is_some_and(|v| v == value.as_str()) {
             place
         } else {
             // A row laid out otherwise: look its value up.
-            self.values.iter().position(|v| v == value)?
+            self.values.iter().position(|v| v == value.as_str())?
         };
         Some(
             self.first_places
@@ -123,7 +129,12 @@ impl<'a> XAxis<'a> {
         }
         let place = self.place(row);
         if self.numeric {
-            place.map_or(0.0, |i| self.values[i].parse().unwrap_or(0.0))
+            place.map_or(0.0, |i| {
+                self.values
+                    .get(i)
+                    .and_then(|v| v.parse().ok())
+                    .unwrap_or(0.0)
+            })
         } else {
             place.map_or(0.0, |i| i as f64)
         }
@@ -134,8 +145,8 @@ impl<'a> XAxis<'a> {
             (false, true) => self
                 .values
                 .get(x.round().max(0.0) as usize)
-                .cloned()
-                .unwrap_or_default(),
+                .unwrap_or_default()
+                .into_owned(),
             _ => format!("{x:.2}"),
         }
     }
@@ -374,14 +385,14 @@ fn sweep_heat_map(
         .x_label_formatter(&|x| {
             a.values
                 .get(x.floor() as usize)
-                .cloned()
                 .unwrap_or_default()
+                .into_owned()
         })
         .y_label_formatter(&|y| {
             b.values
                 .get(y.floor() as usize)
-                .cloned()
                 .unwrap_or_default()
+                .into_owned()
         })
         .label_style((FONT, 13))
         .draw()
@@ -467,9 +478,19 @@ mod tests {
 
     #[test]
     fn a_repeated_value_stands_at_its_first_place() {
-        let values: Vec<String> = ["b", "a", "b", "c", "a"].map(String::from).into();
+        let values = Values::List(["b", "a", "b", "c", "a"].map(String::from).into());
         assert_eq!(first_places(&values), Some(vec![0, 1, 0, 3, 1]));
-        let distinct: Vec<String> = ["1", "2", "3"].map(String::from).into();
+        let distinct = Values::List(["1", "2", "3"].map(String::from).into());
         assert_eq!(first_places(&distinct), None);
+        // A range holds nothing: its values climb.
+        let range = crate::sweep::Varied::parse("k=1:50000:1").unwrap().values;
+        assert_eq!(first_places(&range), None);
+        assert_eq!(range.len(), 50_000);
+        assert_eq!(range.get(49_999).as_deref(), Some("50000"));
+        assert_eq!(
+            range,
+            Values::List(range.to_vec()),
+            "a range equals its list"
+        );
     }
 }

@@ -33,7 +33,83 @@ pub struct Varied {
     /// The scenario key.
     pub key: String,
     /// Its values, as given.
-    pub values: Vec<String>,
+    pub values: Values,
+}
+
+/// A varied key's values: a list as given, or a range `START:STOP:STEP` whose values are worked
+/// out one at a time, so a sweep of many rows holds none of them. Either is a list of strings
+/// in documents (a range read back is a list of the same values, and equal to it).
+#[derive(Debug, Clone)]
+pub enum Values {
+    /// The values as listed.
+    List(Vec<String>),
+    /// `count` values from `start`, `step` apart.
+    Range {
+        /// The first value.
+        start: f64,
+        /// The step between values.
+        step: f64,
+        /// How many values.
+        count: usize,
+    },
+}
+
+impl Values {
+    /// How many values.
+    pub fn len(&self) -> usize {
+        match self {
+            Values::List(values) => values.len(),
+            Values::Range { count, .. } => *count,
+        }
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Value `i`, if there is one.
+    pub fn get(&self, i: usize) -> Option<std::borrow::Cow<'_, str>> {
+        match self {
+            Values::List(values) => values.get(i).map(|v| v.as_str().into()),
+            Values::Range { start, step, count } => {
+                (i < *count).then(|| format_number(start + i as f64 * step).into())
+            }
+        }
+    }
+
+    /// The values in order.
+    pub fn iter(&self) -> impl Iterator<Item = std::borrow::Cow<'_, str>> + '_ {
+        (0..self.len()).filter_map(|i| self.get(i))
+    }
+
+    /// Whether two values can be the same string (a range's never are: it climbs).
+    pub fn may_repeat(&self) -> bool {
+        matches!(self, Values::List(_))
+    }
+
+    /// The values as a list.
+    pub fn to_vec(&self) -> Vec<String> {
+        self.iter().map(|v| v.into_owned()).collect()
+    }
+}
+
+impl PartialEq for Values {
+    fn eq(&self, other: &Self) -> bool {
+        self.len() == other.len() && self.iter().eq(other.iter())
+    }
+}
+
+impl Serialize for Values {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.collect_seq(self.iter())
+    }
+}
+
+impl<'de> Deserialize<'de> for Values {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        Vec::<String>::deserialize(d).map(Values::List)
+    }
 }
 
 impl Varied {
@@ -51,7 +127,7 @@ impl Varied {
         }
         let values = values.trim();
         let parts: Vec<&str> = values.split(':').collect();
-        let values: Vec<String> = if parts.len() == 3 {
+        let values = if parts.len() == 3 {
             let number = |s: &str| {
                 s.trim()
                     .parse::<f64>()
@@ -70,15 +146,14 @@ impl Varied {
             if count > DEFAULT_MAX_ROWS * 10 {
                 return Err(usage(&format!("the range has {count} values")));
             }
-            (0..count)
-                .map(|i| format_number(start + i as f64 * step))
-                .collect()
+            Values::Range { start, step, count }
         } else {
-            values.split(',').map(|v| v.trim().to_string()).collect()
+            let list: Vec<String> = values.split(',').map(|v| v.trim().to_string()).collect();
+            if list.iter().any(String::is_empty) {
+                return Err(usage("a value is empty"));
+            }
+            Values::List(list)
         };
-        if values.iter().any(String::is_empty) {
-            return Err(usage("a value is empty"));
-        }
         Ok(Varied {
             key: key.to_string(),
             values,
@@ -136,7 +211,8 @@ impl SweepSpec {
         rest /= self.robots.len();
         let mut values = vec![String::new(); self.varied.len()];
         for (slot, varied) in values.iter_mut().zip(&self.varied).rev() {
-            *slot = varied.values[rest % varied.values.len()].clone();
+            let at = rest % varied.values.len();
+            *slot = varied.values.get(at).unwrap_or_default().into_owned();
             rest /= varied.values.len();
         }
         RowSpec {
@@ -188,7 +264,7 @@ impl SweepSpec {
             )));
         }
         for varied in &self.varied {
-            for value in &varied.values {
+            for value in varied.values.iter() {
                 let mut trial = scenario.clone();
                 trial.set_from(
                     &format!("--vary {}={value}", varied.key),
@@ -764,13 +840,13 @@ mod tests {
     #[test]
     fn values_are_lists_or_inclusive_ranges() {
         let v = Varied::parse("control.k_omega=1:5:1").unwrap();
-        assert_eq!(v.values, ["1", "2", "3", "4", "5"]);
+        assert_eq!(v.values.to_vec(), ["1", "2", "3", "4", "5"]);
         let v = Varied::parse("control.r_switch_m=0.1:0.5:0.2").unwrap();
-        assert_eq!(v.values, ["0.1", "0.3", "0.5"]);
+        assert_eq!(v.values.to_vec(), ["0.1", "0.3", "0.5"]);
         let v = Varied::parse("control.k_omega=1:4.5:2").unwrap();
-        assert_eq!(v.values, ["1", "3"], "4.5 is not landed on");
+        assert_eq!(v.values.to_vec(), ["1", "3"], "4.5 is not landed on");
         let v = Varied::parse("control.follower=heading, stanley").unwrap();
-        assert_eq!(v.values, ["heading", "stanley"]);
+        assert_eq!(v.values.to_vec(), ["heading", "stanley"]);
         for bad in [
             "k",
             "=1",

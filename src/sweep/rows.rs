@@ -41,7 +41,7 @@ fn difference(theirs: &SweepInfo, ours: &SweepInfo) -> String {
     let keys = |s: &super::SweepSpec| -> Vec<String> {
         s.varied
             .iter()
-            .map(|v| format!("{}={}", v.key, v.values.join(",")))
+            .map(|v| format!("{}={}", v.key, v.values.to_vec().join(",")))
             .collect()
     };
     if keys(a) != keys(b) {
