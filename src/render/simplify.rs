@@ -10,9 +10,10 @@ use std::collections::HashMap;
 
 use crate::model::mesh::TriMesh;
 
-/// The most triangles one visual mesh is drawn with (the builtin Husky's largest part has
-/// far fewer, so its frames are untouched).
-pub const MAX_MESH_TRIANGLES: usize = 2000;
+/// The most triangles one visual mesh is drawn with: a few hundred pixels across, a part shows
+/// no more (the builtin Husky's largest part, its wheel, has 256 faces, so its frames are
+/// untouched).
+pub const MAX_MESH_TRIANGLES: usize = 800;
 
 /// `mesh` with at most `budget` triangles, or as it is where it has no more. The grid starts
 /// at 1/256 of the mesh's largest side and halves its resolution until the mesh fits (at 1/4 it
