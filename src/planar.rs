@@ -109,6 +109,13 @@ pub fn heading(a: Point, b: Point) -> f64 {
     (b[1] - a[1]).atan2(b[0] - a[0])
 }
 
+/// The length of a polyline (m): the sum of its segments.
+pub fn polyline_length(line: &[Point]) -> f64 {
+    line.windows(2)
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .sum()
+}
+
 /// Shortest distance from `p` to a polyline (to the single point if it has one vertex).
 pub fn distance_to_polyline(p: Point, line: &[Point]) -> f64 {
     if line.len() == 1 {

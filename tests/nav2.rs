@@ -76,8 +76,12 @@ fn robot() -> String {
 }
 
 fn run_json(args: &[String]) -> serde_json::Value {
-    let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    let out = pathreel(&args);
+    json_of(&args.iter().map(String::as_str).collect::<Vec<_>>())
+}
+
+/// The JSON a command that must succeed prints.
+fn json_of(args: &[&str]) -> serde_json::Value {
+    let out = pathreel(args);
     assert!(
         out.status.success(),
         "pathreel {args:?}: {}",
@@ -126,7 +130,7 @@ fn the_params_file_alone_plans_with_navfn_and_reaches_with_mppi_and_rpp() {
 #[test]
 fn a_stuck_controller_recovers_as_the_tree_does_and_says_why_it_gave_up() {
     // RPP's collision check in the article's narrow gap: the tree's round robin, then failure.
-    let out = pathreel(&[
+    let report = json_of(&[
         "run",
         "--json",
         "--scenario",
@@ -136,8 +140,6 @@ fn a_stuck_controller_recovers_as_the_tree_does_and_says_why_it_gave_up() {
         "--set",
         "control.goal_tolerance_m=0.25",
     ]);
-    assert!(out.status.success());
-    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let kinds: Vec<&str> = report["recoveries"]
         .as_array()
         .unwrap()
@@ -152,8 +154,7 @@ fn a_stuck_controller_recovers_as_the_tree_does_and_says_why_it_gave_up() {
     );
     assert_eq!(report["reached"], false);
     // The article's follower has no navigator: nothing recovered, its keys as before.
-    let out = pathreel(&["run", "--json"]);
-    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let report = json_of(&["run", "--json"]);
     assert_eq!(report["recoveries"], serde_json::json!([]));
     assert_eq!(report["planner"], "astar");
     assert!(report.get("navigation_failure").is_none());
@@ -234,18 +235,12 @@ fn recoveries_go_out_in_the_mcap_as_text() {
 
 #[test]
 fn mppi_takes_the_zigzag_corridor_and_rpp_says_where_it_gave_up() {
-    let out = pathreel(&[
+    let report = json_of(&[
         "experiments",
         "--json",
         "--scenario",
         "assets/scenarios/zigzag.toml",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let rows = report["rows"].as_array().unwrap();
     let row = |label: &str| rows.iter().find(|r| r["label"] == label).unwrap();
     let mppi = row("Nav2 MPPI");

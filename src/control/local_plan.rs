@@ -5,7 +5,7 @@
 use super::kinematics::{inverse, limit};
 use super::path::PathProgress;
 use super::{Arrival, MppiSamples, TickFollower};
-use crate::planar::{Point, Pose2, WheelSpeeds, heading, wrap};
+use crate::planar::{Point, Pose2, WheelSpeeds, heading, polyline_length, wrap};
 use crate::scenario::ControlParams;
 
 /// The plan as poses `spacing_m` apart, with the robot's progress along it.
@@ -72,10 +72,7 @@ impl LocalPlan {
 
     /// The pruned plan's length (m): Nav2's remaining path length.
     pub fn length(&self) -> f64 {
-        self.points
-            .windows(2)
-            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
-            .sum()
+        polyline_length(&self.points)
     }
 }
 

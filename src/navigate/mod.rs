@@ -28,7 +28,7 @@ use crate::control::{
 };
 use crate::plan::costmap2d::LETHAL_OBSTACLE;
 use crate::plan::{Costmap2d, navfn};
-use crate::planar::{Point, Pose2, WheelSpeeds};
+use crate::planar::{Point, Pose2, WheelSpeeds, polyline_length};
 use crate::scenario::{ControlParams, Nav2Params, NavfnParams};
 
 /// The round robin of the tree's recoveries, in its order.
@@ -158,10 +158,7 @@ impl Navigator {
         }
         self.next_replan_s = t_s + 1.0 / self.params.replan_hz;
         let remaining = remaining_path(&self.path, pose.position());
-        let length: f64 = remaining
-            .windows(2)
-            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
-            .sum();
+        let length = polyline_length(remaining);
         let clear = remaining
             .iter()
             .all(|&p| replanner.costmap.cost_at(p) < LETHAL_OBSTACLE);

@@ -244,10 +244,7 @@ pub fn compare_planners(
         }
         let Some(plan) = plan else { continue };
         let points = &plan.waypoints;
-        let length_m = points
-            .windows(2)
-            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
-            .sum();
+        let length_m = crate::planar::polyline_length(points);
         let mut clearance_m = f64::INFINITY;
         for w in points.windows(2) {
             let steps = ((w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]) / 0.05)
