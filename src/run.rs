@@ -16,8 +16,8 @@ use crate::navigate::{Navigator, Replanner};
 use crate::plan::{Costmap2d, Plan, RobotShape, global_shape, load_map};
 use crate::planar::{Pose2, WheelSpeeds};
 use crate::scenario::{
-    BUILTIN_HUSKY_FOOTPRINT_M, BUILTIN_HUSKY_TREAD_M, ControlParams, FollowerKind, Mode,
-    PlannerAlgorithm, RunSpec, Scenario,
+    BUILTIN_HUSKY_FOOTPRINT_M, BUILTIN_HUSKY_TREAD_M, BUILTIN_HUSKY_WHEEL_SEPARATION_MULTIPLIER,
+    ControlParams, FollowerKind, Mode, PlannerAlgorithm, RunSpec, Scenario,
 };
 use crate::sensing::{self, Localizer};
 use crate::sim::{Robot, build_robot_from};
@@ -353,7 +353,16 @@ pub struct Prepared {
 impl Prepared {
     /// Applies the run's overrides to `base` and plans.
     pub fn new(spec: &RunSpec, base: &Scenario) -> Result<Prepared> {
-        let (scenario, model) = with_robot_geometry(spec.scenario(base)?)?;
+        let (mut scenario, model) = with_robot_geometry(spec.scenario(base)?)?;
+        let builtin =
+            scenario.urdf_path().is_none() && scenario.robot.urdf == crate::model::BUILTIN_HUSKY;
+        scenario.control.wheel_separation_multiplier.get_or_insert(
+            if builtin && spec.robot == crate::scenario::RobotKind::Husky {
+                BUILTIN_HUSKY_WHEEL_SEPARATION_MULTIPLIER
+            } else {
+                1.0
+            },
+        );
         let plan = Plan::from_scenario(&scenario)?;
         Ok(Prepared {
             colour: base.colour_of(spec)?,
@@ -644,6 +653,26 @@ mod tests {
         let steps = m.wall_contact_s * 240.0;
         assert!((steps - steps.round()).abs() < 1e-6, "{steps}");
         assert!(m.wall_contact_s <= m.wall_contact_steps as f64 * 0.05 + 1e-9);
+    }
+
+    #[test]
+    fn nav2_twists_take_the_robots_own_base_controller() {
+        use crate::scenario::RobotKind::{Husky, Ideal};
+        let article = Scenario::article().unwrap();
+        let multiplier = |robot, set: &[&str]| {
+            let spec = RunSpec::new("r", robot, Mode::Closed, set);
+            let prepared = Prepared::new(&spec, &article).unwrap();
+            let c = &prepared.scenario().control;
+            (c.wheel_separation_multiplier, c.twist_tread())
+        };
+        let husky = multiplier(Husky, &[]);
+        assert_eq!(husky.0, Some(BUILTIN_HUSKY_WHEEL_SEPARATION_MULTIPLIER));
+        assert!((husky.1 - 0.555 * 1.875).abs() < 1e-12);
+        assert_eq!(multiplier(Ideal, &[]), (Some(1.0), 0.555));
+        let set = ["control.wheel_separation_multiplier=1.5"];
+        assert_eq!(multiplier(Husky, &set).0, Some(1.5));
+        // The article's followers drive over the tread itself.
+        assert_eq!(article.control.tread(), 0.555);
     }
 
     #[test]

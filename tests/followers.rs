@@ -132,22 +132,14 @@ fn the_ideal_robot_results_are_pinned_to_the_bit() {
 #[test]
 fn nav2s_followers_reach_without_touching_on_the_article_map_and_through_the_narrow_gap() {
     use RobotKind::Husky;
-    // On the narrow gap (0.2 m each side of the Husky) Nav2's RPP defaults stop at the first
-    // corner: there the path's own pose puts the footprint on the wall, and the collision check
-    // refuses to go on. A shorter carrot, an earlier in-place turn and a shorter check pass.
-    let rpp_narrow = [
-        NARROW,
-        "control.regulated_pure_pursuit.lookahead_dist=0.4",
-        "control.regulated_pure_pursuit.rotate_to_heading_min_angle=0.5",
-        "control.regulated_pure_pursuit.max_allowed_time_to_collision_up_to_carrot=0.5",
-    ];
-    // MPPI stops beside the narrow gap's goal, 0.13 m off: Nav2's own goal tolerance, 0.25 m.
-    let mppi_narrow = [NARROW, "control.goal_tolerance_m=0.25"];
+    // Nav2's defaults at Nav2's goal tolerance, through the gap of 0.2 m each side of the Husky,
+    // its twists turned into wheel speeds as Clearpath's base controller does.
+    let narrow = [NARROW, "control.goal_tolerance_m=0.25"];
     let specs = [
         spec(Husky, "regulated_pure_pursuit", &[]),
         spec(Husky, "mppi", &[]),
-        spec(Husky, "regulated_pure_pursuit", &rpp_narrow),
-        spec(Husky, "mppi", &mppi_narrow),
+        spec(Husky, "regulated_pure_pursuit", &narrow),
+        spec(Husky, "mppi", &narrow),
     ];
     let records = simulate(&specs);
     for (spec, record) in specs.iter().zip(&records) {
@@ -159,10 +151,18 @@ fn nav2s_followers_reach_without_touching_on_the_article_map_and_through_the_nar
             spec.label.split(' ').nth(1).unwrap()
         );
     }
-    let defaults = simulate(&[spec(Husky, "regulated_pure_pursuit", &[NARROW])]);
+    // Driven over the bare tread, the skid-steered Husky turns less than RPP commands, and at
+    // the gap's first corner its footprint comes onto the wall.
+    let bare = [
+        NARROW,
+        "control.goal_tolerance_m=0.25",
+        "control.wheel_separation_multiplier=1",
+    ];
+    let bare = simulate(&[spec(Husky, "regulated_pure_pursuit", &bare)]);
     assert!(
-        !defaults[0].trace.metrics.reached,
-        "Nav2's RPP defaults stop before the narrow gap's first corner"
+        !bare[0].trace.metrics.reached,
+        "{:?}",
+        bare[0].trace.metrics
     );
 }
 

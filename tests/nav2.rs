@@ -127,10 +127,9 @@ fn the_params_file_alone_plans_with_navfn_and_reaches_with_mppi_and_rpp() {
     }
 }
 
-#[test]
-fn a_stuck_controller_recovers_as_the_tree_does_and_says_why_it_gave_up() {
-    // RPP's collision check in the article's narrow gap: the tree's round robin, then failure.
-    let report = json_of(&[
+/// RPP through the article's narrow gap on the Husky, its twists over `multiplier` × the tread.
+fn narrow_gap_rpp(multiplier: &str) -> serde_json::Value {
+    json_of(&[
         "run",
         "--json",
         "--scenario",
@@ -139,14 +138,38 @@ fn a_stuck_controller_recovers_as_the_tree_does_and_says_why_it_gave_up() {
         "control.follower=regulated_pure_pursuit",
         "--set",
         "control.goal_tolerance_m=0.25",
-    ]);
-    let kinds: Vec<&str> = report["recoveries"]
+        "--set",
+        &format!("control.wheel_separation_multiplier={multiplier}"),
+    ])
+}
+
+fn recovery_kinds(report: &serde_json::Value) -> Vec<&str> {
+    report["recoveries"]
         .as_array()
         .unwrap()
         .iter()
         .map(|r| r["kind"].as_str().unwrap())
-        .collect();
-    assert_eq!(&kinds[..4], ["clear_costmaps", "spin", "wait", "back_up"]);
+        .collect()
+}
+
+#[test]
+fn a_stuck_controller_recovers_as_the_tree_does_and_says_why_it_gave_up() {
+    // Below Clearpath's 1.875 the Husky turns less than RPP asks, and its footprint meets the
+    // gap's walls: at 1.4 the round robin's BackUp gets it through.
+    let report = narrow_gap_rpp("1.4");
+    assert_eq!(report["reached"], true, "{report}");
+    assert_eq!(report["wall_contact_steps"], 0, "{report}");
+    assert_eq!(
+        recovery_kinds(&report),
+        ["clear_costmaps", "spin", "wait", "back_up"]
+    );
+    // At 1 (the bare tread) it comes onto the walls again after each BackUp, until the
+    // tree's retries run out.
+    let report = narrow_gap_rpp("1");
+    assert_eq!(
+        &recovery_kinds(&report)[..4],
+        ["clear_costmaps", "spin", "wait", "back_up"]
+    );
     let why = report["navigation_failure"].as_str().unwrap();
     assert!(
         why.contains("after 6 recoveries") && why.contains("collision ahead"),
@@ -208,6 +231,8 @@ fn recoveries_go_out_in_the_mcap_as_text() {
         "control.follower=regulated_pure_pursuit",
         "--set",
         "control.goal_tolerance_m=0.25",
+        "--set",
+        "control.wheel_separation_multiplier=1",
         "--mcap",
         &file.display().to_string(),
     ]);
@@ -234,19 +259,28 @@ fn recoveries_go_out_in_the_mcap_as_text() {
 }
 
 #[test]
-fn mppi_takes_the_zigzag_corridor_and_rpp_says_where_it_gave_up() {
-    let report = json_of(&[
-        "experiments",
-        "--json",
-        "--scenario",
-        "assets/scenarios/zigzag.toml",
-    ]);
-    let rows = report["rows"].as_array().unwrap();
-    let row = |label: &str| rows.iter().find(|r| r["label"] == label).unwrap();
-    let mppi = row("Nav2 MPPI");
-    assert_eq!(mppi["reached"], true, "{mppi}");
-    assert_eq!(mppi["wall_contact_steps"], 0, "{mppi}");
-    let rpp = row("Nav2 RPP");
+fn nav2s_followers_take_the_zigzag_corridor_and_rpp_over_the_bare_tread_gives_up() {
+    let rows = |extra: &[&str]| {
+        let mut args = vec![
+            "experiments",
+            "--json",
+            "--scenario",
+            "assets/scenarios/zigzag.toml",
+        ];
+        args.extend_from_slice(extra);
+        json_of(&args)["rows"].as_array().unwrap().clone()
+    };
+    let row = |rows: &[serde_json::Value], label: &str| {
+        rows.iter().find(|r| r["label"] == label).unwrap().clone()
+    };
+    let rows_default = rows(&[]);
+    for label in ["Nav2 MPPI", "Nav2 RPP"] {
+        let run = row(&rows_default, label);
+        assert_eq!(run["reached"], true, "{run}");
+        assert_eq!(run["wall_contact_steps"], 0, "{run}");
+    }
+    let bare = rows(&["--set", "control.wheel_separation_multiplier=1"]);
+    let rpp = row(&bare, "Nav2 RPP");
     assert_eq!(rpp["reached"], false, "{rpp}");
     assert_eq!(rpp["believed_reached"], false, "{rpp}");
     assert_eq!(rpp["recoveries"][1], "spin", "{rpp}");

@@ -128,7 +128,7 @@ impl Nav2Tracking {
             speed: SpeedEstimate::default(),
             arrival: Arrival::new(params),
             done: waypoints.len() < 2,
-            tread_m: params.tread(),
+            tread_m: params.twist_tread(),
             v_max: params.v_max,
             spacing_m,
             prune_m: params.prune_distance_m,

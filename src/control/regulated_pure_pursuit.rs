@@ -131,7 +131,9 @@ impl RegulatedPurePursuit {
     /// steps of one costmap cell, up to the carrot's distance or the time limit.
     fn collision_imminent(&self, pose: Pose2, v: f64, w: f64, carrot_dist: f64) -> bool {
         let map = &self.costmap;
-        let lethal = |x: f64, y: f64, yaw: f64| map.footprint_cost(x, y, yaw) >= LETHAL_OBSTACLE;
+        let lethal = |x: f64, y: f64, yaw: f64| {
+            map.footprint_cost_from(Pose2::new(x, y, yaw), pose) >= LETHAL_OBSTACLE
+        };
         if lethal(pose.x, pose.y, pose.yaw) {
             return true;
         }

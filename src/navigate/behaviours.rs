@@ -1,7 +1,8 @@
 //! Nav2's behaviours (nav2_behaviors) that get a stuck robot going: Spin, Wait and BackUp. Each
 //! is one small object with a start, a per-cycle update and a stop reason; the navigator decides
 //! which runs. Their motions are checked for walls ahead on the costmap, as Nav2's collision
-//! checker does (the footprint's cost lethal or off the map is a collision).
+//! checker does (the footprint's cost lethal or off the map is a collision; the cells under the
+//! robot now cleared with the costmap's `footprint_clearing`).
 
 use crate::plan::Costmap2d;
 use crate::plan::costmap2d::LETHAL_OBSTACLE;
@@ -154,7 +155,7 @@ fn spin_collides(
     (0..cycles)
         .map(|i| speed * i as f64 * period_s)
         .take_while(|turn| turn.abs() <= remaining)
-        .any(|turn| collides(costmap, Pose2::new(pose.x, pose.y, pose.yaw + turn)))
+        .any(|turn| collides(costmap, Pose2::new(pose.x, pose.y, pose.yaw + turn), pose))
 }
 
 /// Whether the footprint touches a wall along a straight drive at `speed` (m/s) from `pose`,
@@ -176,12 +177,15 @@ fn drive_collides(
             collides(
                 costmap,
                 Pose2::new(pose.x + d * cos, pose.y + d * sin, pose.yaw),
+                pose,
             )
         })
 }
 
-fn collides(costmap: &Costmap2d, pose: Pose2) -> bool {
-    costmap.footprint_cost(pose.x, pose.y, pose.yaw) >= LETHAL_OBSTACLE
+/// Whether the footprint at `at` touches a wall, for a robot standing at `now` (the cells under
+/// it cleared as the costmap says).
+fn collides(costmap: &Costmap2d, at: Pose2, now: Pose2) -> bool {
+    costmap.footprint_cost_from(at, now) >= LETHAL_OBSTACLE
 }
 
 #[cfg(test)]

@@ -125,7 +125,7 @@ impl Navigator {
             goal: path[path.len() - 1],
             path: path.to_vec(),
             period_s: 1.0 / control.rate_hz,
-            tread_m: control.tread(),
+            tread_m: control.twist_tread(),
             v_max: control.v_max,
             next_replan_s: 1.0 / params.replan_hz,
             progress: ProgressChecker {

@@ -6,7 +6,7 @@
 
 use super::costmap::squared_distance_to_walls;
 use super::grid::{Cell, Grid};
-use crate::planar::{Point, distance_to_segment};
+use crate::planar::{Point, Pose2, distance_to_segment};
 use crate::scenario::{CostmapParams, GlobalCostmapParams};
 
 /// Nav2's free cell.
@@ -80,6 +80,9 @@ pub struct Costmap2d {
     pub shape: RobotShape,
     /// Nav2's `cost_scaling_factor` (1/m).
     pub cost_scaling_factor: f64,
+    /// Whether the walls under the robot's outline now are no obstacle to its next move
+    /// ([`Self::footprint_cost_from`]): Nav2's obstacle layer's `footprint_clearing_enabled`.
+    pub footprint_clearing: bool,
 }
 
 impl Costmap2d {
@@ -98,13 +101,15 @@ impl Costmap2d {
             cost_scaling_factor: params.cost_scaling_factor,
             resolution_key: "control.costmap.resolution",
         };
-        Self::build(
+        let mut map = Self::build(
             grid,
             cell_size_m,
             &inflation,
             shape,
             Unknown::AsTheGridHasThem,
-        )
+        )?;
+        map.footprint_clearing = params.footprint_clearing;
+        Ok(map)
     }
 
     /// The global costmap Nav2's planner sees: the static layer from `grid` (its walls lethal; a
@@ -194,6 +199,7 @@ impl Costmap2d {
             costs,
             shape,
             cost_scaling_factor: scaling,
+            footprint_clearing: false,
         })
     }
 
@@ -216,19 +222,56 @@ impl Costmap2d {
     /// The highest cost under the robot's outline at `pose` (x, y, yaw): its centre's cost for
     /// a circle, the cells along its polygon's edges otherwise (Nav2's footprint cost).
     pub fn footprint_cost(&self, x: f64, y: f64, yaw: f64) -> u8 {
-        let RobotShape::Polygon(points) = &self.shape else {
-            return self.cost_at([x, y]);
+        self.outline_cost(Pose2::new(x, y, yaw), |_| false)
+    }
+
+    /// [`Self::footprint_cost`] at `at` for a robot standing at `now`: with
+    /// [`Self::footprint_clearing`], the cells its outline at `now` covers count as free, as
+    /// Nav2's obstacle layer clears them (a wall the robot already touches stops only a move
+    /// onto further wall cells, and never the robot where it stands).
+    pub fn footprint_cost_from(&self, at: Pose2, now: Pose2) -> u8 {
+        if !self.footprint_clearing {
+            return self.outline_cost(at, |_| false);
+        }
+        let half = 0.5 * self.resolution_m;
+        match &self.shape {
+            RobotShape::Circle(r) => self.outline_cost(at, |c| {
+                let dx = ((c[0] - now.x).abs() - half).max(0.0);
+                let dy = ((c[1] - now.y).abs() - half).max(0.0);
+                dx.hypot(dy) <= *r
+            }),
+            RobotShape::Polygon(points) => {
+                let outline: Vec<Point> = points.iter().map(|&p| world(now, p)).collect();
+                self.outline_cost(at, |c| square_meets_polygon(c, half, &outline))
+            }
+        }
+    }
+
+    /// The highest cost under the outline at `pose`, the lethal cells whose centre `cleared`
+    /// accepts counted as free.
+    fn outline_cost(&self, pose: Pose2, cleared: impl Fn(Point) -> bool) -> u8 {
+        let cost_of = |p: Point| -> u8 {
+            let Some((cx, cy)) = self.world_to_map(p) else {
+                return NO_INFORMATION;
+            };
+            let cost = self.costs[cy * self.size_x + cx];
+            if cost == LETHAL_OBSTACLE && cleared(self.cell_centre(cx, cy)) {
+                FREE_SPACE
+            } else {
+                cost
+            }
         };
-        let (sin, cos) = yaw.sin_cos();
-        let world = |p: Point| [x + cos * p[0] - sin * p[1], y + sin * p[0] + cos * p[1]];
+        let RobotShape::Polygon(points) = &self.shape else {
+            return cost_of(pose.position());
+        };
         let mut worst = FREE_SPACE;
         for (a, b) in edges(points) {
-            let (a, b) = (world(a), world(b));
+            let (a, b) = (world(pose, a), world(pose, b));
             let steps =
                 ((b[0] - a[0]).hypot(b[1] - a[1]) / (0.5 * self.resolution_m)).ceil() as usize;
             for i in 0..=steps.max(1) {
                 let t = i as f64 / steps.max(1) as f64;
-                let cost = self.cost_at([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
+                let cost = cost_of([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
                 if cost == LETHAL_OBSTACLE || cost == NO_INFORMATION {
                     return cost;
                 }
@@ -237,6 +280,42 @@ impl Costmap2d {
         }
         worst
     }
+
+    /// The centre of cell (`x`, `y`) in the map frame (m).
+    fn cell_centre(&self, x: usize, y: usize) -> Point {
+        [
+            self.origin_m[0] + (x as f64 + 0.5) * self.resolution_m,
+            self.origin_m[1] + (y as f64 + 0.5) * self.resolution_m,
+        ]
+    }
+}
+
+/// `p`, in the robot's frame at `pose`, in the map frame.
+fn world(pose: Pose2, p: Point) -> Point {
+    let (sin, cos) = pose.yaw.sin_cos();
+    [
+        pose.x + cos * p[0] - sin * p[1],
+        pose.y + sin * p[0] + cos * p[1],
+    ]
+}
+
+/// Whether the axis-aligned square of half side `half` around `centre` and the convex
+/// `polygon` overlap (separating axes: the square's two, each edge's normal).
+fn square_meets_polygon(centre: Point, half: f64, polygon: &[Point]) -> bool {
+    let apart = |axis: Point| {
+        let (lo, hi) = polygon
+            .iter()
+            .map(|p| (p[0] - centre[0]) * axis[0] + (p[1] - centre[1]) * axis[1])
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), d| {
+                (lo.min(d), hi.max(d))
+            });
+        let reach = half * (axis[0].abs() + axis[1].abs());
+        lo > reach || hi < -reach
+    };
+    if apart([1.0, 0.0]) || apart([0.0, 1.0]) {
+        return false;
+    }
+    !edges(polygon).any(|(a, b)| apart([a[1] - b[1], b[0] - a[0]]))
 }
 
 /// An inflation layer's settings, and the key that sets its resolution (for errors).
@@ -281,6 +360,7 @@ mod tests {
             resolution,
             inflation_radius: 0.7,
             cost_scaling_factor: 3.0,
+            footprint_clearing: true,
             robot_radius: None,
         }
     }
@@ -306,20 +386,56 @@ mod tests {
         assert_eq!(inflation_cost(0.7, false, 0.3, 3.0), 75);
     }
 
-    #[test]
-    fn a_rectangles_radii_and_outline_cost() {
-        let shape = RobotShape::rectangle([1.0, 0.69]);
-        assert!((shape.inscribed_radius() - 0.345).abs() < 1e-12);
-        assert!((shape.circumscribed_radius() - 0.5f64.hypot(0.345)).abs() < 1e-12);
+    /// A 4 × 3 m map at 0.1 m with one wall cell, x 3–4 m, y 1–2 m.
+    fn one_wall_cell(shape: RobotShape) -> Costmap2d {
         let rows: Vec<String> = ["S...", "....", "...G"]
             .iter()
             .map(|r| r.to_string())
             .collect();
         let mut grid = Grid::parse(&rows, 3.0).unwrap();
         grid.set((1, 3), Cell::Wall);
-        let map = Costmap2d::new(&grid, 1.0, &params(0.1), shape).unwrap();
+        Costmap2d::new(&grid, 1.0, &params(0.1), shape).unwrap()
+    }
+
+    #[test]
+    fn a_rectangles_radii_and_outline_cost() {
+        let shape = RobotShape::rectangle([1.0, 0.69]);
+        assert!((shape.inscribed_radius() - 0.345).abs() < 1e-12);
+        assert!((shape.circumscribed_radius() - 0.5f64.hypot(0.345)).abs() < 1e-12);
+        let map = one_wall_cell(shape);
         // Facing the wall 0.45 m before it, the front edge lies on it; turned 90°, it does not.
         assert_eq!(map.footprint_cost(2.55, 1.5, 0.0), LETHAL_OBSTACLE);
         assert!(map.footprint_cost(2.55, 1.5, std::f64::consts::FRAC_PI_2) < LETHAL_OBSTACLE);
+    }
+
+    #[test]
+    fn footprint_clearing_frees_the_cells_under_the_robot_now_only() {
+        let mut map = one_wall_cell(RobotShape::rectangle([1.0, 0.69]));
+        // The front edge 0.05 m into the wall (x from 3 m).
+        let now = Pose2::new(2.55, 1.5, 0.0);
+        assert_eq!(map.footprint_cost(2.55, 1.5, 0.0), LETHAL_OBSTACLE);
+        assert!(map.footprint_cost_from(now, now) < LETHAL_OBSTACLE);
+        // Backing off is free; turned on the spot the corners sweep cells it does not cover now.
+        assert!(map.footprint_cost_from(Pose2::new(2.4, 1.5, 0.0), now) < LETHAL_OBSTACLE);
+        assert_eq!(
+            map.footprint_cost_from(Pose2::new(2.75, 1.5, 0.0), now),
+            LETHAL_OBSTACLE
+        );
+        assert_eq!(
+            map.footprint_cost_from(Pose2::new(2.55, 1.5, 0.3), now),
+            LETHAL_OBSTACLE
+        );
+        map.footprint_clearing = false;
+        assert_eq!(map.footprint_cost_from(now, now), LETHAL_OBSTACLE);
+        // A circle clears the cells its disc covers.
+        map.shape = RobotShape::Circle(0.3);
+        map.footprint_clearing = true;
+        let at_wall = Pose2::new(3.05, 1.5, 0.0);
+        assert_eq!(map.footprint_cost(3.05, 1.5, 0.0), LETHAL_OBSTACLE);
+        assert!(map.footprint_cost_from(at_wall, at_wall) < LETHAL_OBSTACLE);
+        assert_eq!(
+            map.footprint_cost_from(Pose2::new(3.5, 1.5, 0.0), at_wall),
+            LETHAL_OBSTACLE
+        );
     }
 }

@@ -69,6 +69,14 @@ section! {
         /// distance between its left and right drive wheels' joints (for `builtin:husky` the
         /// article's 0.555).
         tread_m: f64,
+        /// Nav2's twists (its followers' and the behaviours') become wheel speeds as a robot's
+        /// base controller makes them (ros2_control's diff_drive_controller): over the tread
+        /// times this factor, which a skid-steered robot's controller raises so that it turns as
+        /// commanded. Absent (the default): the robot's own: 1.875 for the rapier
+        /// `builtin:husky` (Clearpath's Husky A200 `control.yaml`, with its `wheel_separation`
+        /// of 0.555), 1.0 for the ideal robot and a robot description (the controller's
+        /// default). The article's followers drive their wheels over the tread itself.
+        wheel_separation_multiplier: f64,
         /// Heading to turn to, closed loop and in place, once at the goal (degrees
         /// counter-clockwise from +x). Absent (the default): the article's behaviour, no final turn.
         goal_heading_deg: f64,
@@ -96,7 +104,18 @@ impl ControlParams {
     pub fn tread(&self) -> f64 {
         self.tread_m.unwrap_or(BUILTIN_HUSKY_TREAD_M)
     }
+
+    /// The tread a Nav2 twist becomes wheel speeds over (m): [`Self::tread`] times
+    /// `wheel_separation_multiplier` (1 where absent).
+    pub fn twist_tread(&self) -> f64 {
+        self.tread() * self.wheel_separation_multiplier.unwrap_or(1.0)
+    }
 }
+
+/// Clearpath's Husky A200 base controller's `wheel_separation_multiplier` (its
+/// `clearpath_control/config/a200/control.yaml`): what the rapier `builtin:husky` turns Nav2's
+/// twists into wheel speeds with.
+pub const BUILTIN_HUSKY_WHEEL_SEPARATION_MULTIPLIER: f64 = 1.875;
 
 /// Which path follower a closed-loop run uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -35,7 +35,9 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use control::ControlPatch;
-pub use control::{BUILTIN_HUSKY_TREAD_M, ControlParams, FollowerKind};
+pub use control::{
+    BUILTIN_HUSKY_TREAD_M, BUILTIN_HUSKY_WHEEL_SEPARATION_MULTIPLIER, ControlParams, FollowerKind,
+};
 pub use keys::{KeyDoc, key_reference, key_table_markdown};
 use map::MapPatch;
 pub use map::{MapFormat, MapParams, UnknownCells};

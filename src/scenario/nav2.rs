@@ -20,6 +20,10 @@ section! {
         /// How fast the inflated cost falls off beyond the inscribed radius (1/m; Nav2's
         /// `cost_scaling_factor`). Default 3.0.
         cost_scaling_factor: f64,
+        /// Whether the walls under the robot's outline are no obstacle to its next move (Nav2's
+        /// `footprint_clearing_enabled`: nav2_bringup's local costmap sees the walls through its
+        /// voxel layer, which clears the cells under the footprint). Default true.
+        footprint_clearing: bool,
     } optional {
         /// The robot as a circle of this radius (m; Nav2's `robot_radius`). Absent: the
         /// rectangle `robot.footprint_m`, as Nav2's `footprint`.

@@ -4,7 +4,7 @@
 //! `[control.regulated_pure_pursuit]`; `controller_frequency` is `control.rate_hz`, the goal
 //! checker's `xy_goal_tolerance` `control.goal_tolerance_m`, the path handler's `prune_distance`
 //! `control.prune_distance_m`, the progress checker's keys `[nav2]`'s, and the local costmap's
-//! `robot_radius`, `resolution` and inflation layer `[control.costmap]`. The `planner_server`'s
+//! `robot_radius`, `resolution`, inflation layer and footprint clearing `[control.costmap]`. The `planner_server`'s
 //! first planner picks `planner.algorithm` by its plugin and fills `[planner.navfn]`; the global
 //! costmap fills `[planner.global_costmap]`; the `behavior_server` the behaviours' keys of
 //! `[nav2]`. The result is a TOML patch the scenario reads *before* its own keys, so those win.
@@ -277,7 +277,41 @@ fn costmap(root: &Value) -> String {
         &mut lines,
     );
     inflation(local, &mut lines);
+    if let Some(clearing) = footprint_clearing(local) {
+        lines.push(format!("footprint_clearing = {clearing}"));
+    }
     format!("[control.costmap]\n{}\n", lines.join("\n"))
+}
+
+/// Whether a costmap's walls are cleared under the footprint: a static layer's
+/// `footprint_clearing_enabled` (Nav2's default false) where one is listed, for the map's walls
+/// are then its; else the first obstacle or voxel layer's (default true); neither: not said.
+fn footprint_clearing(costmap: &Value) -> Option<bool> {
+    let layers: Vec<(&Value, &str)> = listed(costmap.get("plugins"))
+        .iter()
+        .filter_map(|name| costmap.get(name.as_str()))
+        .filter_map(|l| Some((l, l.get("plugin")?.as_str()?)))
+        .collect();
+    let flag = |l: &Value, default: bool| {
+        l.get("footprint_clearing_enabled")
+            .and_then(Value::as_bool)
+            .unwrap_or(default)
+    };
+    if let Some((l, _)) = layers
+        .iter()
+        .find(|(_, p)| *p == "nav2_costmap_2d::StaticLayer")
+    {
+        return Some(flag(l, false));
+    }
+    layers
+        .iter()
+        .find(|(_, p)| {
+            matches!(
+                *p,
+                "nav2_costmap_2d::ObstacleLayer" | "nav2_costmap_2d::VoxelLayer"
+            )
+        })
+        .map(|(l, _)| flag(l, true))
 }
 
 /// The keys of a critic's table, for a critic pathreel has.
@@ -432,5 +466,25 @@ mod tests {
             assert!(patch.toml.contains(line), "{line} in {}", patch.toml);
         }
         assert_eq!(patch.unused, ["planner_server.GridBased.max_cycles_factor"]);
+    }
+
+    #[test]
+    fn the_local_costmaps_layers_say_whether_the_footprint_clears() {
+        let local = |layers: &str| {
+            format!(
+                "{MPPI}local_costmap:\n  local_costmap:\n    ros__parameters:\n      {layers}\n      \
+                 voxel_layer:\n        plugin: nav2_costmap_2d::VoxelLayer\n      \
+                 static_layer:\n        plugin: nav2_costmap_2d::StaticLayer\n      \
+                 off:\n        plugin: nav2_costmap_2d::ObstacleLayer\n        \
+                 footprint_clearing_enabled: false\n"
+            )
+        };
+        let clearing = |layers: &str| read(&local(layers), "FollowPath", false).unwrap().toml;
+        assert!(clearing("plugins: [voxel_layer]").contains("footprint_clearing = true"));
+        assert!(
+            clearing("plugins: [voxel_layer, static_layer]").contains("footprint_clearing = false")
+        );
+        assert!(clearing("plugins: [off]").contains("footprint_clearing = false"));
+        assert!(!clearing("plugins: []").contains("footprint_clearing"));
     }
 }

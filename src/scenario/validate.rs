@@ -50,6 +50,13 @@ impl Scenario {
             ("map.cell_size_m", self.map.cell_size_m, 0.05, 1000.0, true),
             ("map.mud_weight", self.map.mud_weight, 1.0, 1000.0, true),
             ("control.tread_m", c.tread(), 0.01, 10.0, true),
+            (
+                "control.wheel_separation_multiplier",
+                c.wheel_separation_multiplier.unwrap_or(1.0),
+                0.1,
+                10.0,
+                true,
+            ),
             ("control.v_max", c.v_max, 0.01, 10.0, true),
             ("control.v_cruise", c.v_cruise, 0.01, 10.0, true),
             ("control.omega_turn", c.omega_turn, 0.01, 100.0, true),

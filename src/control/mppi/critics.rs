@@ -115,11 +115,8 @@ pub(super) fn cost(
             if c.consider_footprint && (pose_cost >= circumscribed_cost || circumscribed_cost < 1.0)
             {
                 let yaw = view.yaw[row.start + b];
-                score_cost = f32::from(map.footprint_cost(
-                    f64::from(x) + pose.x,
-                    f64::from(y) + pose.y,
-                    f64::from(yaw),
-                ));
+                let at = Pose2::new(f64::from(x) + pose.x, f64::from(y) + pose.y, f64::from(yaw));
+                score_cost = f32::from(map.footprint_cost_from(at, pose));
             }
             let hits = match score_cost as u8 {
                 LETHAL_OBSTACLE | NO_INFORMATION => true,
