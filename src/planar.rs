@@ -46,6 +46,18 @@ impl Pose2 {
         )
     }
 
+    /// `other` (a pose in the frame this pose is in) in this pose's frame: the inverse of
+    /// [`Pose2::compose`].
+    pub fn relative(&self, other: Pose2) -> Pose2 {
+        let (sin, cos) = self.yaw.sin_cos();
+        let (dx, dy) = (other.x - self.x, other.y - self.y);
+        Pose2::new(
+            cos * dx + sin * dy,
+            -sin * dx + cos * dy,
+            wrap(other.yaw - self.yaw),
+        )
+    }
+
     /// The pose a fraction `f` of the way to `other`, turning the shorter way.
     pub fn lerp(&self, other: Pose2, f: f64) -> Pose2 {
         Pose2 {

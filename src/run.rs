@@ -404,7 +404,8 @@ impl Prepared {
             crate::logs::replay(&spec, &scenario, &plan)?
         } else {
             let mut robot = build_robot_from(spec.robot, model.as_deref(), &scenario, &plan)?;
-            let mut localizer = sensing::for_run(spec.mode, &scenario.sensing, &scenario.control);
+            let mut localizer =
+                sensing::for_run(spec.mode, &scenario.sensing, &scenario.control, &plan);
             let mut own;
             let controller = match controller {
                 Some(given) => given,

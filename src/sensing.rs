@@ -5,14 +5,20 @@
 //! advance; the controller never learns which one fed it. A new pose source is one new type here
 //! (or one new file beside it) plus one line in [`for_run`].
 
+pub mod amcl;
+pub mod lidar;
+
 use glam::{DMat3, DVec3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
 use crate::control::{arc_step, forward};
+use crate::plan::Plan;
 use crate::planar::{Pose2, WheelSpeeds, pose_at_time, wrap};
-use crate::scenario::{ControlParams, Mode, PredictSource, SensingParams, SensingSource};
+use crate::scenario::{
+    ControlParams, LidarModel, Mode, PredictSource, SensingParams, SensingSource,
+};
 
 /// A source of the pose the controller is given.
 pub trait Localizer {
@@ -348,7 +354,12 @@ fn carried(fix: Pose2, then: Pose2, now: Pose2) -> Pose2 {
 
 /// The pose source a run of `mode` uses: the truth for the open loop, dead reckoning for
 /// `--mode odometry`, and for the closed loop the scenario's `[sensing]` choice.
-pub fn for_run(mode: Mode, sensing: &SensingParams, control: &ControlParams) -> Box<dyn Localizer> {
+pub fn for_run(
+    mode: Mode,
+    sensing: &SensingParams,
+    control: &ControlParams,
+    plan: &Plan,
+) -> Box<dyn Localizer> {
     let tread = control.tread();
     match (mode, sensing.source) {
         // A logged run is never driven; were it, the truth is what it logged.
@@ -359,6 +370,23 @@ pub fn for_run(mode: Mode, sensing: &SensingParams, control: &ControlParams) -> 
         (Mode::Closed, SensingSource::Encoders) => Box::new(DeadReckoning::encoders(tread)),
         (Mode::Closed, SensingSource::Fixes) => Box::new(Fixes::new(sensing)),
         (Mode::Closed, SensingSource::Fused) => Box::new(Fused::new(sensing, tread)),
+        (Mode::Closed, SensingSource::Amcl) => {
+            let lidar = match sensing.lidar {
+                LidarModel::Lms1xx => lidar::LidarSpec::lms1xx(),
+                LidarModel::Lds01 => lidar::LidarSpec::lds_01(),
+            };
+            // The odometry as the robot's base controller reports it: over the tread its
+            // twists are turned into wheel speeds with (a skid-steered robot's is wider).
+            let odometry_tread = control.twist_tread();
+            let params = amcl::FilterParams::from_keys(&sensing.amcl, lidar.range_max);
+            Box::new(amcl::AmclLocalizer::new(
+                plan,
+                params,
+                lidar,
+                odometry_tread,
+                sensing.seed,
+            ))
+        }
     }
 }
 

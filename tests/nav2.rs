@@ -327,3 +327,20 @@ fn the_map_panel_frames_the_known_part_and_the_runs() {
     let comparison = Comparison::new(records).unwrap();
     assert_eq!(comparison.map_region_m(), comparison.plan.bounds_m());
 }
+
+#[test]
+fn amcl_on_the_lds01_localizes_the_small_robot_in_the_sandbox() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut args = setup(dir.path(), "[-2.0,-0.5]", "[1.8,0.5]", None);
+    args.push("--set=sensing.source=amcl".into());
+    args.push("--set=sensing.lidar=lds-01".into());
+    let report = run_json(&args);
+    assert_eq!(report["reached"], true, "{report}");
+    assert_eq!(report["wall_contact_steps"], 0, "{report}");
+    let rms = report["estimate_error_rms_m"].as_f64().unwrap();
+    assert!(rms > 0.0 && rms < 0.10, "{report}");
+    assert!(
+        report["estimate_yaw_error_max_deg"].as_f64().unwrap() < 5.0,
+        "{report}"
+    );
+}

@@ -126,3 +126,54 @@ fn the_localization_experiment_tells_its_story() {
     assert!(fused.reached && fused.wall_contact_steps == 0, "{fused:?}");
     assert!(fused.estimate_error_rms_m < m("poor fixes").estimate_error_rms_m);
 }
+
+#[test]
+fn amcl_on_a_lidar_localizes_the_robot_through_the_warehouse() {
+    // pathreel's warehouse (walls all round and between the shelves), the LMS1xx, Nav2's
+    // settings; the particles start around the true start.
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/scenarios/warehouse.toml"
+    );
+    let scenario = Scenario::load(Some(std::path::Path::new(file)), &[]).unwrap();
+    let amcl = ["sensing.source=amcl"];
+    let runs = simulate(
+        &scenario,
+        &[
+            closed("amcl", RobotKind::Ideal, &amcl),
+            closed("again", RobotKind::Ideal, &amcl),
+            closed("seed", RobotKind::Ideal, &[amcl[0], "sensing.seed=2"]),
+        ],
+    );
+    let m = &runs[0].trace.metrics;
+    assert!(m.reached && m.wall_contact_steps == 0, "{m:?}");
+    // Nav2's own localisation system test accepts 0.25 m.
+    assert!(m.estimate_error_rms_m > 0.0, "{m:?}");
+    assert!(m.estimate_error_rms_m < 0.25, "{m:?}");
+    assert_eq!(runs[0].trace.to_csv(), runs[1].trace.to_csv(), "seeded");
+    assert_ne!(runs[0].trace.to_csv(), runs[2].trace.to_csv());
+}
+
+#[test]
+fn bad_amcl_keys_are_named() {
+    let error = |set: &str| {
+        Scenario::load(None, &[set.to_string()])
+            .map(|_| ())
+            .unwrap_err()
+            .to_string()
+    };
+    let e = error("sensing.amcl.min_particles=3000");
+    assert!(
+        e.contains("sensing.amcl.min_particles") && e.contains("max_particles"),
+        "{e}"
+    );
+    let e = error("sensing.amcl.max_beams=0");
+    assert!(e.contains("sensing.amcl.max_beams"), "{e}");
+    let e = error("sensing.amcl.laser_model_type=\"beam\"");
+    assert!(
+        e.contains("laser_model_type") && e.contains("likelihood_field"),
+        "{e}"
+    );
+    let e = error("sensing.lidar=\"velodyne\"");
+    assert!(e.contains("lms1xx") && e.contains("lds-01"), "{e}");
+}

@@ -115,12 +115,7 @@ impl Costmap {
 /// (`walls`, row-major, `rows` × `cols`), capped at `cap` (cells further away, or with no wall
 /// at all, get `cap`). Exact: Felzenszwalb and Huttenlocher's two passes of the lower envelope
 /// of parabolas.
-pub(super) fn squared_distance_to_walls(
-    walls: &[bool],
-    rows: usize,
-    cols: usize,
-    cap: u64,
-) -> Vec<u64> {
+pub fn squared_distance_to_walls(walls: &[bool], rows: usize, cols: usize, cap: u64) -> Vec<u64> {
     // Pass 1, down each column: squared distance to the nearest wall in that column.
     let mut columns = vec![cap; rows * cols];
     let mut f = vec![0u64; rows.max(cols)];

@@ -19,7 +19,7 @@ pub mod navfn;
 use std::path::Path as FsPath;
 
 pub use astar::{Path, astar, octile, search};
-pub use costmap::{Clearance, Costmap, line_of_sight, supercover};
+pub use costmap::{Clearance, Costmap, line_of_sight, squared_distance_to_walls, supercover};
 pub use costmap2d::{Costmap2d, RobotShape};
 pub use footprint::Footprint;
 pub use grid::{Cell, CellIndex, Grid};

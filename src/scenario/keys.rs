@@ -37,6 +37,7 @@ pub fn key_reference() -> Result<Vec<KeyDoc>> {
         MppiParams::KEYS,
         PhysicsParams::KEYS,
         SensingParams::KEYS,
+        AmclParams::KEYS,
         RobotParams::KEYS,
         RenderParams::KEYS,
         Nav2Params::KEYS,

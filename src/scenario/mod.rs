@@ -16,6 +16,7 @@
 
 #[macro_use]
 mod section;
+mod amcl;
 mod control;
 mod keys;
 mod map;
@@ -34,6 +35,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+pub use amcl::{AmclParams, LASER_MODELS};
 use control::ControlPatch;
 pub use control::{
     BUILTIN_HUSKY_TREAD_M, BUILTIN_HUSKY_WHEEL_SEPARATION_MULTIPLIER, ControlParams, FollowerKind,
@@ -61,7 +63,7 @@ use robot::RobotPatch;
 pub use robot::{BUILTIN_HUSKY_FOOTPRINT_M, RobotParams};
 pub use runs::{DEFAULT_LOG_GAP_S, RUN_PALETTE, RunSpec, parse_colour};
 use sensing::SensingPatch;
-pub use sensing::{PredictSource, SensingParams, SensingSource};
+pub use sensing::{LidarModel, PredictSource, SensingParams, SensingSource};
 
 /// A scenario (file, embedded default or `--set` override) that cannot be used: where the values
 /// came from, and what is wrong with them.

@@ -7,7 +7,7 @@
 //! `robot_radius`, `resolution`, inflation layer and footprint clearing `[control.costmap]`. The `planner_server`'s
 //! first planner picks `planner.algorithm` by its plugin and fills `[planner.navfn]`; the global
 //! costmap fills `[planner.global_costmap]`; the `behavior_server` the behaviours' keys of
-//! `[nav2]`. The result is a TOML patch the scenario reads *before* its own keys, so those win.
+//! `[nav2]`; the `amcl` node `[sensing.amcl]`. The result is a TOML patch the scenario reads *before* its own keys, so those win.
 
 use serde_yaml::Value;
 
@@ -119,6 +119,7 @@ pub fn read(yaml: &str, controller: &str, planner_chosen: bool) -> Result<Nav2Pa
     toml.push_str(&planner(&root, planner_chosen, &mut unused)?);
     toml.push_str(&global_costmap(&root));
     toml.push_str(&costmap(&root));
+    toml.push_str(&amcl(&root));
     let prefix = format!("controller_server.{controller}");
     let Value::Mapping(keys) = follow else {
         return Err(format!("`{prefix}` is not a table of parameters"));
@@ -281,6 +282,25 @@ fn costmap(root: &Value) -> String {
         lines.push(format!("footprint_clearing = {clearing}"));
     }
     format!("[control.costmap]\n{}\n", lines.join("\n"))
+}
+
+/// `[sensing.amcl]` from the `amcl` node's parameters: every key pathreel's AMCL has.
+fn amcl(root: &Value) -> String {
+    let Some(amcl) = parameters(root, &["amcl"]) else {
+        return String::new();
+    };
+    let mut lines = Vec::new();
+    let keys: Vec<(&str, &str)> = super::AmclParams::KEYS
+        .iter()
+        .map(|(key, _)| key.rsplit('.').next().unwrap_or(key))
+        .filter(|&key| key != "laser_model_type")
+        .map(|key| (key, key))
+        .collect();
+    numbers(amcl, &keys, &mut lines);
+    if let Some(model) = amcl.get("laser_model_type").and_then(Value::as_str) {
+        lines.push(format!("laser_model_type = {model:?}"));
+    }
+    format!("[sensing.amcl]\n{}\n", lines.join("\n"))
 }
 
 /// Whether a costmap's walls are cleared under the footprint: a static layer's
@@ -486,5 +506,23 @@ mod tests {
         );
         assert!(clearing("plugins: [off]").contains("footprint_clearing = false"));
         assert!(!clearing("plugins: []").contains("footprint_clearing"));
+    }
+
+    #[test]
+    fn the_amcl_node_fills_sensing_amcl() {
+        let file = format!(
+            "{MPPI}amcl:\n  ros__parameters:\n    alpha1: 0.3\n    max_particles: 1500\n    \
+             laser_model_type: \"beam\"\n    base_frame_id: base_footprint\n"
+        );
+        let toml = read(&file, "FollowPath", false).unwrap().toml;
+        for line in [
+            "[sensing.amcl]",
+            "alpha1 = 0.3",
+            "max_particles = 1500",
+            "laser_model_type = \"beam\"",
+        ] {
+            assert!(toml.contains(line), "{line} in {toml}");
+        }
+        assert!(!toml.contains("base_frame_id"), "{toml}");
     }
 }

@@ -317,6 +317,7 @@ impl Scenario {
             ),
             ("nav2.time_allowance", n.time_allowance, 0.0, 3600.0, false),
         ]);
+        ranges.extend(self.sensing.amcl.ranges());
         ranges.extend(nav2::nav2_ranges(
             &c.costmap,
             &c.regulated_pure_pursuit,
@@ -361,6 +362,10 @@ impl Scenario {
                 ),
             ));
         }
+        self.sensing
+            .amcl
+            .check()
+            .map_err(|why| ScenarioError::new(origin, why))?;
         // A run's own `set` is checked when its scenario is made.
         let mppi_drives = self.control.follower == FollowerKind::Mppi;
         nav2::check_mppi(&self.control.mppi, self.control.rate_hz, mppi_drives)

@@ -1,0 +1,200 @@
+//! Nav2's likelihood-field sensor model (nav2_amcl's `LikelihoodFieldModel`): each used beam's
+//! end point is looked up in the map's distance-to-the-nearest-wall field (capped at
+//! `laser_likelihood_max_dist`), scored `z_hit · exp(−d² / 2σ²) + z_rand / range_max`, and a
+//! particle's weight is multiplied by 1 + Σ score³ (Nav2's cubic sum). Readings at or past the
+//! range limit are skipped; `max_beams` are taken evenly strided over the scan.
+
+use crate::plan::{Cell, Grid};
+use crate::planar::{Point, Pose2};
+
+/// Nav2's sensor-model keys.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorModel {
+    /// Weight of the Gaussian hit term.
+    pub z_hit: f64,
+    /// Weight of the uniform random term.
+    pub z_rand: f64,
+    /// σ of the hit term (m).
+    pub sigma_hit: f64,
+    /// Beams used per update.
+    pub max_beams: usize,
+    /// Readings at or beyond this are skipped (m).
+    pub range_max: f64,
+}
+
+/// The distance from each cell to the nearest wall-surface cell (m), capped.
+#[derive(Debug, Clone)]
+pub struct LikelihoodField {
+    distances: Vec<f32>,
+    size_x: usize,
+    size_y: usize,
+    resolution_m: f64,
+    origin_m: Point,
+    max_dist_m: f64,
+}
+
+impl LikelihoodField {
+    /// The field of `grid` (cells of `cell_size_m`), each map cell split into whole cells no
+    /// larger than `resolution_m`, distances to the walls' surface cells (those beside a free
+    /// cell) capped at `max_dist_m` (Nav2's `laser_likelihood_max_dist`). Off the map a point
+    /// is `max_dist_m` from a wall.
+    pub fn new(grid: &Grid, cell_size_m: f64, resolution_m: f64, max_dist_m: f64) -> Self {
+        let split = (cell_size_m / resolution_m - 1e-9).ceil().max(1.0) as usize;
+        let resolution = cell_size_m / split as f64;
+        let (size_x, size_y) = (grid.cols() * split, grid.rows() * split);
+        let wall =
+            |x: usize, y: usize| grid.cell((grid.rows() - 1 - y / split, x / split)) == Cell::Wall;
+        // A wall's surface: what a scan sees of it, and what a map made by scanning holds (a
+        // thick wall's inside is never seen, so the end point of a beam that reads too long is
+        // as far from a wall as it is behind the face).
+        let surface = |x: usize, y: usize| {
+            wall(x, y)
+                && ((x > 0 && !wall(x - 1, y))
+                    || (x + 1 < size_x && !wall(x + 1, y))
+                    || (y > 0 && !wall(x, y - 1))
+                    || (y + 1 < size_y && !wall(x, y + 1)))
+        };
+        let walls: Vec<bool> = (0..size_y)
+            .flat_map(|y| (0..size_x).map(move |x| (y, x)))
+            .map(|(y, x)| surface(x, y))
+            .collect();
+        let cap_cells = (max_dist_m / resolution).ceil() as u64 + 1;
+        let squared =
+            crate::plan::squared_distance_to_walls(&walls, size_y, size_x, cap_cells * cap_cells);
+        let distances = squared
+            .iter()
+            .map(|&d2| ((d2 as f64).sqrt() * resolution).min(max_dist_m) as f32)
+            .collect();
+        LikelihoodField {
+            distances,
+            size_x,
+            size_y,
+            resolution_m: resolution,
+            origin_m: grid.origin_m(),
+            max_dist_m,
+        }
+    }
+
+    /// The distance to the nearest wall from the cell holding `p` (m).
+    #[inline]
+    pub fn distance(&self, p: Point) -> f64 {
+        let x = (p[0] - self.origin_m[0]) / self.resolution_m;
+        let y = (p[1] - self.origin_m[1]) / self.resolution_m;
+        if x >= 0.0 && y >= 0.0 && x < self.size_x as f64 && y < self.size_y as f64 {
+            f64::from(self.distances[y as usize * self.size_x + x as usize])
+        } else {
+            self.max_dist_m
+        }
+    }
+}
+
+impl SensorModel {
+    /// The indices of the beams used out of `count` (Nav2's stride).
+    pub fn beams(&self, count: usize) -> impl Iterator<Item = usize> {
+        let step = if self.max_beams > 1 && count > 1 {
+            ((count - 1) / (self.max_beams - 1)).max(1)
+        } else {
+            count.max(1)
+        };
+        (0..count).step_by(step)
+    }
+
+    /// The factor a particle's weight is multiplied by for a scan seen from `laser` (the
+    /// scanner's pose in the map frame, by the particle): `ranges` at `angles` (rad, in the
+    /// scanner's frame), beams picked by [`SensorModel::beams`].
+    pub fn weight(
+        &self,
+        field: &LikelihoodField,
+        laser: Pose2,
+        ranges: &[f64],
+        angles: &[f64],
+    ) -> f64 {
+        let denominator = 2.0 * self.sigma_hit * self.sigma_hit;
+        let random = self.z_rand / self.range_max;
+        let mut p = 1.0;
+        for i in self.beams(ranges.len()) {
+            let range = ranges[i];
+            if range.is_nan() || range >= self.range_max {
+                continue;
+            }
+            let bearing = laser.yaw + angles[i];
+            let hit = [
+                laser.x + range * bearing.cos(),
+                laser.y + range * bearing.sin(),
+            ];
+            let z = field.distance(hit);
+            let pz = self.z_hit * (-(z * z) / denominator).exp() + random;
+            p += pz * pz * pz;
+        }
+        p
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::room;
+    use super::*;
+    use crate::sensing::lidar::{LidarSpec, RayGrid};
+    use rand::SeedableRng;
+
+    const MODEL: SensorModel = SensorModel {
+        z_hit: 0.5,
+        z_rand: 0.5,
+        sigma_hit: 0.2,
+        max_beams: 60,
+        range_max: 30.0,
+    };
+
+    #[test]
+    fn the_field_is_the_capped_distance_to_the_nearest_wall() {
+        let field = LikelihoodField::new(&room(), 1.0, 0.1, 2.0);
+        // Cells of 0.1 m, distances between their centres: the cell of (1.55, 3.05) is 0.6 m
+        // from the left wall's nearest cell (centre x = 0.95).
+        let d = field.distance([1.55, 3.05]);
+        assert!((d - 0.6).abs() < 1e-6, "{d}");
+        // The left wall's surface (the cells beside the free ones) is 0; its inside, never seen
+        // by a scan, is as far as the surface.
+        assert_eq!(field.distance([0.97, 5.0]), 0.0);
+        assert!((field.distance([0.55, 5.05]) - 0.4).abs() < 1e-6);
+        assert_eq!(field.distance([-3.0, 5.0]), 2.0);
+        // The pillar (x in [4, 6], y in [5, 7]): its nearest cell centre 1 m from (3.05, 5.55).
+        assert!((field.distance([3.05, 5.55]) - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_true_pose_scores_highest() {
+        let grid = room();
+        let field = LikelihoodField::new(&grid, 1.0, 0.05, 2.0);
+        let spec = LidarSpec::lms1xx();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let truth = Pose2::new(2.6, 6.3, 0.4);
+        let ranges = spec.scan(&RayGrid::new(&grid, 1.0), truth, &mut rng);
+        let angles: Vec<f64> = (0..spec.samples).map(|i| spec.angle(i)).collect();
+        let score = |p: Pose2| MODEL.weight(&field, p, &ranges, &angles);
+        let best = score(truth);
+        for (dx, dy, dyaw) in [
+            (0.1, 0.0, 0.0),
+            (-0.1, 0.0, 0.0),
+            (0.0, 0.1, 0.0),
+            (0.0, -0.1, 0.0),
+            (0.0, 0.0, 0.05),
+            (0.0, 0.0, -0.05),
+            (0.3, -0.2, 0.1),
+        ] {
+            let off = Pose2::new(truth.x + dx, truth.y + dy, truth.yaw + dyaw);
+            assert!(score(off) < best, "{off:?}: {} ≥ {best}", score(off));
+        }
+        // 60 beams of 720: every 12th.
+        assert_eq!(MODEL.beams(720).count(), 60);
+        // The formula: one beam ending on a wall scores 1 + (0.5 + 0.5/30)³.
+        let one = SensorModel {
+            max_beams: 1,
+            ..MODEL
+        };
+        let on_wall = one.weight(&field, Pose2::new(2.5, 5.0, 0.0), &[1.55], &[0.0]);
+        assert!(
+            (on_wall - (1.0 + (0.5f64 + 0.5 / 30.0).powi(3))).abs() < 1e-12,
+            "{on_wall}"
+        );
+    }
+}

@@ -1,0 +1,110 @@
+//! AMCL as a pose source: the scanner's scans of the world (the map's walls) at its rate from
+//! the true pose, the encoders' dead reckoning as the odometry, and the filter's estimate
+//! carried by that odometry between its updates.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::{Amcl, FilterParams};
+use crate::plan::Plan;
+use crate::planar::{Pose2, WheelSpeeds};
+use crate::sensing::lidar::{LidarSpec, RayGrid};
+use crate::sensing::{DeadReckoning, Localizer};
+
+/// The likelihood field's cells (m): fine enough that a beam's end point lands in the cell it
+/// hit, whatever the map's own cells are.
+const FIELD_RESOLUTION_M: f64 = 0.05;
+
+/// Nav2's AMCL fed a simulated scanner.
+pub struct AmclLocalizer {
+    filter: Option<Amcl>,
+    params: FilterParams,
+    plan: Plan,
+    lidar: LidarSpec,
+    angles: Vec<f64>,
+    world: RayGrid,
+    odometry: DeadReckoning,
+    rng: ChaCha8Rng,
+    seed: u64,
+    next_scan_s: f64,
+    last: Pose2,
+}
+
+impl AmclLocalizer {
+    /// AMCL with `params` on `plan`'s map with `lidar`, the odometry over `tread_m`, seeded by
+    /// `seed`; the particles start around the first pose it is asked for (the run's start).
+    pub fn new(
+        plan: &Plan,
+        params: FilterParams,
+        lidar: LidarSpec,
+        tread_m: f64,
+        seed: u64,
+    ) -> Self {
+        AmclLocalizer {
+            filter: None,
+            params,
+            plan: plan.clone(),
+            angles: (0..lidar.samples).map(|i| lidar.angle(i)).collect(),
+            lidar,
+            world: RayGrid::new(&plan.grid, plan.cell_size_m),
+            odometry: DeadReckoning::encoders(tread_m),
+            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5ca9),
+            seed,
+            next_scan_s: 0.0,
+            last: Pose2::default(),
+        }
+    }
+
+    /// The particles now (none before the first estimate).
+    pub fn particles(&self) -> &[super::Particle] {
+        self.filter.as_ref().map_or(&[], |f| f.particles())
+    }
+}
+
+impl Localizer for AmclLocalizer {
+    fn name(&self) -> &'static str {
+        "amcl"
+    }
+
+    fn estimate(&mut self, t_s: f64, truth: Pose2) -> Pose2 {
+        let odom = self.odometry.estimate(t_s, truth);
+        let filter = self.filter.get_or_insert_with(|| {
+            Amcl::new(
+                &self.plan.grid,
+                self.plan.cell_size_m,
+                FIELD_RESOLUTION_M,
+                self.params.clone(),
+                truth,
+                self.seed,
+            )
+        });
+        if t_s + 1e-9 >= self.next_scan_s {
+            self.next_scan_s += 1.0 / self.lidar.rate_hz;
+            let ranges = self.lidar.scan(&self.world, truth, &mut self.rng);
+            filter.offer(odom, &ranges, &self.angles, Pose2::default());
+        }
+        self.last = filter.pose(odom);
+        self.last
+    }
+
+    fn advanced(&mut self, commanded: WheelSpeeds, measured: Option<WheelSpeeds>, dt_s: f64) {
+        self.odometry.advanced(commanded, measured, dt_s);
+    }
+
+    fn position_sigma_m(&self) -> f64 {
+        let particles = self.particles();
+        if particles.is_empty() {
+            return 0.0;
+        }
+        let (mut x, mut y) = (0.0, 0.0);
+        for p in particles {
+            x += p.weight * p.pose.x;
+            y += p.weight * p.pose.y;
+        }
+        let spread: f64 = particles
+            .iter()
+            .map(|p| p.weight * ((p.pose.x - x).powi(2) + (p.pose.y - y).powi(2)))
+            .sum();
+        (spread / 2.0).sqrt()
+    }
+}

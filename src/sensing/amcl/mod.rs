@@ -1,0 +1,518 @@
+//! Nav2's AMCL (nav2_amcl): a particle filter on the map, a laser scan and wheel odometry, in
+//! small pieces each tested against its formula — the motion model ([`motion`]), the
+//! likelihood-field sensor model ([`likelihood`]), KLD-sampling's bins and limit ([`kld`]) —
+//! and [`Amcl`], which runs them as amcl_node does: an update once the odometry has moved
+//! `update_min_d` or turned `update_min_a`, a resample every `resample_interval` updates with
+//! random particles injected by the `recovery_alpha_slow` / `_fast` averages, and the estimate
+//! as the heaviest cluster's mean, carried between updates by the odometry (map → odom).
+//! Seeded: the same inputs give the same particles to the bit.
+
+pub mod kld;
+pub mod likelihood;
+mod localizer;
+pub mod motion;
+
+pub use localizer::AmclLocalizer;
+
+use std::collections::HashMap;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+use crate::plan::{Cell, Grid};
+use crate::planar::{Point, Pose2, wrap};
+use likelihood::{LikelihoodField, SensorModel};
+use motion::{Motion, MotionNoise};
+
+/// The filter's keys, by Nav2's names (nav2_bringup's values in [`FilterParams::nav2`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FilterParams {
+    /// Fewest particles.
+    pub min_particles: usize,
+    /// Most particles.
+    pub max_particles: usize,
+    /// The motion model's noise.
+    pub noise: MotionNoise,
+    /// The sensor model.
+    pub sensor: SensorModel,
+    /// The likelihood field's distance cap (m).
+    pub laser_likelihood_max_dist: f64,
+    /// Update after this much travel (m)…
+    pub update_min_d: f64,
+    /// …or this much turn (rad).
+    pub update_min_a: f64,
+    /// Resample every this many updates.
+    pub resample_interval: usize,
+    /// The slow average's rate (0: no random particles).
+    pub recovery_alpha_slow: f64,
+    /// The fast average's rate.
+    pub recovery_alpha_fast: f64,
+    /// KLD's ε.
+    pub pf_err: f64,
+    /// KLD's z.
+    pub pf_z: f64,
+}
+
+impl FilterParams {
+    /// The scenario's `[sensing.amcl]`, for a scanner reaching `range_max`.
+    pub fn from_keys(k: &crate::scenario::AmclParams, range_max: f64) -> Self {
+        FilterParams {
+            min_particles: k.min_particles as usize,
+            max_particles: k.max_particles as usize,
+            noise: MotionNoise {
+                alpha1: k.alpha1,
+                alpha2: k.alpha2,
+                alpha3: k.alpha3,
+                alpha4: k.alpha4,
+            },
+            sensor: SensorModel {
+                z_hit: k.z_hit,
+                z_rand: k.z_rand,
+                sigma_hit: k.sigma_hit,
+                max_beams: k.max_beams as usize,
+                range_max,
+            },
+            laser_likelihood_max_dist: k.laser_likelihood_max_dist,
+            update_min_d: k.update_min_d,
+            update_min_a: k.update_min_a,
+            resample_interval: k.resample_interval as usize,
+            recovery_alpha_slow: k.recovery_alpha_slow,
+            recovery_alpha_fast: k.recovery_alpha_fast,
+            pf_err: k.pf_err,
+            pf_z: k.pf_z,
+        }
+    }
+
+    /// nav2_bringup's `amcl` section (`nav2_params.yaml`), for a scanner reaching `range_max`.
+    pub fn nav2(range_max: f64) -> Self {
+        FilterParams {
+            min_particles: 500,
+            max_particles: 2000,
+            noise: MotionNoise {
+                alpha1: 0.2,
+                alpha2: 0.2,
+                alpha3: 0.2,
+                alpha4: 0.2,
+            },
+            sensor: SensorModel {
+                z_hit: 0.5,
+                z_rand: 0.5,
+                sigma_hit: 0.2,
+                max_beams: 60,
+                range_max,
+            },
+            laser_likelihood_max_dist: 2.0,
+            update_min_d: 0.25,
+            update_min_a: 0.2,
+            resample_interval: 1,
+            recovery_alpha_slow: 0.0,
+            recovery_alpha_fast: 0.0,
+            pf_err: 0.05,
+            pf_z: 0.99,
+        }
+    }
+}
+
+/// A pose hypothesis and its weight.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Particle {
+    /// Where it puts the robot.
+    pub pose: Pose2,
+    /// Its weight (the set's sum to 1 after each update).
+    pub weight: f64,
+}
+
+/// The particle filter.
+#[derive(Debug, Clone)]
+pub struct Amcl {
+    params: FilterParams,
+    field: LikelihoodField,
+    free: Vec<Point>,
+    particles: Vec<Particle>,
+    rng: ChaCha8Rng,
+    w_slow: f64,
+    w_fast: f64,
+    /// The odometry's pose at the last update.
+    odom_at_update: Option<Pose2>,
+    updates: usize,
+    /// The estimate at the last update.
+    estimate: Pose2,
+}
+
+impl Amcl {
+    /// A filter on `grid`'s walls (cells of `cell_size_m`, the likelihood field at
+    /// `field_resolution_m`), its particles spread around `initial` with Nav2's σ (0.5 m,
+    /// 0.5 m, π/12), drawn from `seed`.
+    pub fn new(
+        grid: &Grid,
+        cell_size_m: f64,
+        field_resolution_m: f64,
+        params: FilterParams,
+        initial: Pose2,
+        seed: u64,
+    ) -> Self {
+        let field = LikelihoodField::new(
+            grid,
+            cell_size_m,
+            field_resolution_m,
+            params.laser_likelihood_max_dist,
+        );
+        let origin = grid.origin_m();
+        let free = (0..grid.rows())
+            .flat_map(|r| (0..grid.cols()).map(move |c| (r, c)))
+            .filter(|&cell| grid.cell(cell) != Cell::Wall && !grid.is_unknown(cell))
+            .map(|(r, c)| {
+                [
+                    origin[0] + (c as f64 + 0.5) * cell_size_m,
+                    origin[1] + ((grid.rows() - 1 - r) as f64 + 0.5) * cell_size_m,
+                ]
+            })
+            .collect();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let n = params.max_particles.max(1);
+        let sigma = [0.5, 0.5, std::f64::consts::PI / 12.0];
+        let particles = (0..n)
+            .map(|_| {
+                let mut g = |s: f64| -> f64 {
+                    let z: f64 = StandardNormal.sample(&mut rng);
+                    s * z
+                };
+                Particle {
+                    pose: Pose2::new(
+                        initial.x + g(sigma[0]),
+                        initial.y + g(sigma[1]),
+                        wrap(initial.yaw + g(sigma[2])),
+                    ),
+                    weight: 1.0 / n as f64,
+                }
+            })
+            .collect();
+        Amcl {
+            params,
+            field,
+            free,
+            particles,
+            rng,
+            w_slow: 0.0,
+            w_fast: 0.0,
+            odom_at_update: None,
+            updates: 0,
+            estimate: initial,
+        }
+    }
+
+    /// The particles now.
+    pub fn particles(&self) -> &[Particle] {
+        &self.particles
+    }
+
+    /// The pose estimate for the odometry's pose `odom`: the last update's estimate carried by
+    /// the odometry since (Nav2's map → odom transform with live odometry).
+    pub fn pose(&self, odom: Pose2) -> Pose2 {
+        match self.odom_at_update {
+            Some(then) => self.estimate.compose(then.relative(odom)),
+            None => self.estimate,
+        }
+    }
+
+    /// Offers a scan (`ranges` at `angles`, from a scanner at `mount` in the robot's frame) with
+    /// the odometry's pose `odom`; the filter updates where the odometry moved far enough since
+    /// its last update (or it never updated), and says whether it did.
+    pub fn offer(&mut self, odom: Pose2, ranges: &[f64], angles: &[f64], mount: Pose2) -> bool {
+        let Some(then) = self.odom_at_update else {
+            self.odom_at_update = Some(odom);
+            self.update_sensor(ranges, angles, mount);
+            return true;
+        };
+        let moved = then.relative(odom);
+        let far = moved.x.hypot(moved.y) >= self.params.update_min_d
+            || moved.yaw.abs() >= self.params.update_min_a;
+        if !far {
+            return false;
+        }
+        let motion = Motion::between(then, odom);
+        let noise = self.params.noise;
+        for p in &mut self.particles {
+            // The odometry's motion in its own frame, applied in each particle's.
+            p.pose = motion.sample(p.pose, &noise, &mut self.rng);
+        }
+        self.odom_at_update = Some(odom);
+        self.update_sensor(ranges, angles, mount);
+        true
+    }
+
+    fn update_sensor(&mut self, ranges: &[f64], angles: &[f64], mount: Pose2) {
+        let sensor = self.params.sensor;
+        let mut total = 0.0;
+        for p in &mut self.particles {
+            p.weight *= sensor.weight(&self.field, p.pose.compose(mount), ranges, angles);
+            total += p.weight;
+        }
+        if total > 0.0 && total.is_finite() {
+            let n = self.particles.len() as f64;
+            let w_avg = total / n;
+            for p in &mut self.particles {
+                p.weight /= total;
+            }
+            let (slow, fast) = (
+                self.params.recovery_alpha_slow,
+                self.params.recovery_alpha_fast,
+            );
+            if self.w_slow == 0.0 {
+                self.w_slow = w_avg;
+            } else {
+                self.w_slow += slow * (w_avg - self.w_slow);
+            }
+            if self.w_fast == 0.0 {
+                self.w_fast = w_avg;
+            } else {
+                self.w_fast += fast * (w_avg - self.w_fast);
+            }
+        } else {
+            let n = self.particles.len() as f64;
+            for p in &mut self.particles {
+                p.weight = 1.0 / n;
+            }
+        }
+        self.updates += 1;
+        if self
+            .updates
+            .is_multiple_of(self.params.resample_interval.max(1))
+        {
+            self.resample();
+        }
+        self.estimate = self.heaviest_cluster_mean();
+    }
+
+    /// Nav2's resampling: each new particle a random free pose with probability
+    /// `1 − w_fast / w_slow`, else drawn by weight (by bisection of the cumulative weights:
+    /// the same distribution as Nav2's linear search), until KLD's limit for the bins filled
+    /// so far is reached.
+    fn resample(&mut self) {
+        let p = &self.params;
+        let w_diff = if self.w_slow > 0.0 {
+            (1.0 - self.w_fast / self.w_slow).max(0.0)
+        } else {
+            0.0
+        };
+        let mut cumulative = Vec::with_capacity(self.particles.len());
+        let mut sum = 0.0;
+        for q in &self.particles {
+            sum += q.weight;
+            cumulative.push(sum);
+        }
+        let mut next = Vec::with_capacity(p.max_particles);
+        let mut bins = kld::Bins::default();
+        while next.len() < p.max_particles {
+            let pose = if w_diff > 0.0 && self.rng.random::<f64>() < w_diff && !self.free.is_empty()
+            {
+                let at = self.free[self.rng.random_range(0..self.free.len())];
+                let yaw = self
+                    .rng
+                    .random_range(-std::f64::consts::PI..std::f64::consts::PI);
+                Pose2::new(at[0], at[1], yaw)
+            } else {
+                let r = self.rng.random::<f64>() * sum;
+                let i = cumulative
+                    .partition_point(|&c| c <= r)
+                    .min(cumulative.len() - 1);
+                self.particles[i].pose
+            };
+            next.push(Particle { pose, weight: 1.0 });
+            bins.add(pose);
+            let limit = kld::limit(
+                bins.count(),
+                p.pf_err,
+                p.pf_z,
+                (p.min_particles, p.max_particles),
+            );
+            if next.len() >= limit {
+                break;
+            }
+        }
+        if w_diff > 0.0 {
+            // Nav2 starts the averages afresh once it injects.
+            self.w_slow = 0.0;
+            self.w_fast = 0.0;
+        }
+        let n = next.len() as f64;
+        for q in &mut next {
+            q.weight = 1.0 / n;
+        }
+        self.particles = next;
+    }
+
+    /// The weighted mean of the heaviest cluster of occupied bins (bins touching in any of x,
+    /// y and heading are one cluster, as Nav2's k-d tree clusters them).
+    fn heaviest_cluster_mean(&self) -> Pose2 {
+        let mut by_bin: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
+        for (i, q) in self.particles.iter().enumerate() {
+            by_bin.entry(kld::bin(q.pose)).or_default().push(i);
+        }
+        let mut keys: Vec<_> = by_bin.keys().copied().collect();
+        keys.sort_unstable();
+        let mut label: HashMap<(i64, i64, i64), usize> = HashMap::new();
+        let mut clusters: Vec<Vec<(i64, i64, i64)>> = Vec::new();
+        for &start in &keys {
+            if label.contains_key(&start) {
+                continue;
+            }
+            let id = clusters.len();
+            let mut members = vec![start];
+            label.insert(start, id);
+            let mut k = 0;
+            while k < members.len() {
+                let (x, y, a) = members[k];
+                for (dx, dy, da) in neighbours() {
+                    let n = (x + dx, y + dy, a + da);
+                    if by_bin.contains_key(&n) && !label.contains_key(&n) {
+                        label.insert(n, id);
+                        members.push(n);
+                    }
+                }
+                k += 1;
+            }
+            clusters.push(members);
+        }
+        let stats = |members: &Vec<(i64, i64, i64)>| {
+            let (mut w, mut x, mut y, mut c, mut s) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            for bin in members {
+                for &i in &by_bin[bin] {
+                    let q = &self.particles[i];
+                    w += q.weight;
+                    x += q.weight * q.pose.x;
+                    y += q.weight * q.pose.y;
+                    c += q.weight * q.pose.yaw.cos();
+                    s += q.weight * q.pose.yaw.sin();
+                }
+            }
+            (w, x, y, c, s)
+        };
+        let best = clusters
+            .iter()
+            .map(stats)
+            .fold(None::<(f64, f64, f64, f64, f64)>, |best, s| match best {
+                Some(b) if b.0 >= s.0 => Some(b),
+                _ => Some(s),
+            });
+        match best {
+            Some((w, x, y, c, s)) if w > 0.0 => Pose2::new(x / w, y / w, s.atan2(c)),
+            _ => self.estimate,
+        }
+    }
+}
+
+/// The 26 neighbouring bins' offsets.
+fn neighbours() -> impl Iterator<Item = (i64, i64, i64)> {
+    (-1..=1)
+        .flat_map(|dx| (-1..=1).flat_map(move |dy| (-1..=1).map(move |da| (dx, dy, da))))
+        .filter(|&d| d != (0, 0, 0))
+}
+
+/// A 10 × 10 m room of 1 m cells, walls all round, a 2 × 2 m pillar at x, y in [4, 6] × [5, 7].
+#[cfg(test)]
+pub(crate) fn room() -> Grid {
+    let rows: Vec<String> = [
+        "##########",
+        "#S.......#",
+        "#........#",
+        "#...##...#",
+        "#...##...#",
+        "#........#",
+        "#........#",
+        "#.......G#",
+        "#........#",
+        "##########",
+    ]
+    .iter()
+    .map(|r| r.to_string())
+    .collect();
+    Grid::parse(&rows, 3.0).unwrap()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sensing::lidar::{LidarSpec, RayGrid};
+
+    /// Drives a robot through `leg_ends` (turning on the spot to each, then straight there in
+    /// 0.1 m steps) on odometry 2 % long that drifts 0.2° a step to the left, scanning with the
+    /// LMS1xx every step: the filter's RMS position error, the
+    /// odometry's final error, and the filter's last particle count.
+    fn track(grid: &Grid, cell: f64, start: Pose2, leg_ends: &[Point]) -> (f64, f64, usize) {
+        let spec = LidarSpec::lms1xx();
+        let world = RayGrid::new(grid, cell);
+        let angles: Vec<f64> = (0..spec.samples).map(|i| spec.angle(i)).collect();
+        let mut amcl = Amcl::new(
+            grid,
+            cell,
+            0.05,
+            FilterParams::nav2(spec.range_max),
+            start,
+            1,
+        );
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let (mut truth, mut odom) = (start, start);
+        let mut errors = Vec::new();
+        for &end in leg_ends {
+            // Turn on the spot to face the leg's end, 0.05 rad a step, then drive to it.
+            let turn = wrap((end[1] - truth.y).atan2(end[0] - truth.x) - truth.yaw);
+            let turns = (turn.abs() / 0.05).ceil() as usize;
+            let mut steps = vec![Pose2::new(0.0, 0.0, turn / turns.max(1) as f64); turns];
+            let n = (truth.distance_to(end) / 0.1).floor() as usize;
+            steps.extend(std::iter::repeat_n(Pose2::new(0.1, 0.0, 0.0), n));
+            for step in steps {
+                truth = truth.compose(step);
+                let drift = Pose2::new(step.x * 1.02, 0.0, step.yaw + 0.2f64.to_radians());
+                odom = odom.compose(drift);
+                let ranges = spec.scan(&world, truth, &mut rng);
+                amcl.offer(odom, &ranges, &angles, Pose2::default());
+                errors.push(amcl.pose(odom).distance_to(truth.position()));
+            }
+        }
+        let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
+        (
+            rms,
+            odom.distance_to(truth.position()),
+            amcl.particles().len(),
+        )
+    }
+
+    #[test]
+    fn it_tracks_a_robot_on_drifting_odometry_in_a_room() {
+        // A 10 × 10 m room of 1 m cells with a pillar, driven round a loop.
+        let grid = room();
+        let start = Pose2::new(2.0, 2.0, 0.0);
+        let (rms, dead, particles) = track(
+            &grid,
+            1.0,
+            start,
+            &[[8.0, 2.0], [8.0, 8.0], [2.0, 8.0], [2.0, 2.0]],
+        );
+        assert!(rms < 0.10, "rms {rms} m");
+        assert!(dead > 1.0, "the odometry alone ends {dead} m off");
+        // KLD shrank the set once it converged.
+        assert!(particles < 2000, "{particles}");
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_particles() {
+        let scenario = crate::scenario::Scenario::article().unwrap();
+        let plan = crate::plan::Plan::from_scenario(&scenario).unwrap();
+        let make = |seed| {
+            let mut a = Amcl::new(
+                &plan.grid,
+                plan.cell_size_m,
+                0.1,
+                FilterParams::nav2(30.0),
+                Pose2::new(2.0, 2.0, 0.0),
+                seed,
+            );
+            a.offer(Pose2::default(), &[5.0; 10], &[0.0; 10], Pose2::default());
+            a.particles().to_vec()
+        };
+        assert_eq!(make(1), make(1));
+        assert_ne!(make(1), make(2));
+    }
+}

@@ -1,0 +1,276 @@
+//! A simulated 2D LiDAR: rays from a mount on the robot, cast through the map's grid to the
+//! first wall cell (the world's walls are the grid's wall cells as boxes, so the distance is
+//! exact), with Gaussian range noise. A reading outside `[range_min, range_max]` is +∞ (REP 117,
+//! as Gazebo's ray sensor gives them). Pure maths: the robot's own body is never hit.
+
+use rand::Rng;
+use rand_distr::{Distribution, Normal};
+
+use crate::plan::{Cell, Grid};
+use crate::planar::{Point, Pose2};
+
+/// What a scanner measures and how.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LidarSpec {
+    /// Rays per scan, evenly spread from `angle_min` to `angle_max` (both included).
+    pub samples: usize,
+    /// The first ray's angle in the scanner's frame (rad).
+    pub angle_min: f64,
+    /// The last ray's angle (rad).
+    pub angle_max: f64,
+    /// Nearest reading (m).
+    pub range_min: f64,
+    /// Farthest reading (m).
+    pub range_max: f64,
+    /// Scans a second (Hz).
+    pub rate_hz: f64,
+    /// Standard deviation of a reading (m).
+    pub noise_sigma_m: f64,
+}
+
+impl LidarSpec {
+    /// ROBOTIS' LDS-01 as turtlebot3_gazebo simulates it: 360 samples over a full turn,
+    /// 0.12–3.5 m, σ 0.01 m, 5 Hz.
+    pub fn lds_01() -> Self {
+        let step = std::f64::consts::TAU / 360.0;
+        LidarSpec {
+            samples: 360,
+            angle_min: 0.0,
+            angle_max: std::f64::consts::TAU - step,
+            range_min: 0.12,
+            range_max: 3.5,
+            rate_hz: 5.0,
+            noise_sigma_m: 0.01,
+        }
+    }
+
+    /// Clearpath's SICK LMS1xx: 720 samples over ±2.356 rad, 0.1–30 m, 50 Hz (σ 0.01 m).
+    pub fn lms1xx() -> Self {
+        LidarSpec {
+            samples: 720,
+            angle_min: -2.356_194_490_192_345,
+            angle_max: 2.356_194_490_192_345,
+            range_min: 0.1,
+            range_max: 30.0,
+            rate_hz: 50.0,
+            noise_sigma_m: 0.01,
+        }
+    }
+
+    /// The angle of ray `i` in the scanner's frame (rad).
+    pub fn angle(&self, i: usize) -> f64 {
+        if self.samples < 2 {
+            return self.angle_min;
+        }
+        let step = (self.angle_max - self.angle_min) / (self.samples - 1) as f64;
+        self.angle_min + step * i as f64
+    }
+
+    /// One scan from the scanner at `sensor` (its pose in the map frame) in `world`: a range per
+    /// ray, +∞ where nothing is within range, noise drawn from `rng`.
+    pub fn scan(&self, world: &RayGrid, sensor: Pose2, rng: &mut impl Rng) -> Vec<f64> {
+        let noise = Normal::new(0.0, self.noise_sigma_m.max(0.0)).expect("σ ≥ 0");
+        (0..self.samples)
+            .map(|i| {
+                let exact = world.cast(
+                    sensor.position(),
+                    sensor.yaw + self.angle(i),
+                    self.range_max,
+                );
+                let reading = match exact {
+                    Some(d) if self.noise_sigma_m > 0.0 => d + noise.sample(rng),
+                    Some(d) => d,
+                    None => f64::INFINITY,
+                };
+                if reading < self.range_min || reading > self.range_max {
+                    f64::INFINITY
+                } else {
+                    reading
+                }
+            })
+            .collect()
+    }
+}
+
+/// The map's walls as rays see them.
+#[derive(Debug, Clone)]
+pub struct RayGrid {
+    walls: Vec<bool>,
+    rows: usize,
+    cols: usize,
+    cell_m: f64,
+    origin_m: Point,
+}
+
+impl RayGrid {
+    /// The wall cells of `grid` (cells of `cell_size_m`).
+    pub fn new(grid: &Grid, cell_size_m: f64) -> Self {
+        let (rows, cols) = (grid.rows(), grid.cols());
+        // Stored from the lower edge up, so that row index grows with y.
+        let walls = (0..rows)
+            .flat_map(|y| (0..cols).map(move |x| (rows - 1 - y, x)))
+            .map(|cell| grid.cell(cell) == Cell::Wall)
+            .collect();
+        RayGrid {
+            walls,
+            rows,
+            cols,
+            cell_m: cell_size_m,
+            origin_m: grid.origin_m(),
+        }
+    }
+
+    /// The distance from `from` along `angle` to the first wall cell, if one is within
+    /// `max_m`; a ray that starts inside a wall is 0, one that leaves the map meets nothing.
+    /// Cell by cell through the grid (Amanatides and Woo's traversal).
+    pub fn cast(&self, from: Point, angle: f64, max_m: f64) -> Option<f64> {
+        let (dx, dy) = (angle.cos(), angle.sin());
+        let gx = (from[0] - self.origin_m[0]) / self.cell_m;
+        let gy = (from[1] - self.origin_m[1]) / self.cell_m;
+        let (mut cx, mut cy) = (gx.floor() as i64, gy.floor() as i64);
+        let inside = |x: i64, y: i64| {
+            x >= 0 && y >= 0 && (x as usize) < self.cols && (y as usize) < self.rows
+        };
+        let wall = |x: i64, y: i64| self.walls[y as usize * self.cols + x as usize];
+        if !inside(cx, cy) {
+            return None;
+        }
+        if wall(cx, cy) {
+            return Some(0.0);
+        }
+        let (step_x, step_y) = (dx.signum() as i64, dy.signum() as i64);
+        // Distance (in cells) along the ray to the next vertical and horizontal grid line.
+        let next = |g: f64, c: i64, d: f64| {
+            if d > 0.0 {
+                ((c + 1) as f64 - g) / d
+            } else if d < 0.0 {
+                (c as f64 - g) / d
+            } else {
+                f64::INFINITY
+            }
+        };
+        let (mut t_x, mut t_y) = (next(gx, cx, dx), next(gy, cy, dy));
+        let (delta_x, delta_y) = (
+            if dx != 0.0 {
+                1.0 / dx.abs()
+            } else {
+                f64::INFINITY
+            },
+            if dy != 0.0 {
+                1.0 / dy.abs()
+            } else {
+                f64::INFINITY
+            },
+        );
+        let max_cells = max_m / self.cell_m;
+        loop {
+            let t = if t_x < t_y {
+                cx += step_x;
+                let t = t_x;
+                t_x += delta_x;
+                t
+            } else {
+                cy += step_y;
+                let t = t_y;
+                t_y += delta_y;
+                t
+            };
+            if t > max_cells || !inside(cx, cy) {
+                return None;
+            }
+            if wall(cx, cy) {
+                return Some(t * self.cell_m);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// A 10 × 10 m room of 1 m cells, walls all round (so the inside is x, y in 1–9 m).
+    fn room() -> RayGrid {
+        let rows: Vec<String> = (0..10)
+            .map(|r| {
+                (0..10)
+                    .map(|c| {
+                        if r == 0 || c == 0 || r == 9 || c == 9 {
+                            '#'
+                        } else if (r, c) == (8, 1) {
+                            'S'
+                        } else if (r, c) == (1, 8) {
+                            'G'
+                        } else {
+                            '.'
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        RayGrid::new(&Grid::parse(&rows, 3.0).unwrap(), 1.0)
+    }
+
+    #[test]
+    fn a_ray_stops_at_the_first_wall_face() {
+        let world = room();
+        let d = |x: f64, y: f64, deg: f64| world.cast([x, y], deg.to_radians(), 100.0);
+        assert!((d(5.0, 5.0, 0.0).unwrap() - 4.0).abs() < 1e-12);
+        assert!((d(5.0, 5.0, 180.0).unwrap() - 4.0).abs() < 1e-12);
+        assert!((d(5.0, 2.5, 90.0).unwrap() - 6.5).abs() < 1e-12);
+        // 45° from (5, 5): the corner wall cells meet the diagonal at x = y = 9.
+        assert!((d(5.0, 5.0, 45.0).unwrap() - 4.0 * 2f64.sqrt()).abs() < 1e-9);
+        // Beyond the range: nothing; inside a wall: 0.
+        assert_eq!(world.cast([5.0, 5.0], 0.0, 3.9), None);
+        assert_eq!(d(0.5, 5.0, 0.0), Some(0.0));
+    }
+
+    #[test]
+    fn readings_outside_the_range_are_infinite_and_the_noise_has_its_sigma() {
+        let world = room();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let spec = LidarSpec {
+            samples: 4,
+            angle_min: 0.0,
+            angle_max: 4.712_388_980_384_69,
+            range_min: 0.12,
+            range_max: 3.5,
+            rate_hz: 5.0,
+            noise_sigma_m: 0.0,
+        };
+        // At (7, 5): 2 m to +x, 4 m to +y (beyond 3.5), 6 m to −x, 4 m to −y.
+        let scan = spec.scan(&world, Pose2::new(7.0, 5.0, 0.0), &mut rng);
+        assert!((scan[0] - 2.0).abs() < 1e-9, "{scan:?}");
+        assert!(scan[1..].iter().all(|r| r.is_infinite()), "{scan:?}");
+        let noisy = LidarSpec {
+            samples: 2000,
+            angle_min: -0.01,
+            angle_max: 0.01,
+            noise_sigma_m: 0.05,
+            ..spec
+        };
+        let readings = noisy.scan(&world, Pose2::new(7.0, 5.0, 0.0), &mut rng);
+        let n = readings.len() as f64;
+        let mean = readings.iter().sum::<f64>() / n;
+        let var = readings.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        assert!((mean - 2.0).abs() < 0.01, "{mean}");
+        assert!((var.sqrt() - 0.05).abs() < 0.005, "{}", var.sqrt());
+    }
+
+    #[test]
+    fn the_presets_are_the_makers_figures() {
+        let lds = LidarSpec::lds_01();
+        assert_eq!(
+            (lds.samples, lds.range_min, lds.range_max),
+            (360, 0.12, 3.5)
+        );
+        assert!((lds.angle(1) - 1f64.to_radians()).abs() < 1e-12);
+        let sick = LidarSpec::lms1xx();
+        assert_eq!(
+            (sick.samples, sick.range_max, sick.rate_hz),
+            (720, 30.0, 50.0)
+        );
+        assert!((sick.angle(719) - 2.356_194_490_192_345).abs() < 1e-12);
+    }
+}
