@@ -16,9 +16,7 @@ use rand_distr::{Distribution, Normal};
 use crate::control::{arc_step, forward};
 use crate::plan::Plan;
 use crate::planar::{Pose2, WheelSpeeds, pose_at_time, wrap};
-use crate::scenario::{
-    ControlParams, LidarModel, Mode, PredictSource, SensingParams, SensingSource,
-};
+use crate::scenario::{ControlParams, Mode, PredictSource, SensingParams, SensingSource};
 
 /// A source of the pose the controller is given.
 pub trait Localizer {
@@ -371,10 +369,7 @@ pub fn for_run(
         (Mode::Closed, SensingSource::Fixes) => Box::new(Fixes::new(sensing)),
         (Mode::Closed, SensingSource::Fused) => Box::new(Fused::new(sensing, tread)),
         (Mode::Closed, SensingSource::Amcl) => {
-            let lidar = match sensing.lidar {
-                LidarModel::Lms1xx => lidar::LidarSpec::lms1xx(),
-                LidarModel::Lds01 => lidar::LidarSpec::lds_01(),
-            };
+            let lidar = sensing.lidar.figures();
             // The odometry as the robot's base controller reports it: over the tread its
             // twists are turned into wheel speeds with (a skid-steered robot's is wider).
             let odometry_tread = control.twist_tread();

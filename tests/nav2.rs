@@ -333,7 +333,7 @@ fn amcl_on_the_lds01_localizes_the_small_robot_in_the_sandbox() {
     let dir = tempfile::tempdir().unwrap();
     let mut args = setup(dir.path(), "[-2.0,-0.5]", "[1.8,0.5]", None);
     args.push("--set=sensing.source=amcl".into());
-    args.push("--set=sensing.lidar=lds-01".into());
+    args.push("--set=sensing.lidar.model=lds-01".into());
     let report = run_json(&args);
     assert_eq!(report["reached"], true, "{report}");
     assert_eq!(report["wall_contact_steps"], 0, "{report}");

@@ -174,6 +174,11 @@ fn bad_amcl_keys_are_named() {
         e.contains("laser_model_type") && e.contains("likelihood_field"),
         "{e}"
     );
-    let e = error("sensing.lidar=\"velodyne\"");
+    let e = error("sensing.lidar.model=\"velodyne\"");
     assert!(e.contains("lms1xx") && e.contains("lds-01"), "{e}");
+    let e = error("sensing.lidar.range_min=40");
+    assert!(
+        e.contains("sensing.lidar.range_min") && e.contains("range_max"),
+        "{e}"
+    );
 }

@@ -37,6 +37,7 @@ pub fn key_reference() -> Result<Vec<KeyDoc>> {
         MppiParams::KEYS,
         PhysicsParams::KEYS,
         SensingParams::KEYS,
+        LidarParams::KEYS,
         AmclParams::KEYS,
         RobotParams::KEYS,
         RenderParams::KEYS,

@@ -19,6 +19,7 @@ mod section;
 mod amcl;
 mod control;
 mod keys;
+mod lidar;
 mod map;
 mod nav2;
 mod nav2_params;
@@ -41,6 +42,7 @@ pub use control::{
     BUILTIN_HUSKY_TREAD_M, BUILTIN_HUSKY_WHEEL_SEPARATION_MULTIPLIER, ControlParams, FollowerKind,
 };
 pub use keys::{KeyDoc, key_reference, key_table_markdown};
+pub use lidar::{LidarFigures, LidarModel, LidarParams};
 use map::MapPatch;
 pub use map::{MapFormat, MapParams, UnknownCells};
 pub use nav2::{
@@ -63,7 +65,7 @@ use robot::RobotPatch;
 pub use robot::{BUILTIN_HUSKY_FOOTPRINT_M, RobotParams};
 pub use runs::{DEFAULT_LOG_GAP_S, RUN_PALETTE, RunSpec, parse_colour};
 use sensing::SensingPatch;
-pub use sensing::{LidarModel, PredictSource, SensingParams, SensingSource};
+pub use sensing::{PredictSource, SensingParams, SensingSource};
 
 /// A scenario (file, embedded default or `--set` override) that cannot be used: where the values
 /// came from, and what is wrong with them.

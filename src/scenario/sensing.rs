@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::amcl::{AmclParams, AmclPatch};
+use super::lidar::{LidarParams, LidarPatch};
 use super::{Result, ScenarioError};
 
 section! {
@@ -12,12 +13,8 @@ section! {
         /// `truth` (the default: the simulator's pose), `odometry` (commands integrated),
         /// `encoders` (measured wheel speeds integrated), `fixes` (noisy absolute fixes, held
         /// between them), `fused` (an EKF: odometry or encoders corrected by the fixes) or
-        /// `amcl` (Nav2's AMCL on the `lidar`'s scans and the encoders' odometry).
+        /// `amcl` (Nav2's AMCL on `[sensing.lidar]`'s scans and the encoders' odometry).
         source: SensingSource,
-        /// The scanner AMCL reads: `lms1xx` (Clearpath's SICK LMS1xx: 720 rays over ±135°,
-        /// 0.1–30 m, 50 Hz) or `lds-01` (the TurtleBot3's: 360 rays over a full turn,
-        /// 0.12–3.5 m, 5 Hz), at the robot's frame. Default lms1xx.
-        lidar: LidarModel,
         /// Fixes a second (Hz). Default 10.
         fix_rate_hz: f64,
         /// Standard deviation of a fix's position, per axis (m). Default 0.05.
@@ -35,6 +32,8 @@ section! {
         /// The filter's process noise on heading (degrees per √s). Default 20.
         process_yaw_sigma_deg: f64,
     } nested {
+        /// `[sensing.lidar]`: the scanner AMCL reads.
+        lidar: LidarParams => LidarPatch,
         /// `[sensing.amcl]`: Nav2's AMCL.
         amcl: AmclParams => AmclPatch,
     }
@@ -56,17 +55,6 @@ pub enum SensingSource {
     Fused,
     /// Nav2's AMCL: a particle filter on the map, a LiDAR's scans and the encoders' odometry.
     Amcl,
-}
-
-/// A scanner's maker's figures.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum LidarModel {
-    /// Clearpath's SICK LMS1xx.
-    #[serde(rename = "lms1xx")]
-    Lms1xx,
-    /// ROBOTIS' LDS-01 (TurtleBot3), as turtlebot3_gazebo simulates it.
-    #[serde(rename = "lds-01")]
-    Lds01,
 }
 
 impl SensingSource {

@@ -317,6 +317,7 @@ impl Scenario {
             ),
             ("nav2.time_allowance", n.time_allowance, 0.0, 3600.0, false),
         ]);
+        ranges.extend(self.sensing.lidar.ranges());
         ranges.extend(self.sensing.amcl.ranges());
         ranges.extend(nav2::nav2_ranges(
             &c.costmap,
@@ -363,8 +364,9 @@ impl Scenario {
             ));
         }
         self.sensing
-            .amcl
+            .lidar
             .check()
+            .and_then(|()| self.sensing.amcl.check())
             .map_err(|why| ScenarioError::new(origin, why))?;
         // A run's own `set` is checked when its scenario is made.
         let mppi_drives = self.control.follower == FollowerKind::Mppi;

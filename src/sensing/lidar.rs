@@ -8,62 +8,29 @@ use rand_distr::{Distribution, Normal};
 
 use crate::plan::{Cell, Grid};
 use crate::planar::{Point, Pose2};
+use crate::scenario::LidarModel;
 
-/// What a scanner measures and how.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LidarSpec {
-    /// Rays per scan, evenly spread from `angle_min` to `angle_max` (both included).
-    pub samples: usize,
-    /// The first ray's angle in the scanner's frame (rad).
-    pub angle_min: f64,
-    /// The last ray's angle (rad).
-    pub angle_max: f64,
-    /// Nearest reading (m).
-    pub range_min: f64,
-    /// Farthest reading (m).
-    pub range_max: f64,
-    /// Scans a second (Hz).
-    pub rate_hz: f64,
-    /// Standard deviation of a reading (m).
-    pub noise_sigma_m: f64,
-}
+/// What a scanner measures and how: the scenario's figures.
+pub use crate::scenario::LidarFigures as LidarSpec;
 
 impl LidarSpec {
-    /// ROBOTIS' LDS-01 as turtlebot3_gazebo simulates it: 360 samples over a full turn,
-    /// 0.12–3.5 m, σ 0.01 m, 5 Hz.
+    /// ROBOTIS' LDS-01 as turtlebot3_gazebo simulates it.
     pub fn lds_01() -> Self {
-        let step = std::f64::consts::TAU / 360.0;
-        LidarSpec {
-            samples: 360,
-            angle_min: 0.0,
-            angle_max: std::f64::consts::TAU - step,
-            range_min: 0.12,
-            range_max: 3.5,
-            rate_hz: 5.0,
-            noise_sigma_m: 0.01,
-        }
+        LidarModel::Lds01.figures()
     }
 
-    /// Clearpath's SICK LMS1xx: 720 samples over ±2.356 rad, 0.1–30 m, 50 Hz (σ 0.01 m).
+    /// Clearpath's SICK LMS1xx.
     pub fn lms1xx() -> Self {
-        LidarSpec {
-            samples: 720,
-            angle_min: -2.356_194_490_192_345,
-            angle_max: 2.356_194_490_192_345,
-            range_min: 0.1,
-            range_max: 30.0,
-            rate_hz: 50.0,
-            noise_sigma_m: 0.01,
-        }
+        LidarModel::Lms1xx.figures()
     }
 
     /// The angle of ray `i` in the scanner's frame (rad).
-    pub fn angle(&self, i: usize) -> f64 {
+    pub fn angle(&self, i: u32) -> f64 {
         if self.samples < 2 {
             return self.angle_min;
         }
-        let step = (self.angle_max - self.angle_min) / (self.samples - 1) as f64;
-        self.angle_min + step * i as f64
+        let step = (self.angle_max - self.angle_min) / f64::from(self.samples - 1);
+        self.angle_min + step * f64::from(i)
     }
 
     /// One scan from the scanner at `sensor` (its pose in the map frame) in `world`: a range per

@@ -1,0 +1,150 @@
+//! `[sensing.lidar]`: the scanner AMCL reads, a maker's model with any of its figures changed.
+
+use serde::{Deserialize, Serialize};
+
+use super::{Result, ScenarioError};
+
+section! {
+    /// `[sensing.lidar]`: the scanner AMCL reads (`sensing.source = "amcl"`), at the robot's
+    /// frame; each figure left out is the model's.
+    LidarParams, LidarPatch, "sensing.lidar" {
+        /// `lms1xx` (Clearpath's SICK LMS1xx: 720 rays over ±2.356 rad, 0.1–30 m, 50 Hz, σ
+        /// 0.01 m) or `lds-01` (the TurtleBot3's, as turtlebot3_gazebo simulates it: 360 rays
+        /// over a full turn, 0.12–3.5 m, 5 Hz, σ 0.01 m). Default lms1xx.
+        model: LidarModel,
+    } optional {
+        /// Rays per scan.
+        samples: u32,
+        /// The first ray's angle (rad).
+        angle_min: f64,
+        /// The last ray's angle (rad).
+        angle_max: f64,
+        /// Nearest reading (m); nearer is +∞.
+        range_min: f64,
+        /// Farthest reading (m); farther is +∞.
+        range_max: f64,
+        /// Scans a second (Hz).
+        rate_hz: f64,
+        /// Standard deviation of a reading (m).
+        noise_sigma_m: f64,
+    }
+}
+
+/// A scanner's maker's figures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LidarModel {
+    /// Clearpath's SICK LMS1xx.
+    #[serde(rename = "lms1xx")]
+    Lms1xx,
+    /// ROBOTIS' LDS-01 (TurtleBot3), as turtlebot3_gazebo simulates it.
+    #[serde(rename = "lds-01")]
+    Lds01,
+}
+
+/// What a scanner measures and how, every figure given.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LidarFigures {
+    /// Rays per scan, evenly spread from `angle_min` to `angle_max` (both included).
+    pub samples: u32,
+    /// The first ray's angle (rad).
+    pub angle_min: f64,
+    /// The last ray's angle (rad).
+    pub angle_max: f64,
+    /// Nearest reading (m).
+    pub range_min: f64,
+    /// Farthest reading (m).
+    pub range_max: f64,
+    /// Scans a second (Hz).
+    pub rate_hz: f64,
+    /// Standard deviation of a reading (m).
+    pub noise_sigma_m: f64,
+}
+
+impl LidarModel {
+    /// The maker's figures.
+    pub fn figures(self) -> LidarFigures {
+        match self {
+            LidarModel::Lms1xx => LidarFigures {
+                samples: 720,
+                angle_min: -2.356_194_490_192_345,
+                angle_max: 2.356_194_490_192_345,
+                range_min: 0.1,
+                range_max: 30.0,
+                rate_hz: 50.0,
+                noise_sigma_m: 0.01,
+            },
+            LidarModel::Lds01 => {
+                let step = std::f64::consts::TAU / 360.0;
+                LidarFigures {
+                    samples: 360,
+                    angle_min: 0.0,
+                    angle_max: std::f64::consts::TAU - step,
+                    range_min: 0.12,
+                    range_max: 3.5,
+                    rate_hz: 5.0,
+                    noise_sigma_m: 0.01,
+                }
+            }
+        }
+    }
+}
+
+impl LidarParams {
+    /// The model's figures with the ones this table gives.
+    pub fn figures(&self) -> LidarFigures {
+        let m = self.model.figures();
+        LidarFigures {
+            samples: self.samples.unwrap_or(m.samples),
+            angle_min: self.angle_min.unwrap_or(m.angle_min),
+            angle_max: self.angle_max.unwrap_or(m.angle_max),
+            range_min: self.range_min.unwrap_or(m.range_min),
+            range_max: self.range_max.unwrap_or(m.range_max),
+            rate_hz: self.rate_hz.unwrap_or(m.rate_hz),
+            noise_sigma_m: self.noise_sigma_m.unwrap_or(m.noise_sigma_m),
+        }
+    }
+
+    /// Every figure's range (key, value, low, high, whether low itself is allowed).
+    pub(super) fn ranges(&self) -> Vec<(&'static str, f64, f64, f64, bool)> {
+        let f = self.figures();
+        vec![
+            (
+                "sensing.lidar.samples",
+                f64::from(f.samples),
+                1.0,
+                1e5,
+                true,
+            ),
+            ("sensing.lidar.angle_min", f.angle_min, -10.0, 10.0, true),
+            ("sensing.lidar.angle_max", f.angle_max, -10.0, 10.0, true),
+            ("sensing.lidar.range_min", f.range_min, 0.0, 1e4, true),
+            ("sensing.lidar.range_max", f.range_max, 0.0, 1e4, false),
+            ("sensing.lidar.rate_hz", f.rate_hz, 0.0, 1000.0, false),
+            (
+                "sensing.lidar.noise_sigma_m",
+                f.noise_sigma_m,
+                0.0,
+                10.0,
+                true,
+            ),
+        ]
+    }
+
+    /// What the ranges do not say: a reading range that is one, rays in order.
+    pub(super) fn check(&self) -> std::result::Result<(), String> {
+        let f = self.figures();
+        if f.range_min >= f.range_max {
+            return Err(format!(
+                "`sensing.lidar.range_min` = {} is not below `sensing.lidar.range_max` = {}",
+                f.range_min, f.range_max
+            ));
+        }
+        if f.angle_min > f.angle_max {
+            return Err(format!(
+                "`sensing.lidar.angle_min` = {} is above `sensing.lidar.angle_max` = {}",
+                f.angle_min, f.angle_max
+            ));
+        }
+        Ok(())
+    }
+}
