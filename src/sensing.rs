@@ -374,9 +374,13 @@ pub fn for_run(
             // twists are turned into wheel speeds with (a skid-steered robot's is wider).
             let odometry_tread = control.twist_tread();
             let params = amcl::FilterParams::from_keys(&sensing.amcl, lidar.range_max);
+            let initial = sensing
+                .amcl
+                .initial_pose
+                .map(|[x, y, yaw]| Pose2::new(x, y, yaw));
             Box::new(amcl::AmclLocalizer::new(
                 plan,
-                params,
+                (params, initial),
                 lidar,
                 odometry_tread,
                 sensing.seed,

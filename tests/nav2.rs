@@ -344,3 +344,28 @@ fn amcl_on_the_lds01_localizes_the_small_robot_in_the_sandbox() {
         "{report}"
     );
 }
+
+#[test]
+fn amcl_started_off_the_truth_pulls_back_to_it() {
+    // The particles spread around a pose 0.3 m beside the true start (its heading as the
+    // start's, towards the first waypoint).
+    let dir = tempfile::tempdir().unwrap();
+    let mut args = setup(dir.path(), "[-2.0,-0.5]", "[1.8,0.5]", None);
+    args.insert(1, "--robot=ideal".into());
+    args.push("--set=sensing.source=amcl".into());
+    args.push("--set=sensing.lidar.model=lds-01".into());
+    let on_truth = run_json(&args);
+    args.push("--set=sensing.amcl.initial_pose=[-1.7,-0.5,1.119]".into());
+    let off = run_json(&args);
+    assert_eq!(off["reached"], true, "{off}");
+    let max = off["estimate_error_max_m"].as_f64().unwrap();
+    let rms = off["estimate_error_rms_m"].as_f64().unwrap();
+    // The first update (at the start, on the first scan) already pulls the cloud's heaviest
+    // cluster within 0.25 m; it never strays further, and the rest of the run is on track.
+    assert!(max < 0.25 && rms < 0.15, "{off}");
+    let from_truth = on_truth["estimate_error_max_m"].as_f64().unwrap();
+    assert!(
+        max > from_truth,
+        "started off: {max} against {from_truth} from the truth"
+    );
+}

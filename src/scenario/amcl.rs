@@ -45,6 +45,10 @@ section! {
         pf_err: f64,
         /// KLD-sampling's z (Nav2 uses the value itself). Default 0.99.
         pf_z: f64,
+    } optional {
+        /// Where the particles start, `[x, y, yaw]` (m, m, rad; Nav2's `initial_pose` with
+        /// `set_initial_pose`), spread by Nav2's initial covariance. Absent: the run's start.
+        initial_pose: [f64; 3],
     }
 }
 
@@ -132,6 +136,13 @@ impl AmclParams {
 
     /// What the ranges do not say: the particle counts in order, a sensor model pathreel has.
     pub(super) fn check(&self) -> std::result::Result<(), String> {
+        if let Some(p) = self.initial_pose
+            && !p.iter().all(|v| v.is_finite())
+        {
+            return Err(format!(
+                "`sensing.amcl.initial_pose` = {p:?}: must be three finite numbers [x, y, yaw]"
+            ));
+        }
         if self.min_particles > self.max_particles {
             return Err(format!(
                 "`sensing.amcl.min_particles` = {} is more than `sensing.amcl.max_particles` = {}",

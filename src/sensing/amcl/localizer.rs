@@ -19,6 +19,7 @@ const FIELD_RESOLUTION_M: f64 = 0.05;
 pub struct AmclLocalizer {
     filter: Option<Amcl>,
     params: FilterParams,
+    initial: Option<Pose2>,
     plan: Plan,
     lidar: LidarSpec,
     angles: Vec<f64>,
@@ -32,10 +33,11 @@ pub struct AmclLocalizer {
 
 impl AmclLocalizer {
     /// AMCL with `params` on `plan`'s map with `lidar`, the odometry over `tread_m`, seeded by
-    /// `seed`; the particles start around the first pose it is asked for (the run's start).
+    /// `seed`; the particles start around `initial`, or where absent the first pose it is asked
+    /// for (the run's start).
     pub fn new(
         plan: &Plan,
-        params: FilterParams,
+        (params, initial): (FilterParams, Option<Pose2>),
         lidar: LidarSpec,
         tread_m: f64,
         seed: u64,
@@ -43,6 +45,7 @@ impl AmclLocalizer {
         AmclLocalizer {
             filter: None,
             params,
+            initial,
             plan: plan.clone(),
             angles: (0..lidar.samples).map(|i| lidar.angle(i)).collect(),
             lidar,
@@ -74,7 +77,7 @@ impl Localizer for AmclLocalizer {
                 self.plan.cell_size_m,
                 FIELD_RESOLUTION_M,
                 self.params.clone(),
-                truth,
+                self.initial.unwrap_or(truth),
                 self.seed,
             )
         });
