@@ -46,16 +46,18 @@ impl Pose2 {
         )
     }
 
+    /// `p` (a point in the frame this pose is in) in this pose's frame.
+    pub fn local(&self, p: Point) -> Point {
+        let (sin, cos) = self.yaw.sin_cos();
+        let (dx, dy) = (p[0] - self.x, p[1] - self.y);
+        [cos * dx + sin * dy, -sin * dx + cos * dy]
+    }
+
     /// `other` (a pose in the frame this pose is in) in this pose's frame: the inverse of
     /// [`Pose2::compose`].
     pub fn relative(&self, other: Pose2) -> Pose2 {
-        let (sin, cos) = self.yaw.sin_cos();
-        let (dx, dy) = (other.x - self.x, other.y - self.y);
-        Pose2::new(
-            cos * dx + sin * dy,
-            -sin * dx + cos * dy,
-            wrap(other.yaw - self.yaw),
-        )
+        let [x, y] = self.local(other.position());
+        Pose2::new(x, y, wrap(other.yaw - self.yaw))
     }
 
     /// The pose a fraction `f` of the way to `other`, turning the shorter way.

@@ -354,10 +354,8 @@ impl Prepared {
     /// Applies the run's overrides to `base` and plans.
     pub fn new(spec: &RunSpec, base: &Scenario) -> Result<Prepared> {
         let (mut scenario, model) = with_robot_geometry(spec.scenario(base)?)?;
-        let builtin =
-            scenario.urdf_path().is_none() && scenario.robot.urdf == crate::model::BUILTIN_HUSKY;
         scenario.control.wheel_separation_multiplier.get_or_insert(
-            if builtin && spec.robot == crate::scenario::RobotKind::Husky {
+            if builtin_husky(&scenario) && spec.robot == crate::scenario::RobotKind::Husky {
                 BUILTIN_HUSKY_WHEEL_SEPARATION_MULTIPLIER
             } else {
                 1.0
@@ -450,6 +448,11 @@ pub fn robot_footprint_m(scenario: &Scenario) -> Result<[f64; 2]> {
     Ok(with_robot_geometry(scenario.clone())?.0.robot.footprint())
 }
 
+/// Whether `scenario`'s robot is the shipped `builtin:husky`.
+fn builtin_husky(scenario: &Scenario) -> bool {
+    scenario.urdf_path().is_none() && scenario.robot.urdf == crate::model::BUILTIN_HUSKY
+}
+
 /// `scenario` with what it leaves out of its robot's geometry filled in with the robot's own:
 /// `control.tread_m` ([`robot_tread_m`]) and `robot.footprint_m` ([`robot_footprint_m`]); and
 /// the robot's description when it was read for that.
@@ -457,7 +460,7 @@ fn with_robot_geometry(mut scenario: Scenario) -> Result<(Scenario, Option<Arc<R
     if scenario.control.tread_m.is_some() && scenario.robot.footprint_m.is_some() {
         return Ok((scenario, None));
     }
-    if scenario.urdf_path().is_none() && scenario.robot.urdf == crate::model::BUILTIN_HUSKY {
+    if builtin_husky(&scenario) {
         scenario
             .control
             .tread_m

@@ -336,12 +336,10 @@ fn forget_before(timed: &mut Vec<(f64, Pose2)>, keep_from_s: f64) {
 /// less than its commands say, and carrying the odometry's turn made the Husky's heading worse
 /// (measured over 50 seeds of the poor localizer: 16 runs touching a wall against 1).
 fn carried(fix: Pose2, then: Pose2, now: Pose2) -> Pose2 {
-    let (sin, cos) = then.yaw.sin_cos();
-    let (dx, dy) = (now.x - then.x, now.y - then.y);
-    if dx == 0.0 && dy == 0.0 {
+    if now.x == then.x && now.y == then.y {
         return fix;
     }
-    let (ahead, left) = (cos * dx + sin * dy, -sin * dx + cos * dy);
+    let [ahead, left] = then.local(now.position());
     let (sin, cos) = fix.yaw.sin_cos();
     Pose2::new(
         fix.x + cos * ahead - sin * left,

@@ -43,9 +43,7 @@ impl PurePursuit {
         }
         self.path.update(pose.position(), 2.0 * p.lookahead_m + 1.0);
         let target = self.path.point_at(self.path.s() + p.lookahead_m);
-        let (sin, cos) = pose.yaw.sin_cos();
-        let (dx, dy) = (target[0] - pose.x, target[1] - pose.y);
-        let (x, y) = (cos * dx + sin * dy, -sin * dx + cos * dy);
+        let [x, y] = pose.local(target);
         let angle = y.atan2(x);
         if angle.abs() > p.rotate_to_heading_deg.to_radians() {
             return limit(inverse(0.0, p.k_omega * angle, p.tread()), p.v_max);

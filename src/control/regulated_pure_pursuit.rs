@@ -43,17 +43,15 @@ impl RegulatedPurePursuit {
         } else {
             p.lookahead_dist
         };
-        let carrot = to_robot(
-            pose,
-            lookahead_point(&self.tracking.plan.points, pose, lookahead),
-        );
+        let carrot = pose.local(lookahead_point(&self.tracking.plan.points, pose, lookahead));
         let mut curvature = curvature_to(carrot);
         let mut rotate_target = carrot;
         if p.use_fixed_curvature_lookahead {
-            let fixed = to_robot(
+            let fixed = pose.local(lookahead_point(
+                &self.tracking.plan.points,
                 pose,
-                lookahead_point(&self.tracking.plan.points, pose, p.curvature_lookahead_dist),
-            );
+                p.curvature_lookahead_dist,
+            ));
             curvature = curvature_to(fixed);
             rotate_target = fixed;
         }
@@ -116,10 +114,7 @@ impl RegulatedPurePursuit {
             .max(p.regulated_linear_scaling_min_speed);
         let remaining = self.tracking.plan.length();
         if remaining < p.approach_velocity_scaling_dist {
-            let last = to_robot(
-                pose,
-                self.tracking.plan.points[self.tracking.plan.points.len() - 1],
-            );
+            let last = pose.local(self.tracking.plan.points[self.tracking.plan.points.len() - 1]);
             let scaling = last[0].hypot(last[1]) / p.approach_velocity_scaling_dist;
             let approach = (v * scaling).max(p.min_approach_linear_velocity);
             v = v.min(approach);
@@ -163,13 +158,6 @@ impl RegulatedPurePursuit {
         }
         false
     }
-}
-
-/// `p` in the robot's frame at `pose`.
-fn to_robot(pose: Pose2, p: Point) -> Point {
-    let (sin, cos) = pose.yaw.sin_cos();
-    let (dx, dy) = (p[0] - pose.x, p[1] - pose.y);
-    [cos * dx + sin * dy, -sin * dx + cos * dy]
 }
 
 /// The curvature of the arc from the robot to a point in its frame (Nav2's).

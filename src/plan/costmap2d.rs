@@ -142,7 +142,7 @@ impl Costmap2d {
         shape: RobotShape,
         unknown: Unknown,
     ) -> Result<Self, String> {
-        let split = (cell_size_m / inflation.resolution - 1e-9).ceil().max(1.0) as usize;
+        let split = split_into(cell_size_m, inflation.resolution);
         let resolution_m = cell_size_m / split as f64;
         let (size_x, size_y) = (grid.cols() * split, grid.rows() * split);
         if size_x.saturating_mul(size_y) > MAX_COSTMAP_CELLS {
@@ -316,6 +316,12 @@ fn square_meets_polygon(centre: Point, half: f64, polygon: &[Point]) -> bool {
         return false;
     }
     !edges(polygon).any(|(a, b)| apart([a[1] - b[1], b[0] - a[0]]))
+}
+
+/// Into how many whole cells a side each map cell of `cell_size_m` splits so that they are no
+/// larger than `resolution_m` (at least 1).
+pub fn split_into(cell_size_m: f64, resolution_m: f64) -> usize {
+    (cell_size_m / resolution_m - 1e-9).ceil().max(1.0) as usize
 }
 
 /// An inflation layer's settings, and the key that sets its resolution (for errors).

@@ -361,6 +361,16 @@ impl Grid {
         ]
     }
 
+    /// The wall cells with each cell split `split` × `split`, row-major from the lower edge up
+    /// (index `y * cols * split + x`, y growing with the map's y).
+    pub fn walls_from_bottom(&self, split: usize) -> Vec<bool> {
+        let (size_x, size_y) = (self.cols * split, self.rows * split);
+        (0..size_y)
+            .flat_map(|y| (0..size_x).map(move |x| (self.rows - 1 - y / split, x / split)))
+            .map(|cell| self.cell(cell) == Cell::Wall)
+            .collect()
+    }
+
     /// The centre of a cell in the map frame (m): +x right, +y up, row 0 at the top, the map's
     /// lower-left corner at its origin.
     pub fn cell_centre(&self, (row, col): CellIndex, cell_size_m: f64) -> [f64; 2] {

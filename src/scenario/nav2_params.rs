@@ -4,10 +4,11 @@
 //! `[control.regulated_pure_pursuit]`; `controller_frequency` is `control.rate_hz`, the goal
 //! checker's `xy_goal_tolerance` `control.goal_tolerance_m`, the path handler's `prune_distance`
 //! `control.prune_distance_m`, the progress checker's keys `[nav2]`'s, and the local costmap's
-//! `robot_radius`, `resolution`, inflation layer and footprint clearing `[control.costmap]`. The `planner_server`'s
-//! first planner picks `planner.algorithm` by its plugin and fills `[planner.navfn]`; the global
-//! costmap fills `[planner.global_costmap]`; the `behavior_server` the behaviours' keys of
-//! `[nav2]`; the `amcl` node `[sensing.amcl]`. The result is a TOML patch the scenario reads *before* its own keys, so those win.
+//! `robot_radius`, `resolution`, inflation layer and footprint clearing `[control.costmap]`.
+//! The `planner_server`'s first planner picks `planner.algorithm` by its plugin and fills
+//! `[planner.navfn]`; the global costmap fills `[planner.global_costmap]`; the
+//! `behavior_server` the behaviours' keys of `[nav2]`; the `amcl` node `[sensing.amcl]`. The
+//! result is a TOML patch the scenario reads *before* its own keys, so those win.
 
 use serde_yaml::Value;
 

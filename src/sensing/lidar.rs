@@ -6,7 +6,7 @@
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
 
-use crate::plan::{Cell, Grid};
+use crate::plan::Grid;
 use crate::planar::{Point, Pose2};
 use crate::scenario::LidarModel;
 
@@ -72,16 +72,11 @@ pub struct RayGrid {
 impl RayGrid {
     /// The wall cells of `grid` (cells of `cell_size_m`).
     pub fn new(grid: &Grid, cell_size_m: f64) -> Self {
-        let (rows, cols) = (grid.rows(), grid.cols());
         // Stored from the lower edge up, so that row index grows with y.
-        let walls = (0..rows)
-            .flat_map(|y| (0..cols).map(move |x| (rows - 1 - y, x)))
-            .map(|cell| grid.cell(cell) == Cell::Wall)
-            .collect();
         RayGrid {
-            walls,
-            rows,
-            cols,
+            walls: grid.walls_from_bottom(1),
+            rows: grid.rows(),
+            cols: grid.cols(),
             cell_m: cell_size_m,
             origin_m: grid.origin_m(),
         }

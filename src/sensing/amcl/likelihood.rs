@@ -4,7 +4,8 @@
 //! particle's weight is multiplied by 1 + Σ score³ (Nav2's cubic sum). Readings at or past the
 //! range limit are skipped; `max_beams` are taken evenly strided over the scan.
 
-use crate::plan::{Cell, Grid};
+use crate::plan::Grid;
+use crate::plan::costmap2d::split_into;
 use crate::planar::{Point, Pose2};
 
 /// Nav2's sensor-model keys.
@@ -39,11 +40,11 @@ impl LikelihoodField {
     /// cell) capped at `max_dist_m` (Nav2's `laser_likelihood_max_dist`). Off the map a point
     /// is `max_dist_m` from a wall.
     pub fn new(grid: &Grid, cell_size_m: f64, resolution_m: f64, max_dist_m: f64) -> Self {
-        let split = (cell_size_m / resolution_m - 1e-9).ceil().max(1.0) as usize;
+        let split = split_into(cell_size_m, resolution_m);
         let resolution = cell_size_m / split as f64;
         let (size_x, size_y) = (grid.cols() * split, grid.rows() * split);
-        let wall =
-            |x: usize, y: usize| grid.cell((grid.rows() - 1 - y / split, x / split)) == Cell::Wall;
+        let fine = grid.walls_from_bottom(split);
+        let wall = |x: usize, y: usize| fine[y * size_x + x];
         // A wall's surface: what a scan sees of it, and what a map made by scanning holds (a
         // thick wall's inside is never seen, so the end point of a beam that reads too long is
         // as far from a wall as it is behind the face).

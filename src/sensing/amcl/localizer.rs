@@ -6,7 +6,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::{Amcl, FilterParams};
-use crate::plan::Plan;
+use crate::plan::{Grid, Plan};
 use crate::planar::{Pose2, WheelSpeeds};
 use crate::sensing::lidar::{LidarSpec, RayGrid};
 use crate::sensing::{DeadReckoning, Localizer};
@@ -20,7 +20,8 @@ pub struct AmclLocalizer {
     filter: Option<Amcl>,
     params: FilterParams,
     initial: Option<Pose2>,
-    plan: Plan,
+    grid: Grid,
+    cell_size_m: f64,
     lidar: LidarSpec,
     angles: Vec<f64>,
     world: RayGrid,
@@ -28,7 +29,6 @@ pub struct AmclLocalizer {
     rng: ChaCha8Rng,
     seed: u64,
     next_scan_s: f64,
-    last: Pose2,
 }
 
 impl AmclLocalizer {
@@ -46,7 +46,8 @@ impl AmclLocalizer {
             filter: None,
             params,
             initial,
-            plan: plan.clone(),
+            grid: plan.grid.clone(),
+            cell_size_m: plan.cell_size_m,
             angles: (0..lidar.samples).map(|i| lidar.angle(i)).collect(),
             lidar,
             world: RayGrid::new(&plan.grid, plan.cell_size_m),
@@ -54,7 +55,6 @@ impl AmclLocalizer {
             rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5ca9),
             seed,
             next_scan_s: 0.0,
-            last: Pose2::default(),
         }
     }
 
@@ -73,8 +73,8 @@ impl Localizer for AmclLocalizer {
         let odom = self.odometry.estimate(t_s, truth);
         let filter = self.filter.get_or_insert_with(|| {
             Amcl::new(
-                &self.plan.grid,
-                self.plan.cell_size_m,
+                &self.grid,
+                self.cell_size_m,
                 FIELD_RESOLUTION_M,
                 self.params.clone(),
                 self.initial.unwrap_or(truth),
@@ -86,8 +86,7 @@ impl Localizer for AmclLocalizer {
             let ranges = self.lidar.scan(&self.world, truth, &mut self.rng);
             filter.offer(odom, &ranges, &self.angles, Pose2::default());
         }
-        self.last = filter.pose(odom);
-        self.last
+        filter.pose(odom)
     }
 
     fn advanced(&mut self, commanded: WheelSpeeds, measured: Option<WheelSpeeds>, dt_s: f64) {

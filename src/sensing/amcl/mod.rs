@@ -158,16 +158,10 @@ impl Amcl {
             field_resolution_m,
             params.laser_likelihood_max_dist,
         );
-        let origin = grid.origin_m();
         let free = (0..grid.rows())
             .flat_map(|r| (0..grid.cols()).map(move |c| (r, c)))
             .filter(|&cell| grid.cell(cell) != Cell::Wall && !grid.is_unknown(cell))
-            .map(|(r, c)| {
-                [
-                    origin[0] + (c as f64 + 0.5) * cell_size_m,
-                    origin[1] + ((grid.rows() - 1 - r) as f64 + 0.5) * cell_size_m,
-                ]
-            })
+            .map(|cell| grid.cell_centre(cell, cell_size_m))
             .collect();
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let n = params.max_particles.max(1);
