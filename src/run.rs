@@ -174,6 +174,10 @@ pub fn drive(
         let measured = localizer.estimate(t, robot.pose());
         recorder.fix = localizer.take_new_fix().or(recorder.fix);
         controller.set_position_sigma(localizer.position_sigma_m());
+        if let Some(state) = localizer.filter_state() {
+            let filter = recorder.trace.filter.get_or_insert_with(Default::default);
+            filter.note(t, state.particles, state.converged);
+        }
         let command = controller.step(t, measured);
         if let Some(samples) = controller.samples() {
             recorder.trace.predictions.push(Prediction {
@@ -270,6 +274,7 @@ impl Recorder {
                 segment_ends: Vec::new(),
                 breaks: Vec::new(),
                 predictions: Vec::new(),
+                filter: None,
                 metrics: Metrics::default(),
                 planner: String::new(),
                 navigation: Default::default(),

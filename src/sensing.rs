@@ -46,6 +46,21 @@ pub trait Localizer {
     fn position_sigma_m(&self) -> f64 {
         0.0
     }
+
+    /// A particle filter's state after the last estimate (how many particles, whether its
+    /// convergence flag is set); `None` for a source that is not one.
+    fn filter_state(&self) -> Option<FilterState> {
+        None
+    }
+}
+
+/// What a particle filter reports of itself after an estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FilterState {
+    /// Its particles.
+    pub particles: usize,
+    /// Its convergence flag (Nav2's `pf_update_converged`).
+    pub converged: bool,
 }
 
 /// The simulator's true pose: what the article's closed loop measures.

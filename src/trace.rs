@@ -90,6 +90,16 @@ pub struct Metrics {
     pub estimate_error_max_m: f64,
     /// Largest heading error of the pose the follower was given (degrees).
     pub estimate_yaw_error_max_deg: f64,
+    /// Root mean square heading error of the pose the follower was given (degrees).
+    pub estimate_yaw_error_rms_deg: f64,
+    /// A particle filter's runs (AMCL): when its convergence flag was first set (s), null if
+    /// it never was.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub estimate_converged_s: Option<Option<f64>>,
+    /// A particle filter's runs: its particle count at the first estimate, the fewest, the
+    /// most and at the end.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub particles: Option<ParticleCounts>,
     /// Yaw change over the first in-place turn (degrees), where the run had one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub first_turn_deg: Option<f64>,
@@ -137,6 +147,61 @@ pub struct Trace {
     /// to draw it (`render.mppi_samples`): not in the CSV.
     #[serde(skip)]
     pub predictions: Vec<Prediction>,
+    /// What the particle filter that gave the run its poses did, where one did (AMCL).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub filter: Option<FilterRecord>,
+}
+
+/// What a particle filter (AMCL) did over a run.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct FilterRecord {
+    /// Its particle count, from each time it changed on: (t_s, particles).
+    pub particles: Vec<(f64, usize)>,
+    /// When its convergence flag was first set (s), if it ever was.
+    pub converged_s: Option<f64>,
+}
+
+impl FilterRecord {
+    /// Notes the filter's state at `t_s`.
+    pub fn note(&mut self, t_s: f64, particles: usize, converged: bool) {
+        if self.particles.last().is_none_or(|&(_, n)| n != particles) {
+            self.particles.push((t_s, particles));
+        }
+        if converged && self.converged_s.is_none() {
+            self.converged_s = Some(t_s);
+        }
+    }
+
+    /// The particle count in force at `t_s` (the first one before any change).
+    pub fn particles_at(&self, t_s: f64) -> Option<usize> {
+        let i = self.particles.partition_point(|&(t, _)| t <= t_s);
+        self.particles.get(i.saturating_sub(1)).map(|&(_, n)| n)
+    }
+
+    /// The counts at the first estimate, the fewest, the most, and at the end.
+    pub fn counts(&self) -> Option<ParticleCounts> {
+        let (first, last) = (self.particles.first()?.1, self.particles.last()?.1);
+        let counts = self.particles.iter().map(|&(_, n)| n);
+        Some(ParticleCounts {
+            first,
+            min: counts.clone().min().unwrap_or(first),
+            max: counts.max().unwrap_or(first),
+            last,
+        })
+    }
+}
+
+/// A particle filter's particle counts over a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct ParticleCounts {
+    /// At its first estimate.
+    pub first: usize,
+    /// The fewest it had.
+    pub min: usize,
+    /// The most it had.
+    pub max: usize,
+    /// At the end of the run.
+    pub last: usize,
 }
 
 /// Some of the trajectories a sampling follower rolled out at one control tick, and its optimal
@@ -197,13 +262,17 @@ impl Metrics {
             ),
         };
         let (mut square_sum, mut largest, mut largest_yaw) = (0.0, 0.0_f64, 0.0_f64);
+        let mut yaw_square_sum = 0.0;
         for sample in &trace.samples {
             let estimate = sample.estimate.unwrap_or(sample.pose);
             let error = estimate.distance_to(sample.pose.position());
             square_sum += error * error;
             largest = largest.max(error);
-            largest_yaw = largest_yaw.max(wrap(estimate.yaw - sample.pose.yaw).abs());
+            let yaw_error = wrap(estimate.yaw - sample.pose.yaw).abs();
+            yaw_square_sum += yaw_error * yaw_error;
+            largest_yaw = largest_yaw.max(yaw_error);
         }
+        let samples = trace.samples.len() as f64;
         Metrics {
             reached,
             time_s: last.t_s,
@@ -223,9 +292,12 @@ impl Metrics {
                 .map(|goal| wrap(goal.to_radians() - last.pose.yaw).to_degrees()),
             believed_reached,
             believed_goal_error_m,
-            estimate_error_rms_m: (square_sum / trace.samples.len() as f64).sqrt(),
+            estimate_error_rms_m: (square_sum / samples).sqrt(),
             estimate_error_max_m: largest,
             estimate_yaw_error_max_deg: largest_yaw.to_degrees(),
+            estimate_yaw_error_rms_deg: (yaw_square_sum / samples).sqrt().to_degrees(),
+            estimate_converged_s: trace.filter.as_ref().map(|f| f.converged_s),
+            particles: trace.filter.as_ref().and_then(FilterRecord::counts),
             first_turn_deg: trace.first_turn_deg(),
             footprint_contact_s: 0.0,
             log_gaps: (trace.mode == Mode::Log).then_some(trace.breaks.len()),
@@ -348,7 +420,14 @@ impl Trace {
         let mut csv = String::from(
             "t_s,x_m,y_m,yaw_rad,v_left,v_right,contact_steps,est_x_m,est_y_m,est_yaw_rad",
         );
-        csv.push_str(if recoveries { ",recovery\n" } else { "\n" });
+        if recoveries {
+            csv.push_str(",recovery");
+        }
+        // A particle filter's runs have a column with its particle count.
+        if self.filter.is_some() {
+            csv.push_str(",particles");
+        }
+        csv.push('\n');
         for s in &self.samples {
             let estimate = s.estimate.unwrap_or(s.pose);
             let _ = write!(
@@ -368,6 +447,12 @@ impl Trace {
             if recoveries {
                 let now = self.navigation.recovery_at(s.t_s).map_or("", |r| r.kind);
                 let _ = write!(csv, ",{now}");
+            }
+            if let Some(filter) = &self.filter {
+                let n = filter
+                    .particles_at(s.t_s)
+                    .map_or(String::new(), |n| n.to_string());
+                let _ = write!(csv, ",{n}");
             }
             csv.push('\n');
         }
@@ -403,6 +488,15 @@ impl Trace {
         }
         if let Some(why) = &self.navigation.failure {
             let _ = writeln!(out, "# navigation_failure: {why}");
+        }
+        if let Some(filter) = &self.filter {
+            let converged = filter
+                .converged_s
+                .map_or("never".to_string(), |t| t.to_string());
+            let _ = writeln!(out, "# filter_converged_s: {converged}");
+            for (t, n) in &filter.particles {
+                let _ = writeln!(out, "# particles: {t},{n}");
+            }
         }
         for e in &self.segment_ends {
             let kind = match e.kind {
@@ -469,6 +563,7 @@ impl Trace {
             segment_ends: Vec::new(),
             breaks: Vec::new(),
             predictions: Vec::new(),
+            filter: None,
             metrics: Metrics::default(),
             planner: String::new(),
             navigation: Navigation::default(),
@@ -504,6 +599,22 @@ impl Trace {
                     }
                     "planner" => trace.planner = value.into(),
                     "navigation_failure" => trace.navigation.failure = Some(value.into()),
+                    "filter_converged_s" => {
+                        let filter = trace.filter.get_or_insert_with(Default::default);
+                        filter.converged_s = match value {
+                            "never" => None,
+                            t => Some(number(n, t)?),
+                        };
+                    }
+                    "particles" => {
+                        let (t, count) = value
+                            .split_once(',')
+                            .ok_or_else(|| format!("line {}: particles are `t,count`", n + 1))?;
+                        let filter = trace.filter.get_or_insert_with(Default::default);
+                        filter
+                            .particles
+                            .push((number(n, t)?, number(n, count)? as usize));
+                    }
                     "recovery" => {
                         let f: Vec<&str> = value.split(',').collect();
                         let kind = RECOVERY_KINDS

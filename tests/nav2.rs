@@ -343,6 +343,24 @@ fn amcl_on_the_lds01_localizes_the_small_robot_in_the_sandbox() {
         report["estimate_yaw_error_max_deg"].as_f64().unwrap() < 5.0,
         "{report}"
     );
+    let yaw_rms = report["estimate_yaw_error_rms_deg"].as_f64().unwrap();
+    assert!(yaw_rms > 0.0 && yaw_rms <= 3.0, "{report}");
+    // The filter starts from nav2_bringup's 2000 particles and KLD shrinks the set as the
+    // cloud gathers, never below its 500 (the first count is after the first update).
+    let particles = &report["particles"];
+    let count = |k: &str| particles[k].as_u64().unwrap();
+    assert!(
+        count("max") <= 2000 && count("first") <= count("max"),
+        "{report}"
+    );
+    assert!(
+        count("min") >= 500 && count("min") < count("first"),
+        "{report}"
+    );
+    assert!(count("last") >= count("min"), "{report}");
+    // Nav2's flag asks every particle within 0.5 m of their mean: the sandbox's look-alike
+    // corners keep a few particles further out, so the run says it never converged.
+    assert!(report["estimate_converged_s"].is_null(), "{report}");
 }
 
 #[test]

@@ -9,6 +9,16 @@ fn closed(label: &str, robot: RobotKind, set: &[&str]) -> RunSpec {
     RunSpec::new(label, robot, Mode::Closed, set)
 }
 
+/// The metrics of the run labelled `label`.
+fn metrics_of<'a>(runs: &'a [Record], label: &str) -> &'a pathreel::trace::Metrics {
+    &runs
+        .iter()
+        .find(|r| r.label() == label)
+        .unwrap_or_else(|| panic!("no run {label:?}"))
+        .trace
+        .metrics
+}
+
 fn simulate(scenario: &Scenario, specs: &[RunSpec]) -> Vec<Record> {
     run_all(scenario, specs).unwrap()
 }
@@ -107,14 +117,7 @@ fn the_localization_experiment_tells_its_story() {
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/localization.toml");
     let scenario = pathreel::run::load_scenario(Some(&path), &[]).unwrap();
     let runs = simulate(&scenario, &scenario.runs);
-    let m = |label: &str| {
-        &runs
-            .iter()
-            .find(|r| r.label() == label)
-            .unwrap()
-            .trace
-            .metrics
-    };
+    let m = |label: &str| metrics_of(&runs, label);
     assert!(m("truth").reached);
     for fooled in ["odometry", "encoders", "poor fixes"] {
         let metrics = m(fooled);
@@ -125,6 +128,36 @@ fn the_localization_experiment_tells_its_story() {
     let fused = m("poor fixes + odometry");
     assert!(fused.reached && fused.wall_contact_steps == 0, "{fused:?}");
     assert!(fused.estimate_error_rms_m < m("poor fixes").estimate_error_rms_m);
+}
+
+#[test]
+fn the_amcl_scenario_sets_amcl_beside_the_truth_and_dead_reckoning() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/amcl.toml");
+    let scenario = pathreel::run::load_scenario(Some(&path), &[]).unwrap();
+    let runs = simulate(&scenario, &scenario.runs);
+    let m = |label: &str| metrics_of(&runs, label);
+    assert!(m("truth").reached);
+    let dead = m("encoders");
+    assert!(!dead.reached && dead.wall_contact_steps > 0, "{dead:?}");
+    let amcl = m("AMCL on the LMS1xx");
+    assert!(amcl.reached && amcl.wall_contact_steps == 0, "{amcl:?}");
+    assert!(amcl.estimate_error_rms_m < 0.25, "{amcl:?}");
+    assert!(amcl.estimate_yaw_error_rms_deg < 3.0, "{amcl:?}");
+    let counts = amcl.particles.expect("a particle filter's counts");
+    assert!(counts.min >= 500 && counts.max <= 2000, "{counts:?}");
+    // The trace's CSV carries the particle count; the truth's has no such column.
+    let csv = runs[2].trace.to_csv();
+    assert!(
+        csv.lines().next().unwrap().ends_with(",particles"),
+        "{csv:.200}"
+    );
+    assert!(!runs[0].trace.to_csv().contains("particles"));
+    // A trace file keeps the filter's record.
+    let record = &runs[2];
+    let back = pathreel::Trace::from_file(&record.trace.to_file(), &record.plan, &record.scenario)
+        .unwrap();
+    assert_eq!(back.filter, record.trace.filter);
+    assert_eq!(back.metrics.particles, amcl.particles);
 }
 
 #[test]

@@ -510,4 +510,7 @@ pub(super) enum BenchTarget {
     /// µs per control cycle of every follower on the Husky's closed loop, MPPI with Nav2's
     /// defaults (batch 2000 × 56 steps, eight critics).
     Control,
+    /// A 720-ray LiDAR scan, a full AMCL update of 2000 particles × 60 beams (one thread), and
+    /// the Husky's closed loop on AMCL against the same run on the truth.
+    Sensing,
 }

@@ -49,6 +49,7 @@ fn write_out(text: std::fmt::Arguments<'_>) {
 
 mod bench;
 mod bench_control;
+mod bench_sensing;
 mod compare;
 mod doctor;
 mod experiments;
@@ -420,6 +421,7 @@ pub fn main() -> Result<ExitCode> {
             }
             BenchTarget::Plan => bench::bench_plan(repeat.max(1), json)?,
             BenchTarget::Control => bench_control::bench_control(&scenario, repeat.max(1), json)?,
+            BenchTarget::Sensing => bench_sensing::bench_sensing(&scenario, repeat.max(1), json)?,
         },
     }
     Ok(ExitCode::SUCCESS)

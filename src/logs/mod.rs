@@ -328,6 +328,7 @@ pub fn replay(spec: &RunSpec, scenario: &Scenario, plan: &Plan) -> Result<Trace>
         segment_ends: Vec::new(),
         breaks,
         predictions: Vec::new(),
+        filter: None,
         metrics: Metrics::default(),
         planner: "log".into(),
         navigation: Default::default(),

@@ -170,6 +170,7 @@ mod tests {
             segment_ends: Vec::new(),
             breaks: Vec::new(),
             predictions: Vec::new(),
+            filter: None,
             metrics: Metrics::default(),
             planner: "astar".into(),
             navigation: Default::default(),

@@ -3,9 +3,6 @@
 //! exact), with Gaussian range noise. A reading outside `[range_min, range_max]` is +∞ (REP 117,
 //! as Gazebo's ray sensor gives them). Pure maths: the robot's own body is never hit.
 
-use rand::Rng;
-use rand_distr::{Distribution, Normal};
-
 use crate::plan::Grid;
 use crate::planar::{Point, Pose2};
 use crate::scenario::LidarModel;
@@ -34,29 +31,75 @@ impl LidarSpec {
     }
 
     /// One scan from the scanner at `sensor` (its pose in the map frame) in `world`: a range per
-    /// ray, +∞ where nothing is within range, noise drawn from `rng`.
-    pub fn scan(&self, world: &RayGrid, sensor: Pose2, rng: &mut impl Rng) -> Vec<f64> {
-        let noise = Normal::new(0.0, self.noise_sigma_m.max(0.0)).expect("σ ≥ 0");
-        (0..self.samples)
-            .map(|i| {
-                let exact = world.cast(
-                    sensor.position(),
-                    sensor.yaw + self.angle(i),
-                    self.range_max,
-                );
-                let reading = match exact {
-                    Some(d) if self.noise_sigma_m > 0.0 => d + noise.sample(rng),
-                    Some(d) => d,
-                    None => f64::INFINITY,
-                };
-                if reading < self.range_min || reading > self.range_max {
-                    f64::INFINITY
-                } else {
-                    reading
-                }
-            })
-            .collect()
+    /// ray, +∞ where nothing is within range, with the noise of `noise`.
+    pub fn scan(&self, world: &RayGrid, sensor: Pose2, noise: ScanNoise) -> Vec<f64> {
+        self.scan_rays(world, sensor, 0..self.samples as usize, noise)
     }
+
+    /// The readings of `rays` only, each what [`LidarSpec::scan`] reads for it (the noise is
+    /// drawn per ray); the rays not taken are NaN.
+    pub fn scan_rays(
+        &self,
+        world: &RayGrid,
+        sensor: Pose2,
+        rays: impl IntoIterator<Item = usize>,
+        noise: ScanNoise,
+    ) -> Vec<f64> {
+        let mut ranges = vec![f64::NAN; self.samples as usize];
+        for i in rays {
+            let exact = world.cast(
+                sensor.position(),
+                sensor.yaw + self.angle(i as u32),
+                self.range_max,
+            );
+            let reading = match exact {
+                Some(d) if self.noise_sigma_m > 0.0 => d + self.noise_sigma_m * noise.normal(i),
+                Some(d) => d,
+                None => f64::INFINITY,
+            };
+            ranges[i] = if reading < self.range_min || reading > self.range_max {
+                f64::INFINITY
+            } else {
+                reading
+            };
+        }
+        ranges
+    }
+}
+
+/// Which scan's noise: each reading's is a standard normal drawn from the run's seed, the
+/// scan's number and the ray's, so any of a scan's rays reads the same whether or not the
+/// others were cast.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ScanNoise {
+    key: u64,
+}
+
+impl ScanNoise {
+    /// The noise of scan number `scan` of a run seeded with `seed`.
+    pub fn new(seed: u64, scan: u64) -> Self {
+        ScanNoise {
+            key: split_mix(split_mix(seed ^ 0x1fda_5ca9) ^ scan),
+        }
+    }
+
+    /// Ray `ray`'s standard normal (Box–Muller on two uniforms from the key and the ray).
+    pub fn normal(&self, ray: usize) -> f64 {
+        let a = split_mix(self.key ^ (ray as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        let b = split_mix(a);
+        // 53-bit uniforms; the first in (0, 1] so that its logarithm is finite.
+        let u1 = ((a >> 11) + 1) as f64 / (1u64 << 53) as f64;
+        let u2 = (b >> 11) as f64 / (1u64 << 53) as f64;
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+}
+
+/// SplitMix64's finaliser: a well-mixed 64-bit word from any other.
+fn split_mix(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
 }
 
 /// The map's walls as rays see them.
@@ -150,7 +193,6 @@ impl RayGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::SeedableRng;
 
     /// A 10 × 10 m room of 1 m cells, walls all round (so the inside is x, y in 1–9 m).
     fn room() -> RayGrid {
@@ -191,7 +233,6 @@ mod tests {
     #[test]
     fn readings_outside_the_range_are_infinite_and_the_noise_has_its_sigma() {
         let world = room();
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         let spec = LidarSpec {
             samples: 4,
             angle_min: 0.0,
@@ -202,7 +243,7 @@ mod tests {
             noise_sigma_m: 0.0,
         };
         // At (7, 5): 2 m to +x, 4 m to +y (beyond 3.5), 6 m to −x, 4 m to −y.
-        let scan = spec.scan(&world, Pose2::new(7.0, 5.0, 0.0), &mut rng);
+        let scan = spec.scan(&world, Pose2::new(7.0, 5.0, 0.0), ScanNoise::new(1, 0));
         assert!((scan[0] - 2.0).abs() < 1e-9, "{scan:?}");
         assert!(scan[1..].iter().all(|r| r.is_infinite()), "{scan:?}");
         let noisy = LidarSpec {
@@ -212,12 +253,38 @@ mod tests {
             noise_sigma_m: 0.05,
             ..spec
         };
-        let readings = noisy.scan(&world, Pose2::new(7.0, 5.0, 0.0), &mut rng);
+        let readings = noisy.scan(&world, Pose2::new(7.0, 5.0, 0.0), ScanNoise::new(1, 4));
         let n = readings.len() as f64;
         let mean = readings.iter().sum::<f64>() / n;
         let var = readings.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1.0);
         assert!((mean - 2.0).abs() < 0.01, "{mean}");
         assert!((var.sqrt() - 0.05).abs() < 0.005, "{}", var.sqrt());
+        // A ray reads the same cast alone; another scan's noise is another draw.
+        let alone = noisy.scan_rays(
+            &world,
+            Pose2::new(7.0, 5.0, 0.0),
+            [17],
+            ScanNoise::new(1, 4),
+        );
+        assert_eq!(alone[17], readings[17]);
+        assert!(alone[16].is_nan());
+        let next = noisy.scan(&world, Pose2::new(7.0, 5.0, 0.0), ScanNoise::new(1, 5));
+        assert_ne!(next[17], readings[17]);
+    }
+
+    #[test]
+    fn the_scan_noise_is_a_standard_normal() {
+        // Mean 0, variance 1, and the share within one σ a normal's 68.3 %, over 10^5 draws.
+        let n = 100_000;
+        let draws: Vec<f64> = (0..n)
+            .map(|i| ScanNoise::new(7, (i / 720) as u64).normal(i % 720))
+            .collect();
+        let mean = draws.iter().sum::<f64>() / n as f64;
+        let var = draws.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+        let within = draws.iter().filter(|d| d.abs() < 1.0).count() as f64 / n as f64;
+        assert!(mean.abs() < 0.01, "{mean}");
+        assert!((var - 1.0).abs() < 0.02, "{var}");
+        assert!((within - 0.6827).abs() < 0.005, "{within}");
     }
 
     #[test]

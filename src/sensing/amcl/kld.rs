@@ -4,6 +4,7 @@
 //! `pf_z` of 0.99 as z itself), within `[min_particles, max_particles]`.
 
 use std::collections::HashSet;
+use std::hash::{BuildHasherDefault, Hasher};
 
 use crate::planar::Pose2;
 
@@ -31,10 +32,38 @@ pub fn limit(k: usize, err: f64, z: f64, (min, max): (usize, usize)) -> usize {
     n.clamp(min, max)
 }
 
+/// A hasher for bin keys: small integers, hashed by a multiply and a rotate per word
+/// (SipHash's resistance to chosen keys buys nothing here, and costs an update a tenth).
+#[derive(Debug, Default, Clone, Copy)]
+pub struct BinHasher(u64);
+
+impl Hasher for BinHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+
+    fn write_i64(&mut self, word: i64) {
+        self.write_u64(word as u64);
+    }
+
+    fn write_u64(&mut self, word: u64) {
+        self.0 = (self.0.rotate_left(5) ^ word).wrapping_mul(0x517c_c1b7_2722_0a95);
+    }
+
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+/// Building [`BinHasher`]s, for the maps and sets keyed by bins.
+pub type BinHashing = BuildHasherDefault<BinHasher>;
+
 /// The occupied bins, counted as particles are added.
 #[derive(Debug, Default, Clone)]
 pub struct Bins {
-    occupied: HashSet<(i64, i64, i64)>,
+    occupied: HashSet<(i64, i64, i64), BinHashing>,
 }
 
 impl Bins {

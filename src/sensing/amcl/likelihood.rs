@@ -91,7 +91,7 @@ impl LikelihoodField {
 
 impl SensorModel {
     /// The indices of the beams used out of `count` (Nav2's stride).
-    pub fn beams(&self, count: usize) -> impl Iterator<Item = usize> {
+    pub fn beams(&self, count: usize) -> impl Iterator<Item = usize> + use<> {
         let step = if self.max_beams > 1 && count > 1 {
             ((count - 1) / (self.max_beams - 1)).max(1)
         } else {
@@ -100,34 +100,101 @@ impl SensorModel {
         (0..count).step_by(step)
     }
 
-    /// The factor a particle's weight is multiplied by for a scan seen from `laser` (the
-    /// scanner's pose in the map frame, by the particle): `ranges` at `angles` (rad, in the
-    /// scanner's frame), beams picked by [`SensorModel::beams`].
-    pub fn weight(
-        &self,
-        field: &LikelihoodField,
-        laser: Pose2,
-        ranges: &[f64],
-        angles: &[f64],
-    ) -> f64 {
+    /// The beams used of a scan whose rays point at `angles` (rad, in the scanner's frame).
+    pub fn beams_of(&self, angles: &[f64]) -> Beams {
+        Beams {
+            used: self
+                .beams(angles.len())
+                .map(|i| (i, angles[i].cos(), angles[i].sin()))
+                .collect(),
+        }
+    }
+
+    /// What a beam ending in each cell of `field` adds to a weight: its score
+    /// `z_hit · exp(−d² / 2σ²) + z_rand / range_max`, cubed (in single precision). Worked out
+    /// once per cell, so an update looks each beam's score up rather than working out an
+    /// exponential.
+    pub fn scores(&self, field: &LikelihoodField) -> Scores {
         let denominator = 2.0 * self.sigma_hit * self.sigma_hit;
         let random = self.z_rand / self.range_max;
+        let cube = |z: f64| {
+            let pz = self.z_hit * (-(z * z) / denominator).exp() + random;
+            pz * pz * pz
+        };
+        Scores {
+            // In single precision: half the memory an update reads at random.
+            cubes: field
+                .distances
+                .iter()
+                .map(|&d| cube(f64::from(d)) as f32)
+                .collect(),
+            off_map: cube(field.max_dist_m) as f32,
+            size_x: field.size_x,
+            size_y: field.size_y,
+            resolution_m: field.resolution_m,
+            origin_m: field.origin_m,
+        }
+    }
+
+    /// The factor a particle's weight is multiplied by for a scan seen from `laser` (the
+    /// scanner's pose in the map frame, by the particle): `ranges`, of which `beams` are used
+    /// (a reading at or past the range limit, or not taken, is skipped).
+    pub fn weight(&self, scores: &Scores, laser: Pose2, ranges: &[f64], beams: &Beams) -> f64 {
+        let (cos, sin) = (laser.yaw.cos(), laser.yaw.sin());
         let mut p = 1.0;
-        for i in self.beams(ranges.len()) {
+        for &(i, beam_cos, beam_sin) in &beams.used {
             let range = ranges[i];
             if range.is_nan() || range >= self.range_max {
                 continue;
             }
-            let bearing = laser.yaw + angles[i];
-            let hit = [
-                laser.x + range * bearing.cos(),
-                laser.y + range * bearing.sin(),
-            ];
-            let z = field.distance(hit);
-            let pz = self.z_hit * (-(z * z) / denominator).exp() + random;
-            p += pz * pz * pz;
+            // The beam's bearing in the map frame, by the angle-sum identities.
+            let (bearing_cos, bearing_sin) = (
+                cos * beam_cos - sin * beam_sin,
+                sin * beam_cos + cos * beam_sin,
+            );
+            p += scores.at([laser.x + range * bearing_cos, laser.y + range * bearing_sin]);
         }
         p
+    }
+}
+
+/// The beams a sensor model uses of a scan: each one's index and its angle's cosine and sine.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Beams {
+    used: Vec<(usize, f64, f64)>,
+}
+
+impl Beams {
+    /// The indices of the rays used.
+    pub fn indices(&self) -> impl Iterator<Item = usize> + '_ {
+        self.used.iter().map(|&(i, _, _)| i)
+    }
+}
+
+/// A likelihood field's cells scored for one sensor model ([`SensorModel::scores`]).
+#[derive(Debug, Clone)]
+pub struct Scores {
+    cubes: Vec<f32>,
+    off_map: f32,
+    size_x: usize,
+    size_y: usize,
+    resolution_m: f64,
+    origin_m: Point,
+}
+
+impl Scores {
+    /// What a beam ending at `p` adds.
+    #[inline]
+    pub fn at(&self, p: Point) -> f64 {
+        let x = (p[0] - self.origin_m[0]) / self.resolution_m;
+        let y = (p[1] - self.origin_m[1]) / self.resolution_m;
+        f64::from(
+            if x >= 0.0 && y >= 0.0 && x < self.size_x as f64 && y < self.size_y as f64 {
+                self.cubes[y as usize * self.size_x + x as usize]
+            } else {
+                self.off_map
+            },
+        )
     }
 }
 
@@ -135,8 +202,7 @@ impl SensorModel {
 mod tests {
     use super::super::room;
     use super::*;
-    use crate::sensing::lidar::{LidarSpec, RayGrid};
-    use rand::SeedableRng;
+    use crate::sensing::lidar::{LidarSpec, RayGrid, ScanNoise};
 
     const MODEL: SensorModel = SensorModel {
         z_hit: 0.5,
@@ -167,11 +233,11 @@ mod tests {
         let grid = room();
         let field = LikelihoodField::new(&grid, 1.0, 0.05, 2.0);
         let spec = LidarSpec::lms1xx();
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         let truth = Pose2::new(2.6, 6.3, 0.4);
-        let ranges = spec.scan(&RayGrid::new(&grid, 1.0), truth, &mut rng);
+        let ranges = spec.scan(&RayGrid::new(&grid, 1.0), truth, ScanNoise::new(3, 0));
         let angles: Vec<f64> = (0..spec.samples).map(|i| spec.angle(i)).collect();
-        let score = |p: Pose2| MODEL.weight(&field, p, &ranges, &angles);
+        let (scores, beams) = (MODEL.scores(&field), MODEL.beams_of(&angles));
+        let score = |p: Pose2| MODEL.weight(&scores, p, &ranges, &beams);
         let best = score(truth);
         for (dx, dy, dyaw) in [
             (0.1, 0.0, 0.0),
@@ -192,9 +258,14 @@ mod tests {
             max_beams: 1,
             ..MODEL
         };
-        let on_wall = one.weight(&field, Pose2::new(2.5, 5.0, 0.0), &[1.55], &[0.0]);
+        let on_wall = one.weight(
+            &one.scores(&field),
+            Pose2::new(2.5, 5.0, 0.0),
+            &[1.55],
+            &one.beams_of(&[0.0]),
+        );
         assert!(
-            (on_wall - (1.0 + (0.5f64 + 0.5 / 30.0).powi(3))).abs() < 1e-12,
+            (on_wall - (1.0 + (0.5f64 + 0.5 / 30.0).powi(3))).abs() < 1e-7,
             "{on_wall}"
         );
     }

@@ -2,14 +2,12 @@
 //! the true pose, the encoders' dead reckoning as the odometry, and the filter's estimate
 //! carried by that odometry between its updates.
 
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-
+use super::likelihood::Beams;
 use super::{Amcl, FilterParams};
 use crate::plan::{Grid, Plan};
 use crate::planar::{Pose2, WheelSpeeds};
-use crate::sensing::lidar::{LidarSpec, RayGrid};
-use crate::sensing::{DeadReckoning, Localizer};
+use crate::sensing::lidar::{LidarSpec, RayGrid, ScanNoise};
+use crate::sensing::{DeadReckoning, FilterState, Localizer};
 
 /// The likelihood field's cells (m): fine enough that a beam's end point lands in the cell it
 /// hit, whatever the map's own cells are.
@@ -23,11 +21,12 @@ pub struct AmclLocalizer {
     grid: Grid,
     cell_size_m: f64,
     lidar: LidarSpec,
-    angles: Vec<f64>,
+    beams: Beams,
     world: RayGrid,
     odometry: DeadReckoning,
-    rng: ChaCha8Rng,
     seed: u64,
+    /// The scanner's scans so far, and when the next one is due.
+    scans: u64,
     next_scan_s: f64,
 }
 
@@ -44,16 +43,20 @@ impl AmclLocalizer {
     ) -> Self {
         AmclLocalizer {
             filter: None,
-            params,
             initial,
             grid: plan.grid.clone(),
             cell_size_m: plan.cell_size_m,
-            angles: (0..lidar.samples).map(|i| lidar.angle(i)).collect(),
+            beams: params.sensor.beams_of(
+                &(0..lidar.samples)
+                    .map(|i| lidar.angle(i))
+                    .collect::<Vec<_>>(),
+            ),
+            params,
             lidar,
             world: RayGrid::new(&plan.grid, plan.cell_size_m),
             odometry: DeadReckoning::encoders(tread_m),
-            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5ca9),
             seed,
+            scans: 0,
             next_scan_s: 0.0,
         }
     }
@@ -83,14 +86,28 @@ impl Localizer for AmclLocalizer {
         });
         if t_s + 1e-9 >= self.next_scan_s {
             self.next_scan_s += 1.0 / self.lidar.rate_hz;
-            let ranges = self.lidar.scan(&self.world, truth, &mut self.rng);
-            filter.offer(odom, &ranges, &self.angles, Pose2::default());
+            let noise = ScanNoise::new(self.seed, self.scans);
+            self.scans += 1;
+            // Only the beams the filter reads, and only for a scan it takes: every reading is
+            // the one the whole scan would have given.
+            if filter.wants_update(odom) {
+                let rays = self.beams.indices();
+                let ranges = self.lidar.scan_rays(&self.world, truth, rays, noise);
+                filter.offer(odom, &ranges, &self.beams, Pose2::default());
+            }
         }
         filter.pose(odom)
     }
 
     fn advanced(&mut self, commanded: WheelSpeeds, measured: Option<WheelSpeeds>, dt_s: f64) {
         self.odometry.advanced(commanded, measured, dt_s);
+    }
+
+    fn filter_state(&self) -> Option<FilterState> {
+        self.filter.as_ref().map(|f| FilterState {
+            particles: f.particles().len(),
+            converged: f.converged(),
+        })
     }
 
     fn position_sigma_m(&self) -> f64 {

@@ -22,7 +22,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use crate::plan::{Cell, Grid};
 use crate::planar::{Point, Pose2, wrap};
-use likelihood::{LikelihoodField, SensorModel};
+use likelihood::{Beams, LikelihoodField, Scores, SensorModel};
 use motion::{Motion, MotionNoise};
 
 /// The filter's keys, by Nav2's names (nav2_bringup's values in [`FilterParams::nav2`]).
@@ -123,11 +123,30 @@ pub struct Particle {
     pub weight: f64,
 }
 
+/// How near the particles' mean, in x and in y, every particle must be for the filter to count
+/// as converged (m): Nav2's `dist_threshold`, fixed at 0.5 in its `pf_alloc`.
+pub const CONVERGED_WITHIN_M: f64 = 0.5;
+
+/// Nav2's `pf_update_converged`: every particle within [`CONVERGED_WITHIN_M`] of the particles'
+/// unweighted mean, in x and in y.
+fn converged(particles: &[Particle]) -> bool {
+    if particles.is_empty() {
+        return false;
+    }
+    let n = particles.len() as f64;
+    let mean_x = particles.iter().map(|p| p.pose.x).sum::<f64>() / n;
+    let mean_y = particles.iter().map(|p| p.pose.y).sum::<f64>() / n;
+    particles.iter().all(|p| {
+        (p.pose.x - mean_x).abs() <= CONVERGED_WITHIN_M
+            && (p.pose.y - mean_y).abs() <= CONVERGED_WITHIN_M
+    })
+}
+
 /// The particle filter.
 #[derive(Debug, Clone)]
 pub struct Amcl {
     params: FilterParams,
-    field: LikelihoodField,
+    scores: Scores,
     free: Vec<Point>,
     particles: Vec<Particle>,
     rng: ChaCha8Rng,
@@ -138,6 +157,8 @@ pub struct Amcl {
     updates: usize,
     /// The estimate at the last update.
     estimate: Pose2,
+    /// Nav2's convergence flag, as its last resampling left it.
+    converged: bool,
 }
 
 impl Amcl {
@@ -158,6 +179,7 @@ impl Amcl {
             field_resolution_m,
             params.laser_likelihood_max_dist,
         );
+        let scores = params.sensor.scores(&field);
         let free = (0..grid.rows())
             .flat_map(|r| (0..grid.cols()).map(move |c| (r, c)))
             .filter(|&cell| grid.cell(cell) != Cell::Wall && !grid.is_unknown(cell))
@@ -184,7 +206,7 @@ impl Amcl {
             .collect();
         Amcl {
             params,
-            field,
+            scores,
             free,
             particles,
             rng,
@@ -193,12 +215,20 @@ impl Amcl {
             odom_at_update: None,
             updates: 0,
             estimate: initial,
+            converged: false,
         }
     }
 
     /// The particles now.
     pub fn particles(&self) -> &[Particle] {
         &self.particles
+    }
+
+    /// Nav2's convergence flag: set by a resampling after which every particle lies within
+    /// [`CONVERGED_WITHIN_M`] of the particles' (unweighted) mean in x and in y, cleared by one
+    /// after which any does not; false until the first resampling.
+    pub fn converged(&self) -> bool {
+        self.converged
     }
 
     /// The pose estimate for the odometry's pose `odom`: the last update's estimate carried by
@@ -210,21 +240,33 @@ impl Amcl {
         }
     }
 
-    /// Offers a scan (`ranges` at `angles`, from a scanner at `mount` in the robot's frame) with
-    /// the odometry's pose `odom`; the filter updates where the odometry moved far enough since
-    /// its last update (or it never updated), and says whether it did.
-    pub fn offer(&mut self, odom: Pose2, ranges: &[f64], angles: &[f64], mount: Pose2) -> bool {
-        let Some(then) = self.odom_at_update else {
-            self.odom_at_update = Some(odom);
-            self.update_sensor(ranges, angles, mount);
-            return true;
-        };
-        let moved = then.relative(odom);
-        let far = moved.x.hypot(moved.y) >= self.params.update_min_d
-            || moved.yaw.abs() >= self.params.update_min_a;
-        if !far {
+    /// Whether a scan offered with the odometry's pose `odom` would update the filter: it never
+    /// updated, or the odometry moved `update_min_d` or turned `update_min_a` since it last did.
+    pub fn wants_update(&self, odom: Pose2) -> bool {
+        self.odom_at_update.is_none_or(|then| {
+            let moved = then.relative(odom);
+            moved.x.hypot(moved.y) >= self.params.update_min_d
+                || moved.yaw.abs() >= self.params.update_min_a
+        })
+    }
+
+    /// The beams the sensor model uses of a scan whose rays point at `angles`.
+    pub fn beams_of(&self, angles: &[f64]) -> Beams {
+        self.params.sensor.beams_of(angles)
+    }
+
+    /// Offers a scan (`ranges`, of which the filter reads `beams`, from a scanner at `mount` in
+    /// the robot's frame) with the odometry's pose `odom`; the filter updates where
+    /// [`Amcl::wants_update`], and says whether it did.
+    pub fn offer(&mut self, odom: Pose2, ranges: &[f64], beams: &Beams, mount: Pose2) -> bool {
+        if !self.wants_update(odom) {
             return false;
         }
+        let Some(then) = self.odom_at_update else {
+            self.odom_at_update = Some(odom);
+            self.update_sensor(ranges, beams, mount);
+            return true;
+        };
         let motion = Motion::between(then, odom);
         let noise = self.params.noise;
         for p in &mut self.particles {
@@ -232,15 +274,15 @@ impl Amcl {
             p.pose = motion.sample(p.pose, &noise, &mut self.rng);
         }
         self.odom_at_update = Some(odom);
-        self.update_sensor(ranges, angles, mount);
+        self.update_sensor(ranges, beams, mount);
         true
     }
 
-    fn update_sensor(&mut self, ranges: &[f64], angles: &[f64], mount: Pose2) {
+    fn update_sensor(&mut self, ranges: &[f64], beams: &Beams, mount: Pose2) {
         let sensor = self.params.sensor;
         let mut total = 0.0;
         for p in &mut self.particles {
-            p.weight *= sensor.weight(&self.field, p.pose.compose(mount), ranges, angles);
+            p.weight *= sensor.weight(&self.scores, p.pose.compose(mount), ranges, beams);
             total += p.weight;
         }
         if total > 0.0 && total.is_finite() {
@@ -335,18 +377,19 @@ impl Amcl {
             q.weight = 1.0 / n;
         }
         self.particles = next;
+        self.converged = converged(&self.particles);
     }
 
     /// The weighted mean of the heaviest cluster of occupied bins (bins touching in any of x,
     /// y and heading are one cluster, as Nav2's k-d tree clusters them).
     fn heaviest_cluster_mean(&self) -> Pose2 {
-        let mut by_bin: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
+        let mut by_bin: HashMap<(i64, i64, i64), Vec<usize>, kld::BinHashing> = HashMap::default();
         for (i, q) in self.particles.iter().enumerate() {
             by_bin.entry(kld::bin(q.pose)).or_default().push(i);
         }
         let mut keys: Vec<_> = by_bin.keys().copied().collect();
         keys.sort_unstable();
-        let mut label: HashMap<(i64, i64, i64), usize> = HashMap::new();
+        let mut label: HashMap<(i64, i64, i64), usize, kld::BinHashing> = HashMap::default();
         let mut clusters: Vec<Vec<(i64, i64, i64)>> = Vec::new();
         for &start in &keys {
             if label.contains_key(&start) {
@@ -428,16 +471,17 @@ pub(crate) fn room() -> Grid {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sensing::lidar::{LidarSpec, RayGrid};
+    use crate::sensing::lidar::{LidarSpec, RayGrid, ScanNoise};
 
     /// Drives a robot through `leg_ends` (turning on the spot to each, then straight there in
     /// 0.1 m steps) on odometry 2 % long that drifts 0.2° a step to the left, scanning with the
     /// LMS1xx every step: the filter's RMS position error, the
-    /// odometry's final error, and the filter's last particle count.
-    fn track(grid: &Grid, cell: f64, start: Pose2, leg_ends: &[Point]) -> (f64, f64, usize) {
+    /// odometry's final error, the filter's last particle count and whether it ended converged.
+    fn track(grid: &Grid, cell: f64, start: Pose2, leg_ends: &[Point]) -> (f64, f64, usize, bool) {
         let spec = LidarSpec::lms1xx();
         let world = RayGrid::new(grid, cell);
         let angles: Vec<f64> = (0..spec.samples).map(|i| spec.angle(i)).collect();
+        let beams = FilterParams::nav2(spec.range_max).sensor.beams_of(&angles);
         let mut amcl = Amcl::new(
             grid,
             cell,
@@ -446,7 +490,7 @@ mod tests {
             start,
             1,
         );
-        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut scans = 0;
         let (mut truth, mut odom) = (start, start);
         let mut errors = Vec::new();
         for &end in leg_ends {
@@ -460,8 +504,9 @@ mod tests {
                 truth = truth.compose(step);
                 let drift = Pose2::new(step.x * 1.02, 0.0, step.yaw + 0.2f64.to_radians());
                 odom = odom.compose(drift);
-                let ranges = spec.scan(&world, truth, &mut rng);
-                amcl.offer(odom, &ranges, &angles, Pose2::default());
+                let ranges = spec.scan(&world, truth, ScanNoise::new(9, scans));
+                scans += 1;
+                amcl.offer(odom, &ranges, &beams, Pose2::default());
                 errors.push(amcl.pose(odom).distance_to(truth.position()));
             }
         }
@@ -470,6 +515,7 @@ mod tests {
             rms,
             odom.distance_to(truth.position()),
             amcl.particles().len(),
+            amcl.converged(),
         )
     }
 
@@ -478,7 +524,7 @@ mod tests {
         // A 10 × 10 m room of 1 m cells with a pillar, driven round a loop.
         let grid = room();
         let start = Pose2::new(2.0, 2.0, 0.0);
-        let (rms, dead, particles) = track(
+        let (rms, dead, particles, converged) = track(
             &grid,
             1.0,
             start,
@@ -488,6 +534,23 @@ mod tests {
         assert!(dead > 1.0, "the odometry alone ends {dead} m off");
         // KLD shrank the set once it converged.
         assert!(particles < 2000, "{particles}");
+        // Nav2's flag wants every particle within 0.5 m of their mean: with nav2_bringup's
+        // alphas (0.2) the likelihood field's flat cubic sum leaves a few further out.
+        assert!(!converged);
+    }
+
+    #[test]
+    fn converged_is_navs_box_around_the_mean() {
+        let at = |x: f64, y: f64| Particle {
+            pose: Pose2::new(x, y, 0.0),
+            weight: 0.5,
+        };
+        // Two particles 0.98 m apart: each 0.49 m from their mean, inside the 0.5 m box.
+        assert!(converged(&[at(1.0, 2.0), at(1.98, 2.0)]));
+        assert!(!converged(&[at(1.0, 2.0), at(2.02, 2.0)]));
+        // The box is per axis, not a circle: 0.49 m off in x and in y (0.69 m away) holds.
+        assert!(converged(&[at(0.0, 0.0), at(0.98, 0.98)]));
+        assert!(!converged(&[]));
     }
 
     #[test]
@@ -503,7 +566,8 @@ mod tests {
                 Pose2::new(2.0, 2.0, 0.0),
                 seed,
             );
-            a.offer(Pose2::default(), &[5.0; 10], &[0.0; 10], Pose2::default());
+            let beams = a.beams_of(&[0.0; 10]);
+            a.offer(Pose2::default(), &[5.0; 10], &beams, Pose2::default());
             a.particles().to_vec()
         };
         assert_eq!(make(1), make(1));
