@@ -3,8 +3,11 @@
 //! Topics: `/map` (nav_msgs/msg/OccupancyGrid, once, latched), `/plan` (nav_msgs/msg/Path, once),
 //! and for each run `/runs/<label>/odom` (nav_msgs/msg/Odometry at every sample) and
 //! `/runs/<label>/path` (its whole trace as a nav_msgs/msg/Path, once), with
-//! tf2_msgs/msg/TFMessage on `/tf` (map → `<label>/base_link` at every sample). Stamps are the
-//! runs' own times from 0; a logged run read back from the file gives its trace again.
+//! tf2_msgs/msg/TFMessage on `/tf` (map → `<label>/base_link` at every sample). A run localised
+//! by AMCL adds `/runs/<label>/scan` (sensor_msgs/msg/LaserScan, each scan its scanner took, in
+//! `<label>/base_link`) and `/runs/<label>/amcl_pose` (geometry_msgs/msg/PoseWithCovarianceStamped
+//! at each filter update, as Nav2 publishes it). Stamps are the runs' own times from 0; a logged
+//! run read back from the file gives its trace again.
 
 use std::collections::BTreeMap;
 use std::io::Cursor;
@@ -15,6 +18,7 @@ use crate::logs::msgs;
 use crate::plan::{Cell, Plan};
 use crate::planar::{Pose2, heading};
 use crate::run::Record;
+use crate::sensing::lidar::{LidarSpec, RayGrid, ScanNoise};
 
 /// The frame every pose is in.
 const MAP_FRAME: &str = "map";
@@ -101,6 +105,46 @@ const ODOM: u8 = 0;
 const TF: u8 = 1;
 const PATH: u8 = 2;
 const RECOVERY: u8 = 3;
+const SCAN: u8 = 4;
+const AMCL_POSE: u8 = 5;
+
+/// A run's scanner, where AMCL localised it: its figures, the world its rays hit, its noise's
+/// seed. Each scan is cast again from the true pose the run's scanner took it at, with the same
+/// noise: the readings that scanner gave, ray for ray.
+struct Scanner {
+    spec: LidarSpec,
+    world: RayGrid,
+    seed: u64,
+}
+
+impl Scanner {
+    fn of(record: &Record) -> Option<Scanner> {
+        let filter = record.trace.filter.as_ref()?;
+        (!filter.scans.is_empty()).then(|| Scanner {
+            spec: record.scenario.sensing.lidar.figures(),
+            world: RayGrid::new(&record.plan.grid, record.plan.cell_size_m),
+            seed: record.scenario.sensing.seed,
+        })
+    }
+
+    fn message(&self, ns: i64, frame: &str, pose: Pose2, number: u64) -> Vec<u8> {
+        let spec = &self.spec;
+        let ranges = spec.scan(&self.world, pose, ScanNoise::new(self.seed, number));
+        let geometry = msgs::ScanGeometry {
+            angle_min: spec.angle_min,
+            angle_max: spec.angle_max,
+            angle_increment: if spec.samples > 1 {
+                (spec.angle_max - spec.angle_min) / f64::from(spec.samples - 1)
+            } else {
+                0.0
+            },
+            scan_time_s: 1.0 / spec.rate_hz,
+            range_min: spec.range_min,
+            range_max: spec.range_max,
+        };
+        msgs::encode_laser_scan(ns, frame, geometry, &ranges)
+    }
+}
 
 /// Writes every record to `path` as one MCAP file with zstd chunks (replacing it whole, never
 /// half-written) and returns the message count of each topic.
@@ -167,6 +211,24 @@ pub fn mcap_bytes(
             recovery_channels[run] = Some(channel(&mut writer, string_schema, &topic, "")?);
         }
     }
+    // A run localised by AMCL has its scans and its estimates.
+    let scanners: Vec<Option<Scanner>> = records.iter().map(Scanner::of).collect();
+    let mut sensing_channels = vec![None; records.len()];
+    if scanners.iter().any(Option::is_some) {
+        let scan_schema = schema(&mut writer, msgs::LASER_SCAN)?;
+        let pose_schema = schema(&mut writer, msgs::POSE_COVARIANCE_STAMPED)?;
+        for (run, _) in scanners.iter().enumerate().filter(|(_, s)| s.is_some()) {
+            let scan = channel(
+                &mut writer,
+                scan_schema,
+                &format!("/runs/{}/scan", names[run]),
+                "",
+            )?;
+            let topic = format!("/runs/{}/amcl_pose", names[run]);
+            let estimate = channel(&mut writer, pose_schema, &topic, "")?;
+            sensing_channels[run] = Some((scan, estimate));
+        }
+    }
     let mut sequence = 0u32;
     let mut write =
         |writer: &mut mcap::Writer<Cursor<Vec<u8>>>, channel_id: u16, time_ns: i64, data: &[u8]| {
@@ -223,6 +285,18 @@ pub fn mcap_bytes(
                 });
             }
         }
+        if let (Some(filter), Some(_)) = (&record.trace.filter, &scanners[run]) {
+            let event = |kind, sample, t| Event {
+                time_ns: nanoseconds(t),
+                run,
+                kind,
+                sample,
+            };
+            let scans = filter.scans.iter().enumerate();
+            events.extend(scans.map(|(i, &(t, _))| event(SCAN, i, t)));
+            let updates = filter.updates.iter().enumerate();
+            events.extend(updates.map(|(i, &(t, _, _))| event(AMCL_POSE, i, t)));
+        }
         for (sample, r) in record.trace.navigation.recoveries.iter().enumerate() {
             events.push(Event {
                 time_ns: nanoseconds(r.t_s),
@@ -239,6 +313,30 @@ pub fn mcap_bytes(
         let base = format!("{name}/base_link");
         let (odom_channel, trail_channel) = run_channels[event.run];
         let (channel, data) = match event.kind {
+            SCAN | AMCL_POSE => {
+                let (Some((scan_channel, pose_channel)), Some(filter), Some(scanner)) = (
+                    sensing_channels[event.run],
+                    &record.trace.filter,
+                    &scanners[event.run],
+                ) else {
+                    continue;
+                };
+                if event.kind == SCAN {
+                    let (t, number) = filter.scans[event.sample];
+                    let truth = record.trace.sample_at(t).pose;
+                    let message = scanner.message(event.time_ns, &base, truth, number);
+                    (scan_channel, message)
+                } else {
+                    let (_, pose, covariance) = filter.updates[event.sample];
+                    let message = msgs::encode_pose_with_covariance(
+                        event.time_ns,
+                        MAP_FRAME,
+                        pose,
+                        covariance,
+                    );
+                    (pose_channel, message)
+                }
+            }
             RECOVERY => {
                 let Some(channel) = recovery_channels[event.run] else {
                     continue;
@@ -275,6 +373,8 @@ pub fn mcap_bytes(
             ODOM => format!("/runs/{name}/odom"),
             TF => "/tf".to_string(),
             RECOVERY => format!("/runs/{name}/recovery"),
+            SCAN => format!("/runs/{name}/scan"),
+            AMCL_POSE => format!("/runs/{name}/amcl_pose"),
             _ => format!("/runs/{name}/path"),
         };
         *counts.entry(topic).or_insert(0) += 1;

@@ -176,7 +176,12 @@ pub fn drive(
         controller.set_position_sigma(localizer.position_sigma_m());
         if let Some(state) = localizer.filter_state() {
             let filter = recorder.trace.filter.get_or_insert_with(Default::default);
-            filter.note(t, state.particles, state.converged);
+            filter.note(
+                t,
+                (state.particles, state.converged),
+                state.scan,
+                state.update,
+            );
         }
         let command = controller.step(t, measured);
         if let Some(samples) = controller.samples() {

@@ -55,12 +55,17 @@ pub trait Localizer {
 }
 
 /// What a particle filter reports of itself after an estimate.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FilterState {
     /// Its particles.
     pub particles: usize,
     /// Its convergence flag (Nav2's `pf_update_converged`).
     pub converged: bool,
+    /// The number of the scan its scanner took for this estimate, if it took one.
+    pub scan: Option<u64>,
+    /// Where this estimate updated the filter: its pose and the set's covariance (x–x, x–y,
+    /// y–y, heading), as Nav2's `amcl_pose` gives them.
+    pub update: Option<(Pose2, [f64; 4])>,
 }
 
 /// The simulator's true pose: what the article's closed loop measures.

@@ -159,11 +159,31 @@ pub struct FilterRecord {
     pub particles: Vec<(f64, usize)>,
     /// When its convergence flag was first set (s), if it ever was.
     pub converged_s: Option<f64>,
+    /// The scans its scanner took: when, and each one's number (which draws its noise).
+    #[serde(skip)]
+    pub scans: Vec<(f64, u64)>,
+    /// Each update: when, the estimate, and the set's covariance (x–x, x–y, y–y in m², the
+    /// heading's in rad²).
+    #[serde(skip)]
+    pub updates: Vec<(f64, Pose2, [f64; 4])>,
 }
 
 impl FilterRecord {
-    /// Notes the filter's state at `t_s`.
-    pub fn note(&mut self, t_s: f64, particles: usize, converged: bool) {
+    /// Notes the filter's state at `t_s`: its particles, its convergence flag, the scan its
+    /// scanner took and the update it made, if any.
+    pub fn note(
+        &mut self,
+        t_s: f64,
+        (particles, converged): (usize, bool),
+        scan: Option<u64>,
+        update: Option<(Pose2, [f64; 4])>,
+    ) {
+        if let Some(k) = scan {
+            self.scans.push((t_s, k));
+        }
+        if let Some((pose, covariance)) = update {
+            self.updates.push((t_s, pose, covariance));
+        }
         if self.particles.last().is_none_or(|&(_, n)| n != particles) {
             self.particles.push((t_s, particles));
         }
@@ -497,6 +517,16 @@ impl Trace {
             for (t, n) in &filter.particles {
                 let _ = writeln!(out, "# particles: {t},{n}");
             }
+            for (t, k) in &filter.scans {
+                let _ = writeln!(out, "# scan: {t},{k}");
+            }
+            for (t, p, [xx, xy, yy, aa]) in &filter.updates {
+                let _ = writeln!(
+                    out,
+                    "# amcl_pose: {t},{},{},{},{xx},{xy},{yy},{aa}",
+                    p.x, p.y, p.yaw
+                );
+            }
         }
         for e in &self.segment_ends {
             let kind = match e.kind {
@@ -614,6 +644,29 @@ impl Trace {
                         filter
                             .particles
                             .push((number(n, t)?, number(n, count)? as usize));
+                    }
+                    "scan" => {
+                        let (t, k) = value
+                            .split_once(',')
+                            .ok_or_else(|| format!("line {}: a scan is `t,number`", n + 1))?;
+                        let k = k
+                            .parse::<u64>()
+                            .map_err(|_| format!("line {}: {k:?} is not a scan number", n + 1))?;
+                        let filter = trace.filter.get_or_insert_with(Default::default);
+                        filter.scans.push((number(n, t)?, k));
+                    }
+                    "amcl_pose" => {
+                        let f = value
+                            .split(',')
+                            .map(|v| number(n, v))
+                            .collect::<Result<Vec<f64>, String>>()?;
+                        let [t, x, y, yaw, xx, xy, yy, aa] = f[..] else {
+                            return Err(format!("line {}: an amcl_pose has 8 fields", n + 1));
+                        };
+                        let filter = trace.filter.get_or_insert_with(Default::default);
+                        filter
+                            .updates
+                            .push((t, Pose2::new(x, y, yaw), [xx, xy, yy, aa]));
                     }
                     "recovery" => {
                         let f: Vec<&str> = value.split(',').collect();

@@ -138,10 +138,14 @@ fn a_csv_log_of_the_husky_is_a_run_like_the_others_and_its_wheels_turn() {
 
 /// `pathreel export --mcap OUT` of the four-run scenario; what it printed.
 fn export_four_runs(out: &Path) -> String {
-    let four = root().join("assets/scenarios/four_runs.toml");
+    export(&root().join("assets/scenarios/four_runs.toml"), out)
+}
+
+/// `pathreel --scenario SCENARIO export --mcap OUT`; what it printed.
+fn export(scenario: &Path, out: &Path) -> String {
     let done = pathreel(&[
         "--scenario",
-        four.to_str().unwrap(),
+        scenario.to_str().unwrap(),
         "export",
         "--mcap",
         out.to_str().unwrap(),
@@ -572,6 +576,49 @@ fn the_export_is_read_by_foxglove_readers() {
     assert_eq!(odom["first"]["t"], 0.0);
     assert_eq!(topics["/runs/ideal_robot/path"]["count"], 1);
     assert_eq!(topics["/tf"]["type"], "tf2_msgs/msg/TFMessage");
+}
+
+/// Python: an AMCL run's scans and estimates, exported, read by Foxglove's readers as
+/// sensor_msgs/msg/LaserScan and geometry_msgs/msg/PoseWithCovarianceStamped.
+#[test]
+fn amcl_scans_and_estimates_are_read_by_foxglove_readers() {
+    let Some(python) = python("amcl_scans_and_estimates_are_read_by_foxglove_readers") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("amcl.mcap");
+    let printed = export(&root().join("assets/scenarios/amcl.toml"), &out);
+    let json: serde_json::Value = serde_json::from_str(&run_python(
+        &python,
+        "read_mcap.py",
+        &[out.to_str().unwrap()],
+    ))
+    .unwrap();
+    let topics = json["topics"].as_object().unwrap();
+    let scan = &topics["/runs/AMCL_on_the_LMS1xx/scan"];
+    assert_eq!(scan["type"], "sensor_msgs/msg/LaserScan");
+    assert_eq!(scan["first"]["rays"], 720);
+    assert_eq!(scan["first"]["frame"], "AMCL_on_the_LMS1xx/base_link");
+    assert_eq!(scan["first"]["range_max"], 30.0);
+    assert!(scan["last"]["finite"].as_u64().unwrap() > 0, "{scan}");
+    let estimate = &topics["/runs/AMCL_on_the_LMS1xx/amcl_pose"];
+    assert_eq!(
+        estimate["type"],
+        "geometry_msgs/msg/PoseWithCovarianceStamped"
+    );
+    assert_eq!(estimate["first"]["frame"], "map");
+    assert!(estimate["last"]["xx"].as_f64().unwrap() > 0.0, "{estimate}");
+    for topic in ["scan", "amcl_pose"] {
+        let topic = format!("/runs/AMCL_on_the_LMS1xx/{topic}");
+        let line = printed
+            .lines()
+            .find(|l| l.trim_start().starts_with(&topic))
+            .unwrap();
+        let count = line.split_whitespace().nth(1).unwrap();
+        assert_eq!(topics[&topic]["count"].to_string(), count, "{topic}");
+    }
+    // The runs on the truth and the encoders have no scanner.
+    assert!(!topics.contains_key("/runs/truth/scan"));
 }
 
 /// An MCAP file whose zstd chunk holds a record claiming 2^62 bytes, a corruption the fuzz

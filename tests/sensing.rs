@@ -215,3 +215,76 @@ fn bad_amcl_keys_are_named() {
         "{e}"
     );
 }
+
+#[test]
+fn amcl_runs_go_out_in_the_mcap_with_their_scans_and_estimates() {
+    use pathreel::logs::msgs;
+    use pathreel::sensing::lidar::{RayGrid, ScanNoise};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/amcl.toml");
+    let scenario = pathreel::run::load_scenario(Some(&path), &[]).unwrap();
+    let amcl: Vec<RunSpec> = scenario.runs.iter().skip(2).cloned().collect();
+    let record = simulate(&scenario, &amcl).remove(0);
+    let filter = record.trace.filter.as_ref().unwrap();
+    let bytes = pathreel::export::mcap_bytes(std::slice::from_ref(&record), false)
+        .unwrap()
+        .0;
+    let (mut scans, mut estimates) = (Vec::new(), Vec::new());
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let message = message.unwrap();
+        let schema = message.channel.schema.as_ref().unwrap().name.clone();
+        match message.channel.topic.as_str() {
+            "/runs/AMCL_on_the_LMS1xx/scan" => {
+                assert_eq!(schema, msgs::LASER_SCAN);
+                scans.push(msgs::decode_laser_scan(&message.data).unwrap());
+            }
+            "/runs/AMCL_on_the_LMS1xx/amcl_pose" => {
+                assert_eq!(schema, msgs::POSE_COVARIANCE_STAMPED);
+                estimates.push(msgs::decode_pose(&schema, &message.data).unwrap());
+            }
+            _ => {}
+        }
+    }
+    // A scan for every one the run's scanner took, each of the LMS1xx's 720 rays.
+    assert_eq!(scans.len(), filter.scans.len());
+    let spec = record.scenario.sensing.lidar.figures();
+    let world = RayGrid::new(&record.plan.grid, record.plan.cell_size_m);
+    for (k, (stamp, frame, ranges)) in scans.iter().enumerate().step_by(97) {
+        let (t, number) = filter.scans[k];
+        assert_eq!(frame, "AMCL_on_the_LMS1xx/base_link");
+        // A zero stamp reads back as none.
+        assert_eq!(stamp.unwrap_or(0), (t * 1e9).round() as i64);
+        assert_eq!(ranges.len(), 720);
+        // The readings the scanner gave: its noise from the run's seed and the scan's number.
+        let truth = record.trace.sample_at(t).pose;
+        let again = spec.scan(
+            &world,
+            truth,
+            ScanNoise::new(record.scenario.sensing.seed, number),
+        );
+        for (sent, read) in ranges.iter().zip(&again) {
+            assert_eq!(*sent, *read as f32, "scan {k}");
+        }
+        // The warehouse is walled all round, within the LMS1xx's 30 m: most rays return.
+        assert!(
+            ranges.iter().filter(|r| r.is_finite()).count() > 360,
+            "scan {k}"
+        );
+    }
+    // An estimate at each update, in the map frame, near the truth then.
+    assert_eq!(estimates.len(), filter.updates.len());
+    for (sent, &(t, pose, _)) in estimates.iter().zip(&filter.updates) {
+        assert_eq!(sent.frame, "map");
+        assert!(sent.pose.distance_to(pose.position()) < 1e-9);
+        assert!(
+            sent.pose
+                .distance_to(record.trace.sample_at(t).pose.position())
+                < 0.5
+        );
+    }
+    assert!(
+        filter
+            .updates
+            .iter()
+            .all(|(_, _, c)| c[0] > 0.0 && c[2] > 0.0 && c[3] > 0.0)
+    );
+}

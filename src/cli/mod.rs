@@ -233,8 +233,10 @@ enum Command {
     /// Write every run of the scenario's [[runs]] (simulated and logged) to one MCAP file for
     /// Foxglove or `ros2 bag play`: /map (OccupancyGrid, latched), /plan (Path), per run
     /// /runs/LABEL/odom (Odometry at every sample) and /runs/LABEL/path (Path), for a run whose
-    /// navigator recovered /runs/LABEL/recovery (String, each recovery as it starts), and /tf
-    /// (map → LABEL/base_link). Prints the message count of each topic.
+    /// navigator recovered /runs/LABEL/recovery (String, each recovery as it starts), for a run
+    /// on AMCL /runs/LABEL/scan (LaserScan, each scan taken) and /runs/LABEL/amcl_pose
+    /// (PoseWithCovarianceStamped, each update), and /tf (map → LABEL/base_link). Prints the
+    /// message count of each topic.
     Export {
         /// The MCAP file to write (replaced whole; never left half-written).
         #[arg(long, value_name = "FILE.mcap")]

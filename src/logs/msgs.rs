@@ -23,10 +23,18 @@ pub const OCCUPANCY_GRID: &str = "nav_msgs/msg/OccupancyGrid";
 
 /// The ROS 2 type name of a text message.
 pub const STRING: &str = "std_msgs/msg/String";
+/// A 2D laser scan.
+pub const LASER_SCAN: &str = "sensor_msgs/msg/LaserScan";
 
 /// Each message's fields as ROS 2 defines them (`pkg/Name`, fields in order).
-const DEFINITIONS: [(&str, &str); 17] = [
+const DEFINITIONS: [(&str, &str); 18] = [
     ("std_msgs/String", "string data"),
+    (
+        "sensor_msgs/LaserScan",
+        "std_msgs/Header header\nfloat32 angle_min\nfloat32 angle_max\nfloat32 angle_increment\n\
+         float32 time_increment\nfloat32 scan_time\nfloat32 range_min\nfloat32 range_max\n\
+         float32[] ranges\nfloat32[] intensities",
+    ),
     (
         "nav_msgs/Odometry",
         "std_msgs/Header header\nstring child_frame_id\n\
@@ -380,6 +388,89 @@ pub fn encode_odometry(ns: i64, frame: &str, child: &str, pose: Pose2, twist: [f
     }
     put_zeros(&mut w, 36);
     w.finish()
+}
+
+/// A PoseWithCovarianceStamped in `frame`: the pose, and of the covariance (row-major over x,
+/// y, z and the rotations about x, y, z) x–x, x–y, y–x, y–y and the yaw's, as Nav2's
+/// `amcl_pose` fills it; `[xx, xy, yy, yaw]`.
+pub fn encode_pose_with_covariance(
+    ns: i64,
+    frame: &str,
+    pose: Pose2,
+    [xx, xy, yy, yaw]: [f64; 4],
+) -> Vec<u8> {
+    let mut w = Writer::default();
+    put_header(&mut w, ns, frame);
+    put_pose(&mut w, pose);
+    let mut covariance = [0.0; 36];
+    (covariance[0], covariance[1], covariance[6], covariance[7]) = (xx, xy, xy, yy);
+    covariance[35] = yaw;
+    for v in covariance {
+        w.f64(v);
+    }
+    w.finish()
+}
+
+/// What a LaserScan says of its scanner: the first and last ray's angle, the step between rays
+/// (rad), the time between scans (s) and the range limits (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScanGeometry {
+    /// The first ray's angle.
+    pub angle_min: f64,
+    /// The last ray's angle.
+    pub angle_max: f64,
+    /// Between two rays.
+    pub angle_increment: f64,
+    /// Between two scans.
+    pub scan_time_s: f64,
+    /// The nearest reading.
+    pub range_min: f64,
+    /// The furthest reading.
+    pub range_max: f64,
+}
+
+/// A LaserScan in `frame`: `ranges` (+∞ for no return, REP 117), no intensities, the rays all at
+/// the stamp (time_increment 0).
+pub fn encode_laser_scan(ns: i64, frame: &str, geometry: ScanGeometry, ranges: &[f64]) -> Vec<u8> {
+    let mut w = Writer::default();
+    put_header(&mut w, ns, frame);
+    for v in [
+        geometry.angle_min,
+        geometry.angle_max,
+        geometry.angle_increment,
+        0.0,
+        geometry.scan_time_s,
+        geometry.range_min,
+        geometry.range_max,
+    ] {
+        w.f32(v as f32);
+    }
+    w.u32(ranges.len() as u32);
+    for &r in ranges {
+        w.f32(r as f32);
+    }
+    w.u32(0);
+    w.finish()
+}
+
+/// Reads a LaserScan's stamp, frame and ranges back (for tests of the export).
+pub fn decode_laser_scan(bytes: &[u8]) -> Result<(Option<i64>, String, Vec<f32>), String> {
+    let mut r = Reader::new(bytes)?;
+    let (stamp, frame) = header(&mut r)?;
+    for field in [
+        "angle_min",
+        "angle_max",
+        "angle_increment",
+        "time_increment",
+        "scan_time",
+        "range_min",
+        "range_max",
+    ] {
+        r.f32(field)?;
+    }
+    let n = r.count("ranges", 4)?;
+    let ranges = (0..n).map(|_| r.f32("ranges")).collect::<Result<_, _>>()?;
+    Ok((stamp, frame, ranges))
 }
 
 /// A String holding `text`.

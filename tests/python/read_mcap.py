@@ -23,6 +23,17 @@ def summary(schema, msg):
     if name == "nav_msgs/msg/OccupancyGrid":
         return {"width": msg.info.width, "height": msg.info.height, "resolution": msg.info.resolution,
                 "cells": len(msg.data), "walls": sum(1 for c in msg.data if c == 100)}
+    if name == "sensor_msgs/msg/LaserScan":
+        finite = [r for r in msg.ranges if r != float("inf")]
+        return {"t": msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, "frame": msg.header.frame_id,
+                "rays": len(msg.ranges), "finite": len(finite), "nearest": min(finite, default=None),
+                "angle_min": msg.angle_min, "angle_increment": msg.angle_increment,
+                "range_max": msg.range_max}
+    if name == "geometry_msgs/msg/PoseWithCovarianceStamped":
+        p = msg.pose.pose
+        c = msg.pose.covariance
+        return {"t": msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, "frame": msg.header.frame_id,
+                "x": p.position.x, "y": p.position.y, "xx": c[0], "xy": c[1], "yy": c[7], "yaw": c[35]}
     if name == "tf2_msgs/msg/TFMessage":
         return {"transforms": [[t.header.frame_id, t.child_frame_id] for t in msg.transforms]}
     return {}

@@ -28,6 +28,10 @@ pub struct AmclLocalizer {
     /// The scanner's scans so far, and when the next one is due.
     scans: u64,
     next_scan_s: f64,
+    /// What the last estimate did: the scan it took, and where the filter updated, its pose
+    /// and covariance.
+    took_scan: Option<u64>,
+    update: Option<(Pose2, [f64; 4])>,
 }
 
 impl AmclLocalizer {
@@ -58,6 +62,8 @@ impl AmclLocalizer {
             seed,
             scans: 0,
             next_scan_s: 0.0,
+            took_scan: None,
+            update: None,
         }
     }
 
@@ -84,16 +90,21 @@ impl Localizer for AmclLocalizer {
                 self.seed,
             )
         });
+        self.took_scan = None;
+        self.update = None;
         if t_s + 1e-9 >= self.next_scan_s {
             self.next_scan_s += 1.0 / self.lidar.rate_hz;
             let noise = ScanNoise::new(self.seed, self.scans);
+            self.took_scan = Some(self.scans);
             self.scans += 1;
             // Only the beams the filter reads, and only for a scan it takes: every reading is
             // the one the whole scan would have given.
             if filter.wants_update(odom) {
                 let rays = self.beams.indices();
                 let ranges = self.lidar.scan_rays(&self.world, truth, rays, noise);
-                filter.offer(odom, &ranges, &self.beams, Pose2::default());
+                if filter.offer(odom, &ranges, &self.beams, Pose2::default()) {
+                    self.update = Some((filter.pose(odom), filter.covariance()));
+                }
             }
         }
         filter.pose(odom)
@@ -107,6 +118,8 @@ impl Localizer for AmclLocalizer {
         self.filter.as_ref().map(|f| FilterState {
             particles: f.particles().len(),
             converged: f.converged(),
+            scan: self.took_scan,
+            update: self.update,
         })
     }
 

@@ -224,6 +224,35 @@ impl Amcl {
         &self.particles
     }
 
+    /// The particle set's weighted covariance as Nav2's `pf_cluster_stats` works it out for the
+    /// whole set (what its `amcl_pose` carries): x–x, x–y, y–y (m²) and the heading's circular
+    /// variance `−2 ln |mean of (cos θ, sin θ)|` (rad²).
+    pub fn covariance(&self) -> [f64; 4] {
+        let (mut w, mut x, mut y, mut xx, mut xy, mut yy, mut c, mut s) =
+            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        for p in &self.particles {
+            let q = p.weight;
+            w += q;
+            x += q * p.pose.x;
+            y += q * p.pose.y;
+            xx += q * p.pose.x * p.pose.x;
+            xy += q * p.pose.x * p.pose.y;
+            yy += q * p.pose.y * p.pose.y;
+            c += q * p.pose.yaw.cos();
+            s += q * p.pose.yaw.sin();
+        }
+        if w <= 0.0 {
+            return [0.0; 4];
+        }
+        let (mx, my) = (x / w, y / w);
+        [
+            xx / w - mx * mx,
+            xy / w - mx * my,
+            yy / w - my * my,
+            -2.0 * ((c / w).hypot(s / w)).ln(),
+        ]
+    }
+
     /// Nav2's convergence flag: set by a resampling after which every particle lies within
     /// [`CONVERGED_WITHIN_M`] of the particles' (unweighted) mean in x and in y, cleared by one
     /// after which any does not; false until the first resampling.
