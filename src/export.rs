@@ -18,7 +18,7 @@ use crate::logs::msgs;
 use crate::plan::{Cell, Plan};
 use crate::planar::{Pose2, heading};
 use crate::run::Record;
-use crate::sensing::lidar::{LidarSpec, RayGrid, ScanNoise};
+use crate::sensing::lidar::ScanReplay;
 
 /// The frame every pose is in.
 const MAP_FRAME: &str = "map";
@@ -108,42 +108,36 @@ const RECOVERY: u8 = 3;
 const SCAN: u8 = 4;
 const AMCL_POSE: u8 = 5;
 
-/// A run's scanner, where AMCL localised it: its figures, the world its rays hit, its noise's
-/// seed. Each scan is cast again from the true pose the run's scanner took it at, with the same
-/// noise: the readings that scanner gave, ray for ray.
-struct Scanner {
-    spec: LidarSpec,
-    world: RayGrid,
-    seed: u64,
+/// A run's scanner, where AMCL localised it: each scan read again from the true pose the run's
+/// scanner took it at, with the same noise (the readings that scanner gave, ray for ray).
+fn scanner_of(record: &Record) -> Option<ScanReplay> {
+    let filter = record.trace.filter.as_ref()?;
+    (!filter.scans.is_empty()).then(|| {
+        ScanReplay::new(
+            record.scenario.sensing.lidar.figures(),
+            &record.plan.grid,
+            record.plan.cell_size_m,
+            record.scenario.sensing.seed,
+        )
+    })
 }
 
-impl Scanner {
-    fn of(record: &Record) -> Option<Scanner> {
-        let filter = record.trace.filter.as_ref()?;
-        (!filter.scans.is_empty()).then(|| Scanner {
-            spec: record.scenario.sensing.lidar.figures(),
-            world: RayGrid::new(&record.plan.grid, record.plan.cell_size_m),
-            seed: record.scenario.sensing.seed,
-        })
-    }
-
-    fn message(&self, ns: i64, frame: &str, pose: Pose2, number: u64) -> Vec<u8> {
-        let spec = &self.spec;
-        let ranges = spec.scan(&self.world, pose, ScanNoise::new(self.seed, number));
-        let geometry = msgs::ScanGeometry {
-            angle_min: spec.angle_min,
-            angle_max: spec.angle_max,
-            angle_increment: if spec.samples > 1 {
-                (spec.angle_max - spec.angle_min) / f64::from(spec.samples - 1)
-            } else {
-                0.0
-            },
-            scan_time_s: 1.0 / spec.rate_hz,
-            range_min: spec.range_min,
-            range_max: spec.range_max,
-        };
-        msgs::encode_laser_scan(ns, frame, geometry, &ranges)
-    }
+/// Scan `number`, from `pose`, as a LaserScan in `frame`.
+fn scan_message(scanner: &ScanReplay, ns: i64, frame: &str, pose: Pose2, number: u64) -> Vec<u8> {
+    let spec = &scanner.spec;
+    let geometry = msgs::ScanGeometry {
+        angle_min: spec.angle_min,
+        angle_max: spec.angle_max,
+        angle_increment: if spec.samples > 1 {
+            (spec.angle_max - spec.angle_min) / f64::from(spec.samples - 1)
+        } else {
+            0.0
+        },
+        scan_time_s: 1.0 / spec.rate_hz,
+        range_min: spec.range_min,
+        range_max: spec.range_max,
+    };
+    msgs::encode_laser_scan(ns, frame, geometry, &scanner.scan(pose, number))
 }
 
 /// Writes every record to `path` as one MCAP file with zstd chunks (replacing it whole, never
@@ -212,7 +206,7 @@ pub fn mcap_bytes(
         }
     }
     // A run localised by AMCL has its scans and its estimates.
-    let scanners: Vec<Option<Scanner>> = records.iter().map(Scanner::of).collect();
+    let scanners: Vec<Option<ScanReplay>> = records.iter().map(scanner_of).collect();
     let mut sensing_channels = vec![None; records.len()];
     if scanners.iter().any(Option::is_some) {
         let scan_schema = schema(&mut writer, msgs::LASER_SCAN)?;
@@ -324,7 +318,7 @@ pub fn mcap_bytes(
                 if event.kind == SCAN {
                     let (t, number) = filter.scans[event.sample];
                     let truth = record.trace.sample_at(t).pose;
-                    let message = scanner.message(event.time_ns, &base, truth, number);
+                    let message = scan_message(scanner, event.time_ns, &base, truth, number);
                     (scan_channel, message)
                 } else {
                     let (_, pose, covariance) = filter.updates[event.sample];

@@ -182,6 +182,9 @@ pub fn drive(
                 state.scan,
                 state.update,
             );
+            if state.update.is_some() {
+                filter.clouds.push((t, localizer.particle_positions()));
+            }
         }
         let command = controller.step(t, measured);
         if let Some(samples) = controller.samples() {

@@ -52,6 +52,11 @@ pub trait Localizer {
     fn filter_state(&self) -> Option<FilterState> {
         None
     }
+
+    /// A particle filter's particles' positions (m), for drawing; none for other sources.
+    fn particle_positions(&self) -> Vec<[f32; 2]> {
+        Vec::new()
+    }
 }
 
 /// What a particle filter reports of itself after an estimate.

@@ -166,6 +166,9 @@ pub struct FilterRecord {
     /// heading's in rad²).
     #[serde(skip)]
     pub updates: Vec<(f64, Pose2, [f64; 4])>,
+    /// The particles' positions after each update, for drawing (not in a trace file).
+    #[serde(skip)]
+    pub clouds: Vec<(f64, Vec<[f32; 2]>)>,
 }
 
 impl FilterRecord {
@@ -190,6 +193,18 @@ impl FilterRecord {
         if converged && self.converged_s.is_none() {
             self.converged_s = Some(t_s);
         }
+    }
+
+    /// The particle cloud of the last update at or before `t_s`.
+    pub fn cloud_at(&self, t_s: f64) -> Option<&[[f32; 2]]> {
+        let i = self.clouds.partition_point(|(t, _)| *t <= t_s);
+        i.checked_sub(1).map(|i| self.clouds[i].1.as_slice())
+    }
+
+    /// The number of the last scan taken at or before `t_s`, and when it was taken.
+    pub fn scan_at(&self, t_s: f64) -> Option<(f64, u64)> {
+        let i = self.scans.partition_point(|(t, _)| *t <= t_s);
+        i.checked_sub(1).map(|i| self.scans[i])
     }
 
     /// The particle count in force at `t_s` (the first one before any change).

@@ -152,11 +152,17 @@ fn the_amcl_scenario_sets_amcl_beside_the_truth_and_dead_reckoning() {
         "{csv:.200}"
     );
     assert!(!runs[0].trace.to_csv().contains("particles"));
-    // A trace file keeps the filter's record.
+    // A trace file keeps the filter's record, all but the particle clouds drawn in the clip.
     let record = &runs[2];
     let back = pathreel::Trace::from_file(&record.trace.to_file(), &record.plan, &record.scenario)
         .unwrap();
-    assert_eq!(back.filter, record.trace.filter);
+    let (mut kept, read) = (
+        record.trace.filter.clone().unwrap(),
+        back.filter.clone().unwrap(),
+    );
+    assert!(!kept.clouds.is_empty() && read.clouds.is_empty());
+    kept.clouds.clear();
+    assert_eq!(read, kept);
     assert_eq!(back.metrics.particles, amcl.particles);
 }
 
@@ -287,4 +293,51 @@ fn amcl_runs_go_out_in_the_mcap_with_their_scans_and_estimates() {
             .iter()
             .all(|(_, _, c)| c[0] > 0.0 && c[2] > 0.0 && c[3] > 0.0)
     );
+}
+
+#[test]
+fn the_clip_draws_the_scan_returns_and_the_particles_where_asked() {
+    use pathreel::render::{Comparison, ComparisonRenderer, RenderOptions};
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/scenarios/warehouse.toml"
+    );
+    let frame = |sets: &[&str]| {
+        let mut all = vec!["sensing.source=amcl"];
+        all.extend_from_slice(sets);
+        let sets: Vec<String> = all.iter().map(|s| s.to_string()).collect();
+        let scenario = Scenario::load(Some(std::path::Path::new(file)), &sets).unwrap();
+        let records = simulate(&scenario, &[closed("amcl", RobotKind::Ideal, &[])]);
+        let comparison = Comparison::new(records).unwrap();
+        let options = RenderOptions {
+            width: 480,
+            height: 240,
+            ..RenderOptions::default()
+        };
+        let mut renderer = ComparisonRenderer::new(&comparison, options).unwrap();
+        renderer.render(20.0).unwrap().rgba
+    };
+    // The returns' red (228, 26, 28), nearly opaque: the goal's mark on the map is the only
+    // other red.
+    let red = |rgba: &[u8]| {
+        rgba.chunks(4)
+            .filter(|p| p[0] > 170 && p[1] < 90 && p[2] < 90)
+            .count()
+    };
+    let both = frame(&[]);
+    let particles_only = frame(&["render.lidar=false"]);
+    let neither = frame(&["render.lidar=false", "render.particles=false"]);
+    assert!(
+        red(&both) > red(&particles_only) + 100,
+        "{} red pixels with the returns, {} without",
+        red(&both),
+        red(&particles_only)
+    );
+    assert_eq!(red(&particles_only), red(&neither));
+    let changed = particles_only
+        .chunks(4)
+        .zip(neither.chunks(4))
+        .filter(|(a, b)| a != b)
+        .count();
+    assert!(changed > 50, "the particles change {changed} pixels");
 }

@@ -17,6 +17,7 @@ pub(crate) mod geometry;
 pub mod gpu;
 mod labels;
 pub mod layout;
+mod localisation;
 mod pipeline;
 pub(crate) mod plot;
 mod renderer;

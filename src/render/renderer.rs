@@ -11,6 +11,7 @@ use crate::error::{Error, Result};
 
 use super::geometry::{self, MAP_LINE_PX, MeshBuilder, Vertex, layer, palette, pose_robot};
 use super::labels::believed_pose;
+use super::localisation;
 use super::pipeline::{
     CameraUniform, FrameTargets, PassKind, SHADOW_SLOTS, ScenePipeline, UNIFORM_STRIDE,
     draw_ribbon, scene_pass, sphere_visible,
@@ -490,8 +491,8 @@ impl<'a> ComparisonRenderer<'a> {
             .map_err(|e| Error::Render(format!("waiting for the adapter: {e}")))
     }
 
-    /// Poses both robots and writes the cameras for time `t_s`.
-    /// Every MPPI run's trajectories of its last tick at or before `t_s`, appended to the
+    /// Every MPPI run's trajectories of its last tick at or before `t_s`, and every AMCL run's
+    /// scan returns and particles (squares as wide as two of `pens[0]`), appended to the
     /// frame's moving vertices: their range.
     fn samples_at(&mut self, t_s: f64, pens: [&Pen; 2], z: f32) -> Range {
         let start = self.robot_scratch.len() as u32;
@@ -502,6 +503,8 @@ impl<'a> ComparisonRenderer<'a> {
             if let Some(prediction) = shown.checked_sub(1).map(|i| &predictions[i]) {
                 geometry::mppi_samples(&mut b, &prediction.samples, pens, z, drawing.colour);
             }
+            let run = (&run.record, drawing.scanner.as_ref());
+            localisation::dots(&mut b, run, t_s, 2.0 * pens[0].width(), z, drawing.colour);
         }
         self.robot_scratch.append(&mut b.vertices);
         start..self.robot_scratch.len() as u32

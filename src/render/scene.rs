@@ -72,6 +72,8 @@ pub(super) struct RunDrawing {
     pub(super) colour: [f32; 4],
     /// Its robot's footprint (length, width) for the outline of where it believes it is.
     pub(super) footprint: [f32; 2],
+    /// Its scanner, to draw its returns, where it ran on AMCL.
+    pub(super) scanner: Option<crate::sensing::lidar::ScanReplay>,
 }
 
 /// A map panel: its fixed top-down camera and the world drawn at its scale, so that lines keep
@@ -265,6 +267,7 @@ impl SceneDrawing {
                 chase: ChaseTrack::new(&run.record.trace, chase),
                 colour: geometry::tagged(run.record.colour, geometry::UNLIT),
                 footprint: run.record.scenario.robot.footprint().map(|v| v as f32),
+                scanner: super::localisation::scanner(&run.record),
             });
             chase_ribbons.push(trace_ribbon(
                 device,

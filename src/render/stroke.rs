@@ -32,6 +32,11 @@ impl Pen {
         }
     }
 
+    /// How wide it draws.
+    pub fn width(&self) -> f32 {
+        2.0 * self.half_width
+    }
+
     /// The whole stroke of `points`: round caps, joins at every corner. A polyline of one point
     /// (or of one point repeated) is a dot.
     pub fn polyline(&self, points: &[Vec2], out: &mut Vec<[Vec2; 3]>) {

@@ -14,6 +14,12 @@ section! {
         /// MPPI runs: draw this many of the trajectories sampled at each control tick, and the
         /// optimal one, thin and translucent in the chase and map views (0: none). Default 0.
         mppi_samples: u32,
+        /// Runs on AMCL (`sensing.source = "amcl"`): draw the last scan's returns as points in
+        /// the chase and map views. Default true.
+        lidar: bool,
+        /// Runs on AMCL: draw the particle cloud of the filter's last update as dots in the
+        /// chase and map views. Default true.
+        particles: bool,
         /// What the map panel frames: `"auto"` (the map's known part and everything the runs
         /// use, path, traces, start and goal, with a margin), `"all"` (the whole map) or
         /// `[x0, y0, x1, y1]` in metres. Default auto.

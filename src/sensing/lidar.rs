@@ -94,6 +94,48 @@ impl ScanNoise {
     }
 }
 
+/// A run's scanner rebuilt from what its record keeps (the scanner's figures, the map, the
+/// run's seed): any scan it took, by its number and the true pose it was taken at, read again
+/// ray for ray.
+#[derive(Debug, Clone)]
+pub struct ScanReplay {
+    /// The scanner's figures.
+    pub spec: LidarSpec,
+    world: RayGrid,
+    seed: u64,
+}
+
+impl ScanReplay {
+    /// The scanner `spec` on `grid` (cells of `cell_size_m`) of a run seeded with `seed`.
+    pub fn new(spec: LidarSpec, grid: &Grid, cell_size_m: f64, seed: u64) -> Self {
+        ScanReplay {
+            spec,
+            world: RayGrid::new(grid, cell_size_m),
+            seed,
+        }
+    }
+
+    /// Scan number `number`, taken from `sensor`: its readings.
+    pub fn scan(&self, sensor: Pose2, number: u64) -> Vec<f64> {
+        self.spec
+            .scan(&self.world, sensor, ScanNoise::new(self.seed, number))
+    }
+
+    /// The same scan's returns as points in the map frame (the rays with a reading).
+    pub fn returns(&self, sensor: Pose2, number: u64) -> Vec<Point> {
+        let readings = self.scan(sensor, number);
+        readings
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| r.is_finite())
+            .map(|(i, r)| {
+                let bearing = sensor.yaw + self.spec.angle(i as u32);
+                [sensor.x + r * bearing.cos(), sensor.y + r * bearing.sin()]
+            })
+            .collect()
+    }
+}
+
 /// SplitMix64's finaliser: a well-mixed 64-bit word from any other.
 fn split_mix(x: u64) -> u64 {
     let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);

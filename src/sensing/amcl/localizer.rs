@@ -123,6 +123,14 @@ impl Localizer for AmclLocalizer {
         })
     }
 
+    fn particle_positions(&self) -> Vec<[f32; 2]> {
+        let particles = self.particles();
+        particles
+            .iter()
+            .map(|p| [p.pose.x as f32, p.pose.y as f32])
+            .collect()
+    }
+
     fn position_sigma_m(&self) -> f64 {
         let particles = self.particles();
         if particles.is_empty() {
