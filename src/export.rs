@@ -114,15 +114,24 @@ fn scanner_of(record: &Record) -> Option<ScanReplay> {
     let filter = record.trace.filter.as_ref()?;
     (!filter.scans.is_empty()).then(|| {
         ScanReplay::new(
-            record.scenario.sensing.lidar.figures(),
+            &record.scenario.sensing,
             &record.plan.grid,
             record.plan.cell_size_m,
-            record.scenario.sensing.seed,
         )
     })
 }
 
-/// Scan `number`, from `pose`, as a LaserScan in `frame`.
+/// The frame a run's scans are in: its base where the scanner sits there, else `<name>/laser`
+/// (placed on /tf_static).
+fn scanner_frame(name: &str, scanner: &ScanReplay) -> String {
+    if scanner.mount == Pose2::default() {
+        format!("{name}/base_link")
+    } else {
+        format!("{name}/laser")
+    }
+}
+
+/// Scan `number`, with the robot at `pose`, as a LaserScan in `frame`.
 fn scan_message(scanner: &ScanReplay, ns: i64, frame: &str, pose: Pose2, number: u64) -> Vec<u8> {
     let spec = &scanner.spec;
     let geometry = msgs::ScanGeometry {
@@ -223,6 +232,17 @@ pub fn mcap_bytes(
             sensing_channels[run] = Some((scan, estimate));
         }
     }
+    // A scanner away from the robot's frame: its frame on /tf_static (latched), once a run.
+    let mounted = |scanner: &Option<ScanReplay>| {
+        scanner
+            .as_ref()
+            .is_some_and(|s| s.mount != Pose2::default())
+    };
+    let static_channel = if scanners.iter().any(mounted) {
+        Some(channel(&mut writer, tf_schema, "/tf_static", LATCHED_QOS)?)
+    } else {
+        None
+    };
     let mut sequence = 0u32;
     let mut write =
         |writer: &mut mcap::Writer<Cursor<Vec<u8>>>, channel_id: u16, time_ns: i64, data: &[u8]| {
@@ -260,6 +280,20 @@ pub fn mcap_bytes(
         &msgs::encode_path(0, MAP_FRAME, &planned),
     )?;
 
+    if let Some(channel) = static_channel {
+        for (run, scanner) in scanners.iter().enumerate() {
+            let Some(scanner) = scanner.as_ref().filter(|s| s.mount != Pose2::default()) else {
+                continue;
+            };
+            let (base, frame) = (
+                format!("{}/base_link", names[run]),
+                scanner_frame(&names[run], scanner),
+            );
+            let data = msgs::encode_tf(0, &base, &frame, scanner.mount);
+            write(&mut writer, channel, 0, &data)?;
+            *counts.entry("/tf_static".into()).or_insert(0) += 1;
+        }
+    }
     // Every run's messages merged in time order (run order, then odometry before /tf, at ties).
     let mut events: Vec<Event> = Vec::new();
     for (run, record) in records.iter().enumerate() {
@@ -318,7 +352,8 @@ pub fn mcap_bytes(
                 if event.kind == SCAN {
                     let (t, number) = filter.scans[event.sample];
                     let truth = record.trace.sample_at(t).pose;
-                    let message = scan_message(scanner, event.time_ns, &base, truth, number);
+                    let frame = scanner_frame(name, scanner);
+                    let message = scan_message(scanner, event.time_ns, &frame, truth, number);
                     (scan_channel, message)
                 } else {
                     let (_, pose, covariance) = filter.updates[event.sample];

@@ -374,6 +374,7 @@ impl Prepared {
                 1.0
             },
         );
+        let model = place_scanner(&mut scenario, model)?;
         let plan = Plan::from_scenario(&scenario)?;
         Ok(Prepared {
             colour: base.colour_of(spec)?,
@@ -445,6 +446,43 @@ impl Prepared {
             colour,
         })
     }
+}
+
+/// `sensing.lidar.link` as the scanner's mount: the link's pose at rest in the robot's frame
+/// (x, y and the heading of its x axis; upside down where its z axis points down), the
+/// description read for it where it was not already. A link the description lacks is exit 2.
+fn place_scanner(
+    scenario: &mut Scenario,
+    model: Option<Arc<RobotModel>>,
+) -> Result<Option<Arc<RobotModel>>> {
+    let Some(link) = scenario.sensing.lidar.link.clone() else {
+        return Ok(model);
+    };
+    let model = match model {
+        Some(model) => model,
+        None => Arc::new(RobotModel::for_scenario(scenario)?),
+    };
+    let index = model.link_index(&link).ok_or_else(|| {
+        let names: Vec<&str> = model.links.iter().map(|l| l.name.as_str()).collect();
+        Error::scenario(
+            "`sensing.lidar.link`",
+            format!(
+                "the robot's description has no link {link:?} (its links: {})",
+                names.join(", ")
+            ),
+        )
+    })?;
+    let pose = model.rest_poses()[index];
+    let forward = pose.rotation * rapier3d::math::Vector::X;
+    let up = pose.rotation * rapier3d::math::Vector::Z;
+    let lidar = &mut scenario.sensing.lidar;
+    lidar.mount = Some([
+        f64::from(pose.translation.x),
+        f64::from(pose.translation.y),
+        f64::from(forward.y.atan2(forward.x)),
+    ]);
+    lidar.upside_down = Some(up.z < 0.0);
+    Ok(Some(model))
 }
 
 /// The tread (m) a run of `scenario` works with: `control.tread_m` where it is set, else for

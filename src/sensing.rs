@@ -392,7 +392,7 @@ pub fn for_run(
         (Mode::Closed, SensingSource::Fixes) => Box::new(Fixes::new(sensing)),
         (Mode::Closed, SensingSource::Fused) => Box::new(Fused::new(sensing, tread)),
         (Mode::Closed, SensingSource::Amcl) => {
-            let lidar = sensing.lidar.figures();
+            let (lidar, [x, y, yaw]) = sensing.lidar.mounted();
             // The odometry as the robot's base controller reports it: over the tread its
             // twists are turned into wheel speeds with (a skid-steered robot's is wider).
             let odometry_tread = control.twist_tread();
@@ -404,7 +404,7 @@ pub fn for_run(
             Box::new(amcl::AmclLocalizer::new(
                 plan,
                 (params, initial),
-                lidar,
+                (lidar, Pose2::new(x, y, yaw)),
                 odometry_tread,
                 sensing.seed,
             ))

@@ -387,3 +387,27 @@ fn amcl_started_off_the_truth_pulls_back_to_it() {
         "started off: {max} against {from_truth} from the truth"
     );
 }
+
+#[test]
+fn amcl_reads_the_scanner_where_the_description_puts_it() {
+    // The small robot's scan_link sits 3.2 cm behind and 17.2 cm above its frame.
+    let dir = tempfile::tempdir().unwrap();
+    let mut args = setup(dir.path(), "[-2.0,-0.5]", "[1.8,0.5]", None);
+    args.push("--set=sensing.source=amcl".into());
+    args.push("--set=sensing.lidar.model=lds-01".into());
+    args.push("--set=sensing.lidar.link=scan_link".into());
+    let report = run_json(&args);
+    assert_eq!(report["reached"], true, "{report}");
+    assert_eq!(report["wall_contact_steps"], 0, "{report}");
+    let rms = report["estimate_error_rms_m"].as_f64().unwrap();
+    assert!(rms > 0.0 && rms < 0.10, "{report}");
+    // A link the description does not have is named, with the ones it has.
+    args.pop();
+    args.push("--set=sensing.lidar.link=laser".into());
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let e = input_error(&args);
+    assert!(
+        e.contains("sensing.lidar.link") && e.contains("\"laser\"") && e.contains("scan_link"),
+        "{e}"
+    );
+}

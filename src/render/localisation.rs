@@ -19,10 +19,9 @@ pub(super) fn scanner(record: &Record) -> Option<ScanReplay> {
     let filter = record.trace.filter.as_ref()?;
     (record.scenario.render.lidar && !filter.scans.is_empty()).then(|| {
         ScanReplay::new(
-            record.scenario.sensing.lidar.figures(),
+            &record.scenario.sensing,
             &record.plan.grid,
             record.plan.cell_size_m,
-            record.scenario.sensing.seed,
         )
     })
 }

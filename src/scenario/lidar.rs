@@ -5,8 +5,8 @@ use serde::{Deserialize, Serialize};
 use super::{Result, ScenarioError};
 
 section! {
-    /// `[sensing.lidar]`: the scanner AMCL reads (`sensing.source = "amcl"`), at the robot's
-    /// frame; each figure left out is the model's.
+    /// `[sensing.lidar]`: the scanner AMCL reads (`sensing.source = "amcl"`) and where it sits;
+    /// each figure left out is the model's.
     LidarParams, LidarPatch, "sensing.lidar" {
         /// `lms1xx` (Clearpath's SICK LMS1xx: 720 rays over ±2.356 rad, 0.1–30 m, 50 Hz, σ
         /// 0.01 m) or `lds-01` (the TurtleBot3's, as turtlebot3_gazebo simulates it: 360 rays
@@ -27,6 +27,16 @@ section! {
         rate_hz: f64,
         /// Standard deviation of a reading (m).
         noise_sigma_m: f64,
+        /// The link of the robot's description the scanner sits at (the TurtleBot3's
+        /// `base_scan`): its pose at rest in the robot's frame, an upside-down mount (rolled π)
+        /// included. Absent: `mount`.
+        link: String,
+        /// Where the scanner sits in the robot's frame, `[x, y, yaw]` (m, m, rad), where no
+        /// `link` is given. Absent: at the robot's frame.
+        mount: [f64; 3],
+        /// The scanner is mounted upside down (rolled π): its rays turn clockwise seen from
+        /// above. Absent: false, or as `link` is.
+        upside_down: bool,
     }
 }
 
@@ -104,10 +114,25 @@ impl LidarParams {
         }
     }
 
+    /// The scanner as the robot carries it: its figures with an upside-down mount's rays
+    /// turning the other way (the angles negated, as Nav2 reads such a scan in the robot's
+    /// frame), and where it sits (`[x, y, yaw]` in the robot's frame).
+    pub fn mounted(&self) -> (LidarFigures, [f64; 3]) {
+        let mut figures = self.figures();
+        if self.upside_down == Some(true) {
+            (figures.angle_min, figures.angle_max) = (-figures.angle_min, -figures.angle_max);
+        }
+        (figures, self.mount.unwrap_or([0.0; 3]))
+    }
+
     /// Every figure's range (key, value, low, high, whether low itself is allowed).
     pub(super) fn ranges(&self) -> Vec<(&'static str, f64, f64, f64, bool)> {
         let f = self.figures();
+        let [mount_x, mount_y, mount_yaw] = self.mount.unwrap_or([0.0; 3]);
         vec![
+            ("sensing.lidar.mount[0]", mount_x, -100.0, 100.0, true),
+            ("sensing.lidar.mount[1]", mount_y, -100.0, 100.0, true),
+            ("sensing.lidar.mount[2]", mount_yaw, -10.0, 10.0, true),
             (
                 "sensing.lidar.samples",
                 f64::from(f.samples),

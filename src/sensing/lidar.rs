@@ -94,36 +94,42 @@ impl ScanNoise {
     }
 }
 
-/// A run's scanner rebuilt from what its record keeps (the scanner's figures, the map, the
-/// run's seed): any scan it took, by its number and the true pose it was taken at, read again
-/// ray for ray.
+/// A run's scanner rebuilt from what its record keeps (the scanner's figures and mount, the
+/// map, the run's seed): any scan it took, by its number and the robot's true pose then, read
+/// again ray for ray.
 #[derive(Debug, Clone)]
 pub struct ScanReplay {
-    /// The scanner's figures.
+    /// The scanner's figures, as mounted ([`crate::scenario::LidarParams::mounted`]).
     pub spec: LidarSpec,
+    /// Where it sits in the robot's frame.
+    pub mount: Pose2,
     world: RayGrid,
     seed: u64,
 }
 
 impl ScanReplay {
-    /// The scanner `spec` on `grid` (cells of `cell_size_m`) of a run seeded with `seed`.
-    pub fn new(spec: LidarSpec, grid: &Grid, cell_size_m: f64, seed: u64) -> Self {
+    /// The scanner of `sensing` on `grid` (cells of `cell_size_m`).
+    pub fn new(sensing: &crate::scenario::SensingParams, grid: &Grid, cell_size_m: f64) -> Self {
+        let (spec, [x, y, yaw]) = sensing.lidar.mounted();
         ScanReplay {
             spec,
+            mount: Pose2::new(x, y, yaw),
             world: RayGrid::new(grid, cell_size_m),
-            seed,
+            seed: sensing.seed,
         }
     }
 
-    /// Scan number `number`, taken from `sensor`: its readings.
-    pub fn scan(&self, sensor: Pose2, number: u64) -> Vec<f64> {
+    /// Scan number `number`, taken with the robot at `robot`: its readings.
+    pub fn scan(&self, robot: Pose2, number: u64) -> Vec<f64> {
+        let sensor = robot.compose(self.mount);
         self.spec
             .scan(&self.world, sensor, ScanNoise::new(self.seed, number))
     }
 
     /// The same scan's returns as points in the map frame (the rays with a reading).
-    pub fn returns(&self, sensor: Pose2, number: u64) -> Vec<Point> {
-        let readings = self.scan(sensor, number);
+    pub fn returns(&self, robot: Pose2, number: u64) -> Vec<Point> {
+        let readings = self.scan(robot, number);
+        let sensor = robot.compose(self.mount);
         readings
             .iter()
             .enumerate()
@@ -327,6 +333,56 @@ mod tests {
         assert!(mean.abs() < 0.01, "{mean}");
         assert!((var - 1.0).abs() < 0.02, "{var}");
         assert!((within - 0.6827).abs() < 0.005, "{within}");
+    }
+
+    #[test]
+    fn an_upside_down_scanner_off_the_robots_frame_sees_the_walls_where_they_are() {
+        let sensing: crate::scenario::SensingParams = {
+            let scenario = crate::scenario::Scenario::load(
+                None,
+                &[
+                    "sensing.lidar.mount=[0.3, -0.2, 0.5]".into(),
+                    "sensing.lidar.upside_down=true".into(),
+                    "sensing.lidar.noise_sigma_m=0".into(),
+                ],
+            )
+            .unwrap();
+            scenario.sensing
+        };
+        let (spec, _) = sensing.lidar.mounted();
+        // Its rays turn clockwise: the angles negated.
+        assert_eq!(spec.angle(0), 2.356_194_490_192_345);
+        assert_eq!(spec.angle(719), -2.356_194_490_192_345);
+        let rows: Vec<String> = (0..10)
+            .map(|r| {
+                (0..10)
+                    .map(|c| match (r, c) {
+                        (0 | 9, _) | (_, 0 | 9) => '#',
+                        (8, 1) => 'S',
+                        (1, 8) => 'G',
+                        _ => '.',
+                    })
+                    .collect()
+            })
+            .collect();
+        let grid = Grid::parse(&rows, 3.0).unwrap();
+        let replay = ScanReplay::new(&sensing, &grid, 1.0);
+        // From anywhere in the room, every return lies on a wall's inner face (x or y = 1 or 9).
+        let robot = Pose2::new(4.2, 3.7, 2.0);
+        let returns = replay.returns(robot, 0);
+        assert_eq!(returns.len(), 720);
+        for [x, y] in returns {
+            let on_face = [x - 1.0, x - 9.0, y - 1.0, y - 9.0]
+                .iter()
+                .any(|d| d.abs() < 1e-6);
+            assert!(on_face, "({x}, {y})");
+        }
+        // Ray 0, at the scanner's own angle_min of −2.356, points at +2.356 from the mount's
+        // heading upside down.
+        let sensor = robot.compose(Pose2::new(0.3, -0.2, 0.5));
+        let first = replay.returns(robot, 0)[0];
+        let bearing = (first[1] - sensor.y).atan2(first[0] - sensor.x);
+        assert!(crate::planar::wrap(bearing - (sensor.yaw + 2.356_194_490_192_345)).abs() < 1e-9);
     }
 
     #[test]

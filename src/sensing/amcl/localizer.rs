@@ -21,6 +21,8 @@ pub struct AmclLocalizer {
     grid: Grid,
     cell_size_m: f64,
     lidar: LidarSpec,
+    /// Where the scanner sits in the robot's frame.
+    mount: Pose2,
     beams: Beams,
     world: RayGrid,
     odometry: DeadReckoning,
@@ -35,13 +37,14 @@ pub struct AmclLocalizer {
 }
 
 impl AmclLocalizer {
-    /// AMCL with `params` on `plan`'s map with `lidar`, the odometry over `tread_m`, seeded by
+    /// AMCL with `params` on `plan`'s map with `lidar` at `mount` (in the robot's frame), the
+    /// odometry over `tread_m`, seeded by
     /// `seed`; the particles start around `initial`, or where absent the first pose it is asked
     /// for (the run's start).
     pub fn new(
         plan: &Plan,
         (params, initial): (FilterParams, Option<Pose2>),
-        lidar: LidarSpec,
+        (lidar, mount): (LidarSpec, Pose2),
         tread_m: f64,
         seed: u64,
     ) -> Self {
@@ -57,6 +60,7 @@ impl AmclLocalizer {
             ),
             params,
             lidar,
+            mount,
             world: RayGrid::new(&plan.grid, plan.cell_size_m),
             odometry: DeadReckoning::encoders(tread_m),
             seed,
@@ -101,8 +105,9 @@ impl Localizer for AmclLocalizer {
             // the one the whole scan would have given.
             if filter.wants_update(odom) {
                 let rays = self.beams.indices();
-                let ranges = self.lidar.scan_rays(&self.world, truth, rays, noise);
-                if filter.offer(odom, &ranges, &self.beams, Pose2::default()) {
+                let sensor = truth.compose(self.mount);
+                let ranges = self.lidar.scan_rays(&self.world, sensor, rays, noise);
+                if filter.offer(odom, &ranges, &self.beams, self.mount) {
                     self.update = Some((filter.pose(odom), filter.covariance()));
                 }
             }
