@@ -455,12 +455,19 @@ fn place_scanner(
     scenario: &mut Scenario,
     model: Option<Arc<RobotModel>>,
 ) -> Result<Option<Arc<RobotModel>>> {
-    let Some(link) = scenario.sensing.lidar.link.clone() else {
+    let from_description = scenario.sensing.lidar.model == crate::scenario::LidarModel::Description;
+    if scenario.sensing.lidar.link.is_none() && !from_description {
         return Ok(model);
-    };
+    }
     let model = match model {
         Some(model) => model,
         None => Arc::new(RobotModel::for_scenario(scenario)?),
+    };
+    if from_description {
+        take_ray_sensor(scenario, &model)?;
+    }
+    let Some(link) = scenario.sensing.lidar.link.clone() else {
+        return Ok(Some(model));
     };
     let index = model.link_index(&link).ok_or_else(|| {
         let names: Vec<&str> = model.links.iter().map(|l| l.name.as_str()).collect();
@@ -483,6 +490,50 @@ fn place_scanner(
     ]);
     lidar.upside_down = Some(up.z < 0.0);
     Ok(Some(model))
+}
+
+/// `sensing.lidar.model = "description"`: the figures the scenario leaves out, and the link
+/// where it names none, from the description's Gazebo ray sensor (on `sensing.lidar.link`
+/// where given, else its first). None there is exit 2.
+fn take_ray_sensor(scenario: &mut Scenario, model: &RobotModel) -> Result<()> {
+    let lidar = &mut scenario.sensing.lidar;
+    let sensor = model
+        .ray_sensors
+        .iter()
+        .find(|s| lidar.link.as_ref().is_none_or(|l| *l == s.link))
+        .ok_or_else(|| {
+            let on = lidar
+                .link
+                .as_ref()
+                .map_or(String::new(), |l| format!(" on link {l:?}"));
+            Error::scenario(
+                "`sensing.lidar.model`",
+                format!(
+                    "\"description\" reads the robot description's Gazebo ray sensor, and {} has \
+                     none{on} (a <gazebo reference=\"LINK\"><sensor type=\"ray\"> block); give a \
+                     model (\"lms1xx\", \"lds-01\") instead",
+                    model.source.display()
+                ),
+            )
+        })?;
+    lidar.link.get_or_insert_with(|| sensor.link.clone());
+    lidar.samples = lidar.samples.or(sensor.samples);
+    lidar.angle_min = lidar.angle_min.or(sensor.angle_min);
+    lidar.angle_max = lidar.angle_max.or(sensor.angle_max);
+    lidar.range_min = lidar.range_min.or(sensor.range_min);
+    lidar.range_max = lidar.range_max.or(sensor.range_max);
+    lidar.rate_hz = lidar.rate_hz.or(sensor.rate_hz);
+    lidar.noise_sigma_m = lidar.noise_sigma_m.or(sensor.noise_sigma_m);
+    lidar.check().map_err(|why| {
+        Error::scenario(
+            format!(
+                "{}'s ray sensor on {:?}",
+                model.source.display(),
+                sensor.link
+            ),
+            why,
+        )
+    })
 }
 
 /// The tread (m) a run of `scenario` works with: `control.tread_m` where it is set, else for

@@ -411,3 +411,63 @@ fn amcl_reads_the_scanner_where_the_description_puts_it() {
         "{e}"
     );
 }
+
+#[test]
+fn the_descriptions_gazebo_ray_sensor_is_the_scanner() {
+    use pathreel::run::Prepared;
+    use pathreel::{Mode, RobotKind, RunSpec, Scenario};
+    // The small robot with a Gazebo ray sensor on its scan link, as turtlebot3_gazebo gives its
+    // LDS-01 but 180 rays, 0.1–3 m and 10 Hz.
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = std::fs::read_to_string(robot()).unwrap().replace(
+        "</robot>",
+        r#"<gazebo reference="scan_link"><sensor type="ray" name="lds">
+             <update_rate>10</update_rate>
+             <ray><scan><horizontal><samples>180</samples><min_angle>0.0</min_angle>
+               <max_angle>6.1</max_angle></horizontal></scan>
+               <range><min>0.1</min><max>3.0</max></range>
+               <noise><type>gaussian</type><stddev>0.02</stddev></noise></ray>
+           </sensor></gazebo></robot>"#,
+    );
+    let with_sensor = dir.path().join("with_sensor.urdf");
+    std::fs::write(&with_sensor, urdf).unwrap();
+    let mut args = setup(dir.path(), "[-2.0,-0.5]", "[1.8,0.5]", None);
+    args[2] = format!("--set=robot.urdf={}", with_sensor.display());
+    args.push("--set=sensing.source=amcl".into());
+    args.push("--set=sensing.lidar.model=description".into());
+    let sets: Vec<String> = args[2..]
+        .iter()
+        .map(|a| a.trim_start_matches("--set=").to_string())
+        .collect();
+    let scenario = Scenario::load(None, &sets).unwrap();
+    let spec = RunSpec::new("amcl", RobotKind::Husky, Mode::Closed, &[]);
+    let prepared = Prepared::new(&spec, &scenario).unwrap();
+    let lidar = &prepared.scenario().sensing.lidar;
+    let f = lidar.figures();
+    assert_eq!((f.samples, f.range_min, f.range_max), (180, 0.1, 3.0));
+    assert_eq!(
+        (f.rate_hz, f.noise_sigma_m, f.angle_max),
+        (10.0, 0.02, 6.1)
+    );
+    // On its link: 3.2 cm behind the robot's frame.
+    assert_eq!(lidar.link.as_deref(), Some("scan_link"));
+    let mount = lidar.mount.unwrap();
+    assert!(
+        (mount[0] + 0.032).abs() < 1e-6 && mount[1].abs() < 1e-6,
+        "{mount:?}"
+    );
+    let report = run_json(&args);
+    assert_eq!(report["reached"], true, "{report}");
+    assert!(
+        report["estimate_error_rms_m"].as_f64().unwrap() < 0.10,
+        "{report}"
+    );
+    // A description without one is exit 2 naming the key.
+    args[2] = format!("--set=robot.urdf={}", robot());
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let e = input_error(&args);
+    assert!(
+        e.contains("sensing.lidar.model") && e.contains("ray sensor"),
+        "{e}"
+    );
+}

@@ -17,6 +17,7 @@
 //!   meshes become their convex hulls. Meshes may be OBJ, STL or COLLADA (`.dae`).
 //! - Textures are ignored; a visual's colour is its material's `rgba`, or a COLLADA mesh's own.
 
+pub mod gazebo;
 pub mod mesh;
 mod urdf;
 mod xacro;
@@ -157,6 +158,8 @@ pub struct RobotModel {
     pub root: usize,
     /// Where the description came from (a path, or `builtin:husky`).
     pub source: PathBuf,
+    /// The Gazebo ray sensors it carries (URDF `<gazebo>` extensions).
+    pub ray_sensors: Vec<gazebo::RaySensor>,
 }
 
 /// The driven wheels of a differential-drive robot.
@@ -265,6 +268,7 @@ impl RobotModel {
         let resolver = urdf::MeshResolver::new(path, options);
         Self::from_urdf(&parsed, &resolver).map(|mut model| {
             model.source = path.into();
+            model.ray_sensors = gazebo::ray_sensors(&expanded);
             model
         })
     }

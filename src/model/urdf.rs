@@ -416,6 +416,7 @@ pub(super) fn convert(robot: &urdf_rs::Robot, resolver: &MeshResolver) -> Result
         joints,
         root,
         source,
+        ray_sensors: Vec::new(),
     })
 }
 

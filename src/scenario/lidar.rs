@@ -10,7 +10,10 @@ section! {
     LidarParams, LidarPatch, "sensing.lidar" {
         /// `lms1xx` (Clearpath's SICK LMS1xx: 720 rays over ±2.356 rad, 0.1–30 m, 50 Hz, σ
         /// 0.01 m) or `lds-01` (the TurtleBot3's, as turtlebot3_gazebo simulates it: 360 rays
-        /// over a full turn, 0.12–3.5 m, 5 Hz, σ 0.01 m). Default lms1xx.
+        /// over a full turn, 0.12–3.5 m, 5 Hz, σ 0.01 m), or `description`: the Gazebo ray
+        /// sensor (`ray`, `gpu_ray`, `gpu_lidar`) the robot's description carries, on `link`
+        /// where given, its figures and its link (a figure it leaves out is the LMS1xx's).
+        /// Default lms1xx.
         model: LidarModel,
     } optional {
         /// Rays per scan.
@@ -49,6 +52,10 @@ pub enum LidarModel {
     /// ROBOTIS' LDS-01 (TurtleBot3), as turtlebot3_gazebo simulates it.
     #[serde(rename = "lds-01")]
     Lds01,
+    /// The Gazebo ray sensor of the robot's description, read when a run is prepared; until
+    /// then (and for any figure the sensor leaves out) the LMS1xx's figures.
+    #[serde(rename = "description")]
+    Description,
 }
 
 /// What a scanner measures and how, every figure given.
@@ -74,7 +81,7 @@ impl LidarModel {
     /// The maker's figures.
     pub fn figures(self) -> LidarFigures {
         match self {
-            LidarModel::Lms1xx => LidarFigures {
+            LidarModel::Lms1xx | LidarModel::Description => LidarFigures {
                 samples: 720,
                 angle_min: -2.356_194_490_192_345,
                 angle_max: 2.356_194_490_192_345,
@@ -156,7 +163,7 @@ impl LidarParams {
     }
 
     /// What the ranges do not say: a reading range that is one, rays in order.
-    pub(super) fn check(&self) -> std::result::Result<(), String> {
+    pub fn check(&self) -> std::result::Result<(), String> {
         let f = self.figures();
         if f.range_min >= f.range_max {
             return Err(format!(
