@@ -55,6 +55,13 @@ fn vs_main(v: VertexIn) -> VertexOut {
     return out;
 }
 
+// Writes nothing of colour (its pipeline masks it): a map panel's world's depth alone, over
+// its colour copied in from the backdrop.
+@fragment
+fn fs_depth_only(in: VertexOut) -> @location(0) vec4<f32> {
+    return vec4<f32>(0.0, 0.0, 0.0, 1.0);
+}
+
 @fragment
 fn fs_translucent(in: VertexOut) -> @location(0) vec4<f32> {
     return vec4<f32>(in.colour.rgb, in.normal.x);

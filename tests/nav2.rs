@@ -445,10 +445,7 @@ fn the_descriptions_gazebo_ray_sensor_is_the_scanner() {
     let lidar = &prepared.scenario().sensing.lidar;
     let f = lidar.figures();
     assert_eq!((f.samples, f.range_min, f.range_max), (180, 0.1, 3.0));
-    assert_eq!(
-        (f.rate_hz, f.noise_sigma_m, f.angle_max),
-        (10.0, 0.02, 6.1)
-    );
+    assert_eq!((f.rate_hz, f.noise_sigma_m, f.angle_max), (10.0, 0.02, 6.1));
     // On its link: 3.2 cm behind the robot's frame.
     assert_eq!(lidar.link.as_deref(), Some("scan_link"));
     let mount = lidar.mount.unwrap();

@@ -55,6 +55,17 @@ pub fn list_adapters() -> Vec<String> {
 }
 
 impl Gpu {
+    /// Waits until the adapter has done the submission `index`.
+    pub fn wait(&self, index: wgpu::SubmissionIndex) -> Result<()> {
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(index),
+                timeout: None,
+            })
+            .map(|_| ())
+            .map_err(|e| Error::Render(format!("waiting for the adapter: {e}")))
+    }
+
     /// Opens the adapter of `choice`; no adapter → an error naming the package that provides one.
     pub fn new(choice: AdapterChoice) -> Result<Self> {
         let instance = instance();

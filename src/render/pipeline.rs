@@ -27,6 +27,9 @@ pub(super) struct ScenePipeline {
     /// triangles are stored in reverse order (see [`reverse_triangles`]), the ground with its
     /// grid.
     pub(super) world_pipeline: wgpu::RenderPipeline,
+    /// A map panel's world written to depth only, over its colour from the backdrop (where
+    /// the adapter copies no depth texture).
+    pub(super) world_depth_pipeline: wgpu::RenderPipeline,
     /// The same for what holds no ground (the chase views' tiles): no grid worked out.
     pub(super) tiles_pipeline: wgpu::RenderPipeline,
     /// Depth only, from the sun: draws a shadow map's casters.
@@ -57,6 +60,8 @@ struct Stage<'a> {
     cull_mode: Option<wgpu::Face>,
     depth: (wgpu::TextureFormat, bool, wgpu::CompareFunction),
     samples: u32,
+    /// Whether it writes colour (a depth-only pass masks it).
+    colour_writes: wgpu::ColorWrites,
 }
 
 impl ScenePipeline {
@@ -135,7 +140,7 @@ impl ScenePipeline {
             let targets = [Some(wgpu::ColorTargetState {
                 format: COLOUR_FORMAT,
                 blend: stage.blend,
-                write_mask: wgpu::ColorWrites::ALL,
+                write_mask: stage.colour_writes,
             })];
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(stage.label),
@@ -183,11 +188,18 @@ impl ScenePipeline {
             cull_mode,
             depth: (DEPTH_FORMAT, true, compare),
             samples,
+            colour_writes: wgpu::ColorWrites::ALL,
         };
         let reversed_pipeline = make(scene(None, Less));
         let tiles_pipeline = make(scene(Some(wgpu::Face::Back), Less));
         let world_pipeline = make(Stage {
             fragment: Some("fs_main"),
+            ..scene(Some(wgpu::Face::Back), Less)
+        });
+        // The same triangles' depths alone, to the same bits (same vertices, same stage).
+        let world_depth_pipeline = make(Stage {
+            fragment: Some("fs_depth_only"),
+            colour_writes: wgpu::ColorWrites::empty(),
             ..scene(Some(wgpu::Face::Back), Less)
         });
         let pipeline = make(scene(None, LessEqual));
@@ -250,6 +262,7 @@ impl ScenePipeline {
             pipeline,
             reversed_pipeline,
             world_pipeline,
+            world_depth_pipeline,
             shadow_pipeline,
             solid_shadow_pipeline,
             solid_pipeline,
@@ -371,6 +384,8 @@ pub(super) enum PassKind {
     Cleared,
     /// A frame going on from the backdrop copied into it.
     OnBackdrop,
+    /// A frame going on from the backdrop's colour copied into it, its depth cleared.
+    OnBackdropColour,
     /// The backdrop itself: cleared, and its depth kept.
     Backdrop,
 }
@@ -383,16 +398,18 @@ pub(super) fn scene_pass<'e>(
     kind: PassKind,
 ) -> wgpu::RenderPass<'e> {
     let sky = geometry::linear(palette::SKY);
-    let (colour_load, depth_load) = if kind != PassKind::OnBackdrop {
-        let sky = wgpu::Color {
-            r: f64::from(sky[0]),
-            g: f64::from(sky[1]),
-            b: f64::from(sky[2]),
-            a: 1.0,
-        };
-        (wgpu::LoadOp::Clear(sky), wgpu::LoadOp::Clear(1.0))
-    } else {
-        (wgpu::LoadOp::Load, wgpu::LoadOp::Load)
+    let sky = wgpu::Color {
+        r: f64::from(sky[0]),
+        g: f64::from(sky[1]),
+        b: f64::from(sky[2]),
+        a: 1.0,
+    };
+    let (colour_load, depth_load) = match kind {
+        PassKind::Cleared | PassKind::Backdrop => {
+            (wgpu::LoadOp::Clear(sky), wgpu::LoadOp::Clear(1.0))
+        }
+        PassKind::OnBackdrop => (wgpu::LoadOp::Load, wgpu::LoadOp::Load),
+        PassKind::OnBackdropColour => (wgpu::LoadOp::Load, wgpu::LoadOp::Clear(1.0)),
     };
     encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
         label: Some(if kind == PassKind::Backdrop {

@@ -133,19 +133,17 @@ impl<'a> ComparisonRenderer<'a> {
         // costs two copies of the whole frame and pays where the map panels are a good share of
         // it (lavapipe, measured: 2 runs at 1440 × 480, the map a third of the frame, 1.5 ms a
         // frame less; 4 runs at 1440 × 960, a sixth, 3 ms more). The GL backend copies textures
-        // through a colour framebuffer, so it cannot copy a depth texture: there every frame
-        // draws its maps' world itself (a draw writing the backdrop's colour and depth into the
-        // map panels instead was measured no faster on llvmpipe: 27.9 against 27.8 ms).
+        // through a colour framebuffer, so it cannot copy a depth texture: there the colour is
+        // copied and the maps' world drawn again to depth alone (the same bytes; GL llvmpipe,
+        // nav2_bringup's sandbox: 14.1–15.0 against 15.2 ms a frame drawing it in full).
         let map_area: u64 = panels
             .iter()
             .filter(|(kind, _)| *kind == PanelKind::Map)
             .map(|&(_, [_, _, w, h])| u64::from(w) * u64::from(h))
             .sum();
         let frame_area = u64::from(options.width) * u64::from(options.height);
-        let backdrop = options.backdrop
-            && samples == 1
-            && map_area * BACKDROP_MIN_SHARE >= frame_area
-            && gpu.info.backend != wgpu::Backend::Gl;
+        let backdrop =
+            options.backdrop && samples == 1 && map_area * BACKDROP_MIN_SHARE >= frame_area;
         let targets = FrameTargets::new(
             &gpu.device,
             options.width,
@@ -255,27 +253,28 @@ impl<'a> ComparisonRenderer<'a> {
             );
         }
         let backdrop = self.targets.backdrop.as_ref();
+        // GL copies textures through a colour framebuffer: there the depth is not copied, and
+        // the map panels' world is drawn again to depth alone.
+        let copies_depth = self.gpu.info.backend != wgpu::Backend::Gl;
         if let Some(backdrop) = backdrop {
             let size = backdrop.colour.size();
-            encoder.copy_texture_to_texture(
-                backdrop.colour.as_image_copy(),
-                self.targets.resolve_texture.as_image_copy(),
-                size,
-            );
-            encoder.copy_texture_to_texture(
-                backdrop.depth.as_image_copy(),
-                self.targets.depth_texture.as_image_copy(),
-                size,
-            );
+            let mut copy = |from: &wgpu::Texture, to: &wgpu::Texture| {
+                encoder.copy_texture_to_texture(from.as_image_copy(), to.as_image_copy(), size)
+            };
+            copy(&backdrop.colour, &self.targets.resolve_texture);
+            if copies_depth {
+                copy(&backdrop.depth, &self.targets.depth_texture);
+            }
         }
         {
             let (view, resolve_target) = match &self.targets.msaa_view {
                 Some(msaa) => (msaa, Some(&self.targets.resolve_view)),
                 None => (&self.targets.resolve_view, None),
             };
-            let kind = match backdrop {
-                Some(_) => PassKind::OnBackdrop,
-                None => PassKind::Cleared,
+            let kind = match (backdrop, copies_depth) {
+                (Some(_), true) => PassKind::OnBackdrop,
+                (Some(_), false) => PassKind::OnBackdropColour,
+                (None, _) => PassKind::Cleared,
             };
             let mut pass = scene_pass(
                 &mut encoder,
@@ -305,10 +304,14 @@ impl<'a> ComparisonRenderer<'a> {
                     _ => (&self.scene.chase_ribbons, self.chase_range.clone()),
                 };
                 if kind == PanelKind::Map {
-                    // A map panel's world is in the backdrop, where there is one.
-                    if backdrop.is_none() {
+                    // A map panel's world is in the backdrop, where there is one (its depth
+                    // too, where the adapter copies it).
+                    if backdrop.is_none() || !copies_depth {
                         let map = &self.maps[map_index - 1];
-                        pass.set_pipeline(&self.pipeline.world_pipeline);
+                        pass.set_pipeline(match backdrop {
+                            Some(_) => &self.pipeline.world_depth_pipeline,
+                            None => &self.pipeline.world_pipeline,
+                        });
                         pass.set_vertex_buffer(0, map.world_buffer.slice(..));
                         pass.draw(0..map.world_vertices, 0..1);
                         pass.set_pipeline(&self.pipeline.pipeline);
@@ -399,7 +402,7 @@ impl<'a> ComparisonRenderer<'a> {
         slice.map_async(wgpu::MapMode::Read, move |result| {
             let _ = sender.send(result);
         });
-        self.wait(index)?;
+        self.gpu.wait(index)?;
         receiver
             .recv()
             .map_err(|_| Error::Render("the frame read-back was dropped".into()))?
@@ -462,7 +465,7 @@ impl<'a> ComparisonRenderer<'a> {
         }
         let index = self.gpu.queue.submit([encoder.finish()]);
         self.targets.backdrop = Some(backdrop);
-        self.wait(index)
+        self.gpu.wait(index)
     }
 
     /// Draws the walls' shadow map, where there are shadows: once, as walls do not move.
@@ -477,18 +480,7 @@ impl<'a> ComparisonRenderer<'a> {
         let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
         shadows.cast_walls(&mut encoder, &self.pipeline, self.panels.len());
         let index = self.gpu.queue.submit([encoder.finish()]);
-        self.wait(index)
-    }
-
-    fn wait(&self, index: wgpu::SubmissionIndex) -> Result<()> {
-        self.gpu
-            .device
-            .poll(wgpu::PollType::Wait {
-                submission_index: Some(index),
-                timeout: None,
-            })
-            .map(|_| ())
-            .map_err(|e| Error::Render(format!("waiting for the adapter: {e}")))
+        self.gpu.wait(index)
     }
 
     /// Every MPPI run's trajectories of its last tick at or before `t_s`, and every AMCL run's
