@@ -73,9 +73,8 @@ fn the_backdrop_changes_no_pixel() {
         ..small(480, 160)
     };
     let mut without = ComparisonRenderer::new(comparison(), options).unwrap();
-    // GL cannot copy depth textures: there no frame has a backdrop.
-    let copies_depth = with.adapter_info().backend != wgpu::Backend::Gl;
-    assert_eq!(with.uses_backdrop(), copies_depth);
+    // On GL too (tests/gl.rs), which copies only the colour.
+    assert!(with.uses_backdrop());
     assert!(!without.uses_backdrop());
     for t in [0.0, 22.0, 40.0, 80.0] {
         assert!(
