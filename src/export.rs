@@ -18,7 +18,7 @@ use crate::logs::msgs;
 use crate::plan::{Cell, Plan};
 use crate::planar::{Pose2, heading};
 use crate::run::Record;
-use crate::sensing::lidar::ScanReplay;
+use crate::sensing::lidar::Scanner;
 
 /// The frame every pose is in.
 const MAP_FRAME: &str = "map";
@@ -108,23 +108,10 @@ const RECOVERY: u8 = 3;
 const SCAN: u8 = 4;
 const AMCL_POSE: u8 = 5;
 
-/// A run's scanner, where AMCL localised it: each scan read again from the true pose the run's
-/// scanner took it at, with the same noise (the readings that scanner gave, ray for ray).
-fn scanner_of(record: &Record) -> Option<ScanReplay> {
-    let filter = record.trace.filter.as_ref()?;
-    (!filter.scans.is_empty()).then(|| {
-        ScanReplay::new(
-            &record.scenario.sensing,
-            &record.plan.grid,
-            record.plan.cell_size_m,
-        )
-    })
-}
-
 /// The frame a run's scans are in: its base where the scanner sits there, else `<name>/laser`
 /// (placed on /tf_static).
-fn scanner_frame(name: &str, scanner: &ScanReplay) -> String {
-    if scanner.mount == Pose2::default() {
+fn scanner_frame(name: &str, scanner: &Scanner) -> String {
+    if scanner.at_robot_frame() {
         format!("{name}/base_link")
     } else {
         format!("{name}/laser")
@@ -132,16 +119,12 @@ fn scanner_frame(name: &str, scanner: &ScanReplay) -> String {
 }
 
 /// Scan `number`, with the robot at `pose`, as a LaserScan in `frame`.
-fn scan_message(scanner: &ScanReplay, ns: i64, frame: &str, pose: Pose2, number: u64) -> Vec<u8> {
+fn scan_message(scanner: &Scanner, ns: i64, frame: &str, pose: Pose2, number: u64) -> Vec<u8> {
     let spec = &scanner.spec;
     let geometry = msgs::ScanGeometry {
         angle_min: spec.angle_min,
         angle_max: spec.angle_max,
-        angle_increment: if spec.samples > 1 {
-            (spec.angle_max - spec.angle_min) / f64::from(spec.samples - 1)
-        } else {
-            0.0
-        },
+        angle_increment: spec.angle_increment(),
         scan_time_s: 1.0 / spec.rate_hz,
         range_min: spec.range_min,
         range_max: spec.range_max,
@@ -215,7 +198,7 @@ pub fn mcap_bytes(
         }
     }
     // A run localised by AMCL has its scans and its estimates.
-    let scanners: Vec<Option<ScanReplay>> = records.iter().map(scanner_of).collect();
+    let scanners: Vec<Option<Scanner>> = records.iter().map(Record::scanner).collect();
     let mut sensing_channels = vec![None; records.len()];
     if scanners.iter().any(Option::is_some) {
         let scan_schema = schema(&mut writer, msgs::LASER_SCAN)?;
@@ -233,11 +216,7 @@ pub fn mcap_bytes(
         }
     }
     // A scanner away from the robot's frame: its frame on /tf_static (latched), once a run.
-    let mounted = |scanner: &Option<ScanReplay>| {
-        scanner
-            .as_ref()
-            .is_some_and(|s| s.mount != Pose2::default())
-    };
+    let mounted = |scanner: &Option<Scanner>| scanner.as_ref().is_some_and(|s| !s.at_robot_frame());
     let static_channel = if scanners.iter().any(mounted) {
         Some(channel(&mut writer, tf_schema, "/tf_static", LATCHED_QOS)?)
     } else {
@@ -282,7 +261,7 @@ pub fn mcap_bytes(
 
     if let Some(channel) = static_channel {
         for (run, scanner) in scanners.iter().enumerate() {
-            let Some(scanner) = scanner.as_ref().filter(|s| s.mount != Pose2::default()) else {
+            let Some(scanner) = scanner.as_ref().filter(|s| !s.at_robot_frame()) else {
                 continue;
             };
             let (base, frame) = (

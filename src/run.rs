@@ -347,6 +347,18 @@ impl Record {
     pub fn label(&self) -> &str {
         &self.spec.label
     }
+
+    /// The run's scanner, where it took scans (AMCL): to read any of them again.
+    pub fn scanner(&self) -> Option<crate::sensing::lidar::Scanner> {
+        let filter = self.trace.filter.as_ref()?;
+        (!filter.scans.is_empty()).then(|| {
+            crate::sensing::lidar::Scanner::new(
+                &self.scenario.sensing,
+                &self.plan.grid,
+                self.plan.cell_size_m,
+            )
+        })
+    }
 }
 
 /// A run made ready to drive: its own scenario (the base with the run's `set` applied), the plan

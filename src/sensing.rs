@@ -392,11 +392,11 @@ pub fn for_run(
         (Mode::Closed, SensingSource::Fixes) => Box::new(Fixes::new(sensing)),
         (Mode::Closed, SensingSource::Fused) => Box::new(Fused::new(sensing, tread)),
         (Mode::Closed, SensingSource::Amcl) => {
-            let (lidar, [x, y, yaw]) = sensing.lidar.mounted();
+            let scanner = lidar::Scanner::new(sensing, &plan.grid, plan.cell_size_m);
             // The odometry as the robot's base controller reports it: over the tread its
             // twists are turned into wheel speeds with (a skid-steered robot's is wider).
             let odometry_tread = control.twist_tread();
-            let params = amcl::FilterParams::from_keys(&sensing.amcl, lidar.range_max);
+            let params = amcl::FilterParams::from_keys(&sensing.amcl, scanner.spec.range_max);
             let initial = sensing
                 .amcl
                 .initial_pose
@@ -404,7 +404,7 @@ pub fn for_run(
             Box::new(amcl::AmclLocalizer::new(
                 plan,
                 (params, initial),
-                (lidar, Pose2::new(x, y, yaw)),
+                scanner,
                 odometry_tread,
                 sensing.seed,
             ))

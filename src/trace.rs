@@ -197,20 +197,19 @@ impl FilterRecord {
 
     /// The particle cloud of the last update at or before `t_s`.
     pub fn cloud_at(&self, t_s: f64) -> Option<&[[f32; 2]]> {
-        let i = self.clouds.partition_point(|(t, _)| *t <= t_s);
-        i.checked_sub(1).map(|i| self.clouds[i].1.as_slice())
+        last_at(&self.clouds, t_s).map(|(_, cloud)| cloud.as_slice())
     }
 
     /// The number of the last scan taken at or before `t_s`, and when it was taken.
     pub fn scan_at(&self, t_s: f64) -> Option<(f64, u64)> {
-        let i = self.scans.partition_point(|(t, _)| *t <= t_s);
-        i.checked_sub(1).map(|i| self.scans[i])
+        last_at(&self.scans, t_s).copied()
     }
 
     /// The particle count in force at `t_s` (the first one before any change).
     pub fn particles_at(&self, t_s: f64) -> Option<usize> {
-        let i = self.particles.partition_point(|&(t, _)| t <= t_s);
-        self.particles.get(i.saturating_sub(1)).map(|&(_, n)| n)
+        last_at(&self.particles, t_s)
+            .or(self.particles.first())
+            .map(|&(_, n)| n)
     }
 
     /// The counts at the first estimate, the fewest, the most, and at the end.
@@ -224,6 +223,12 @@ impl FilterRecord {
             last,
         })
     }
+}
+
+/// Of entries in time order, each `(when, what)`, the last at or before `t_s`.
+fn last_at<T>(entries: &[(f64, T)], t_s: f64) -> Option<&(f64, T)> {
+    let i = entries.partition_point(|(t, _)| *t <= t_s);
+    i.checked_sub(1).map(|i| &entries[i])
 }
 
 /// A particle filter's particle counts over a run.

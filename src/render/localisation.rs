@@ -5,7 +5,7 @@
 
 use super::geometry::{self, MeshBuilder};
 use crate::run::Record;
-use crate::sensing::lidar::ScanReplay;
+use crate::sensing::lidar::Scanner;
 
 /// The scan's returns: a red as RViz draws a LaserScan, nearly opaque.
 const RETURN_COLOUR: [u8; 3] = [228, 26, 28];
@@ -15,22 +15,15 @@ const PARTICLE_OPACITY: f32 = 0.5;
 
 /// A run's scanner to read its scans again, where it ran on AMCL and the scenario draws its
 /// returns.
-pub(super) fn scanner(record: &Record) -> Option<ScanReplay> {
-    let filter = record.trace.filter.as_ref()?;
-    (record.scenario.render.lidar && !filter.scans.is_empty()).then(|| {
-        ScanReplay::new(
-            &record.scenario.sensing,
-            &record.plan.grid,
-            record.plan.cell_size_m,
-        )
-    })
+pub(super) fn scanner(record: &Record) -> Option<Scanner> {
+    record.scanner().filter(|_| record.scenario.render.lidar)
 }
 
 /// Appends `record`'s returns and particles at `t_s` as squares of side `dot_m` on the plane
 /// `z` (the particles a little below the returns), `colour` the run's.
 pub(super) fn dots(
     b: &mut MeshBuilder,
-    (record, scanner): (&Record, Option<&ScanReplay>),
+    (record, scanner): (&Record, Option<&Scanner>),
     t_s: f64,
     dot_m: f32,
     z: f32,

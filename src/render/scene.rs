@@ -73,7 +73,7 @@ pub(super) struct RunDrawing {
     /// Its robot's footprint (length, width) for the outline of where it believes it is.
     pub(super) footprint: [f32; 2],
     /// Its scanner, to draw its returns, where it ran on AMCL.
-    pub(super) scanner: Option<crate::sensing::lidar::ScanReplay>,
+    pub(super) scanner: Option<crate::sensing::lidar::Scanner>,
 }
 
 /// A map panel: its fixed top-down camera and the world drawn at its scale, so that lines keep

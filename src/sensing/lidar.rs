@@ -21,13 +21,20 @@ impl LidarSpec {
         LidarModel::Lms1xx.figures()
     }
 
+    /// The angle between two neighbouring rays (rad; 0 for a scanner of one ray).
+    pub fn angle_increment(&self) -> f64 {
+        if self.samples < 2 {
+            return 0.0;
+        }
+        (self.angle_max - self.angle_min) / f64::from(self.samples - 1)
+    }
+
     /// The angle of ray `i` in the scanner's frame (rad).
     pub fn angle(&self, i: u32) -> f64 {
         if self.samples < 2 {
             return self.angle_min;
         }
-        let step = (self.angle_max - self.angle_min) / f64::from(self.samples - 1);
-        self.angle_min + step * f64::from(i)
+        self.angle_min + self.angle_increment() * f64::from(i)
     }
 
     /// One scan from the scanner at `sensor` (its pose in the map frame) in `world`: a range per
@@ -94,11 +101,12 @@ impl ScanNoise {
     }
 }
 
-/// A run's scanner rebuilt from what its record keeps (the scanner's figures and mount, the
-/// map, the run's seed): any scan it took, by its number and the robot's true pose then, read
-/// again ray for ray.
+/// A run's scanner: its figures as mounted, where it sits on the robot, the world its rays hit
+/// and the run's seed for its noise. The run scans with it, and the export and the clip build
+/// the same one from the run's record to read any scan it took again, ray for ray, from its
+/// number and the robot's true pose then.
 #[derive(Debug, Clone)]
-pub struct ScanReplay {
+pub struct Scanner {
     /// The scanner's figures, as mounted ([`crate::scenario::LidarParams::mounted`]).
     pub spec: LidarSpec,
     /// Where it sits in the robot's frame.
@@ -107,11 +115,11 @@ pub struct ScanReplay {
     seed: u64,
 }
 
-impl ScanReplay {
+impl Scanner {
     /// The scanner of `sensing` on `grid` (cells of `cell_size_m`).
     pub fn new(sensing: &crate::scenario::SensingParams, grid: &Grid, cell_size_m: f64) -> Self {
         let (spec, [x, y, yaw]) = sensing.lidar.mounted();
-        ScanReplay {
+        Scanner {
             spec,
             mount: Pose2::new(x, y, yaw),
             world: RayGrid::new(grid, cell_size_m),
@@ -119,11 +127,27 @@ impl ScanReplay {
         }
     }
 
+    /// Whether it sits at the robot's own frame.
+    pub fn at_robot_frame(&self) -> bool {
+        self.mount == Pose2::default()
+    }
+
     /// Scan number `number`, taken with the robot at `robot`: its readings.
     pub fn scan(&self, robot: Pose2, number: u64) -> Vec<f64> {
+        self.scan_rays(robot, 0..self.spec.samples as usize, number)
+    }
+
+    /// The readings of `rays` only of that scan, each as the whole scan reads it; the rays not
+    /// taken are NaN.
+    pub fn scan_rays(
+        &self,
+        robot: Pose2,
+        rays: impl IntoIterator<Item = usize>,
+        number: u64,
+    ) -> Vec<f64> {
         let sensor = robot.compose(self.mount);
-        self.spec
-            .scan(&self.world, sensor, ScanNoise::new(self.seed, number))
+        let noise = ScanNoise::new(self.seed, number);
+        self.spec.scan_rays(&self.world, sensor, rays, noise)
     }
 
     /// The same scan's returns as points in the map frame (the rays with a reading).
@@ -366,10 +390,10 @@ mod tests {
             })
             .collect();
         let grid = Grid::parse(&rows, 3.0).unwrap();
-        let replay = ScanReplay::new(&sensing, &grid, 1.0);
+        let scanner = Scanner::new(&sensing, &grid, 1.0);
         // From anywhere in the room, every return lies on a wall's inner face (x or y = 1 or 9).
         let robot = Pose2::new(4.2, 3.7, 2.0);
-        let returns = replay.returns(robot, 0);
+        let returns = scanner.returns(robot, 0);
         assert_eq!(returns.len(), 720);
         for [x, y] in returns {
             let on_face = [x - 1.0, x - 9.0, y - 1.0, y - 9.0]
@@ -380,7 +404,7 @@ mod tests {
         // Ray 0, at the scanner's own angle_min of −2.356, points at +2.356 from the mount's
         // heading upside down.
         let sensor = robot.compose(Pose2::new(0.3, -0.2, 0.5));
-        let first = replay.returns(robot, 0)[0];
+        let first = scanner.returns(robot, 0)[0];
         let bearing = (first[1] - sensor.y).atan2(first[0] - sensor.x);
         assert!(crate::planar::wrap(bearing - (sensor.yaw + 2.356_194_490_192_345)).abs() < 1e-9);
     }

@@ -23,14 +23,31 @@ pub struct SensorModel {
     pub range_max: f64,
 }
 
-/// The distance from each cell to the nearest wall-surface cell (m), capped.
-#[derive(Debug, Clone)]
-pub struct LikelihoodField {
-    distances: Vec<f32>,
+/// The field's cells: how many, how wide, where they start; row by row from the bottom.
+#[derive(Debug, Clone, Copy)]
+struct Cells {
     size_x: usize,
     size_y: usize,
     resolution_m: f64,
     origin_m: Point,
+}
+
+impl Cells {
+    /// The index of the cell holding `p`, if it is on the field.
+    #[inline]
+    fn index(&self, p: Point) -> Option<usize> {
+        let x = (p[0] - self.origin_m[0]) / self.resolution_m;
+        let y = (p[1] - self.origin_m[1]) / self.resolution_m;
+        (x >= 0.0 && y >= 0.0 && x < self.size_x as f64 && y < self.size_y as f64)
+            .then(|| y as usize * self.size_x + x as usize)
+    }
+}
+
+/// The distance from each cell to the nearest wall-surface cell (m), capped.
+#[derive(Debug, Clone)]
+pub struct LikelihoodField {
+    distances: Vec<f32>,
+    cells: Cells,
     max_dist_m: f64,
 }
 
@@ -68,10 +85,12 @@ impl LikelihoodField {
             .collect();
         LikelihoodField {
             distances,
-            size_x,
-            size_y,
-            resolution_m: resolution,
-            origin_m: grid.origin_m(),
+            cells: Cells {
+                size_x,
+                size_y,
+                resolution_m: resolution,
+                origin_m: grid.origin_m(),
+            },
             max_dist_m,
         }
     }
@@ -79,13 +98,9 @@ impl LikelihoodField {
     /// The distance to the nearest wall from the cell holding `p` (m).
     #[inline]
     pub fn distance(&self, p: Point) -> f64 {
-        let x = (p[0] - self.origin_m[0]) / self.resolution_m;
-        let y = (p[1] - self.origin_m[1]) / self.resolution_m;
-        if x >= 0.0 && y >= 0.0 && x < self.size_x as f64 && y < self.size_y as f64 {
-            f64::from(self.distances[y as usize * self.size_x + x as usize])
-        } else {
-            self.max_dist_m
-        }
+        self.cells
+            .index(p)
+            .map_or(self.max_dist_m, |i| f64::from(self.distances[i]))
     }
 }
 
@@ -129,10 +144,7 @@ impl SensorModel {
                 .map(|&d| cube(f64::from(d)) as f32)
                 .collect(),
             off_map: cube(field.max_dist_m) as f32,
-            size_x: field.size_x,
-            size_y: field.size_y,
-            resolution_m: field.resolution_m,
-            origin_m: field.origin_m,
+            cells: field.cells,
         }
     }
 
@@ -176,25 +188,14 @@ impl Beams {
 pub struct Scores {
     cubes: Vec<f32>,
     off_map: f32,
-    size_x: usize,
-    size_y: usize,
-    resolution_m: f64,
-    origin_m: Point,
+    cells: Cells,
 }
 
 impl Scores {
     /// What a beam ending at `p` adds.
     #[inline]
     pub fn at(&self, p: Point) -> f64 {
-        let x = (p[0] - self.origin_m[0]) / self.resolution_m;
-        let y = (p[1] - self.origin_m[1]) / self.resolution_m;
-        f64::from(
-            if x >= 0.0 && y >= 0.0 && x < self.size_x as f64 && y < self.size_y as f64 {
-                self.cubes[y as usize * self.size_x + x as usize]
-            } else {
-                self.off_map
-            },
-        )
+        f64::from(self.cells.index(p).map_or(self.off_map, |i| self.cubes[i]))
     }
 }
 

@@ -6,7 +6,7 @@ use super::likelihood::Beams;
 use super::{Amcl, FilterParams};
 use crate::plan::{Grid, Plan};
 use crate::planar::{Pose2, WheelSpeeds};
-use crate::sensing::lidar::{LidarSpec, RayGrid, ScanNoise};
+use crate::sensing::lidar::Scanner;
 use crate::sensing::{DeadReckoning, FilterState, Localizer};
 
 /// The likelihood field's cells (m): fine enough that a beam's end point lands in the cell it
@@ -20,11 +20,8 @@ pub struct AmclLocalizer {
     initial: Option<Pose2>,
     grid: Grid,
     cell_size_m: f64,
-    lidar: LidarSpec,
-    /// Where the scanner sits in the robot's frame.
-    mount: Pose2,
+    scanner: Scanner,
     beams: Beams,
-    world: RayGrid,
     odometry: DeadReckoning,
     seed: u64,
     /// The scanner's scans so far, and when the next one is due.
@@ -37,31 +34,26 @@ pub struct AmclLocalizer {
 }
 
 impl AmclLocalizer {
-    /// AMCL with `params` on `plan`'s map with `lidar` at `mount` (in the robot's frame), the
-    /// odometry over `tread_m`, seeded by
-    /// `seed`; the particles start around `initial`, or where absent the first pose it is asked
-    /// for (the run's start).
+    /// AMCL with `params` on `plan`'s map reading `scanner`, the odometry over `tread_m`, the
+    /// filter seeded by `seed`; the particles start around `initial`, or where absent the first
+    /// pose it is asked for (the run's start).
     pub fn new(
         plan: &Plan,
         (params, initial): (FilterParams, Option<Pose2>),
-        (lidar, mount): (LidarSpec, Pose2),
+        scanner: Scanner,
         tread_m: f64,
         seed: u64,
     ) -> Self {
+        let spec = &scanner.spec;
+        let angles: Vec<f64> = (0..spec.samples).map(|i| spec.angle(i)).collect();
         AmclLocalizer {
             filter: None,
             initial,
             grid: plan.grid.clone(),
             cell_size_m: plan.cell_size_m,
-            beams: params.sensor.beams_of(
-                &(0..lidar.samples)
-                    .map(|i| lidar.angle(i))
-                    .collect::<Vec<_>>(),
-            ),
+            beams: params.sensor.beams_of(&angles),
             params,
-            lidar,
-            mount,
-            world: RayGrid::new(&plan.grid, plan.cell_size_m),
+            scanner,
             odometry: DeadReckoning::encoders(tread_m),
             seed,
             scans: 0,
@@ -97,17 +89,16 @@ impl Localizer for AmclLocalizer {
         self.took_scan = None;
         self.update = None;
         if t_s + 1e-9 >= self.next_scan_s {
-            self.next_scan_s += 1.0 / self.lidar.rate_hz;
-            let noise = ScanNoise::new(self.seed, self.scans);
-            self.took_scan = Some(self.scans);
+            self.next_scan_s += 1.0 / self.scanner.spec.rate_hz;
+            let number = self.scans;
+            self.took_scan = Some(number);
             self.scans += 1;
             // Only the beams the filter reads, and only for a scan it takes: every reading is
             // the one the whole scan would have given.
             if filter.wants_update(odom) {
                 let rays = self.beams.indices();
-                let sensor = truth.compose(self.mount);
-                let ranges = self.lidar.scan_rays(&self.world, sensor, rays, noise);
-                if filter.offer(odom, &ranges, &self.beams, self.mount) {
+                let ranges = self.scanner.scan_rays(truth, rays, number);
+                if filter.offer(odom, &ranges, &self.beams, self.scanner.mount) {
                     self.update = Some((filter.pose(odom), filter.covariance()));
                 }
             }
