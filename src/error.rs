@@ -68,6 +68,10 @@ pub enum Error {
     #[error("render: {0}")]
     Render(String),
 
+    /// A file that could not be encoded (a glTF scene, a replay page).
+    #[error("export: {0}")]
+    Export(String),
+
     /// Bad options that the command line cannot check on its own.
     #[error("{0}")]
     Usage(String),
@@ -152,9 +156,11 @@ impl Error {
             | Error::Log { .. }
             | Error::Usage(_)
             | Error::Image(_) => FailureKind::BadInput,
-            Error::Io { .. } | Error::Simulation(_) | Error::Render(_) | Error::Panic { .. } => {
-                FailureKind::Working
-            }
+            Error::Io { .. }
+            | Error::Simulation(_)
+            | Error::Render(_)
+            | Error::Export(_)
+            | Error::Panic { .. } => FailureKind::Working,
         }
     }
 }

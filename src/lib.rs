@@ -60,6 +60,7 @@ pub mod output;
 pub mod plan;
 pub mod planar;
 pub mod render;
+pub mod replay;
 pub mod report;
 pub mod run;
 pub mod scenario;

@@ -236,11 +236,20 @@ enum Command {
     /// navigator recovered /runs/LABEL/recovery (String, each recovery as it starts), for a run
     /// on AMCL /runs/LABEL/scan (LaserScan, each scan taken) and /runs/LABEL/amcl_pose
     /// (PoseWithCovarianceStamped, each update), and /tf (map → LABEL/base_link). Prints the
-    /// message count of each topic.
+    /// message count of each topic. With --gltf, the world and every run as one animated glTF
+    /// 2.0 binary for Blender, three.js or any glTF viewer (each robot's links as a node tree,
+    /// one animation for all runs, the traces as ribbons): prints its size and key frames.
+    #[command(group(clap::ArgGroup::new("format").required(true).multiple(true).args(["mcap", "gltf"])))]
     Export {
         /// The MCAP file to write (replaced whole; never left half-written).
         #[arg(long, value_name = "FILE.mcap")]
-        mcap: PathBuf,
+        mcap: Option<PathBuf>,
+        /// The glTF binary to write (replaced whole; never left half-written).
+        #[arg(long, value_name = "FILE.glb")]
+        gltf: Option<PathBuf>,
+        /// The glTF animation's key frames a second (1 to 240).
+        #[arg(long, default_value_t = pathreel::replay::DEFAULT_FPS)]
+        fps: f64,
     },
     /// Compare two images with the FLIP perceptual metric; exit code 1 when they differ beyond the
     /// tolerance, with EXPECTED-actual.png and EXPECTED-diff.png written beside EXPECTED.
@@ -292,6 +301,26 @@ enum Command {
         /// The clip as an MP4 (H.264, encoded in-process): auto (= on), on, off.
         #[arg(long, value_enum, default_value = "auto")]
         mp4: Mp4Arg,
+    },
+    /// Write one self-contained HTML page that plays every run of the scenario's [[runs]] in 3D
+    /// (orbit, pan and zoom it, follow a robot, look from the top), on the map and in the plots,
+    /// all from one slider; it works opened from disk, with no network and no server. The state
+    /// is in the URL's # (t, runs, follow, view=top, cam), so a link opens where it was left.
+    /// With `replay.video = true` the clip's MP4 (from `pathreel render`) plays beside it.
+    /// Prints the page's size; over `replay.max_mb` nothing is written (exit 2).
+    Replay {
+        /// The page to write (replaced whole; never left half-written).
+        #[arg(long, default_value = "out/replay.html")]
+        out: PathBuf,
+        /// Only these runs, by label (repeat the option; all of them when absent).
+        #[arg(long = "run", value_name = "LABEL")]
+        runs: Vec<String>,
+        /// Key frames a second of the 3D view's poses and of the plots (1 to 240).
+        #[arg(long, default_value_t = pathreel::replay::DEFAULT_FPS)]
+        fps: f64,
+        /// The clip's MP4 to put beside the 3D view, where `replay.video = true`.
+        #[arg(long, value_name = "FILE.mp4", default_value = "out/comparison.mp4")]
+        video: PathBuf,
     },
     /// Print every command's --help as Markdown (docs/cli.md is this, checked by a test).
     #[command(hide = true)]
@@ -396,13 +425,44 @@ pub fn main() -> Result<ExitCode> {
             return compare::exec(&expected, &actual, &tolerance);
         }
         Command::HelpMarkdown => outln!("{}", help::help_markdown()),
-        Command::Export { mcap } => {
+        Command::Replay {
+            out,
+            runs,
+            fps,
+            video,
+        } => replay(&scenario, &out, &runs, fps, &video)?,
+        Command::Export { mcap, gltf, fps } => {
+            if !(1.0..=pathreel::replay::MAX_FPS).contains(&fps) {
+                return Err(pathreel::Error::Usage(format!(
+                    "--fps {fps}: key frames a second must be from 1 to {}",
+                    pathreel::replay::MAX_FPS
+                ))
+                .into());
+            }
             let records = run_all(&scenario, &scenario.runs)?;
-            let counts = pathreel::export::mcap(&records, &mcap)?;
-            let total: u64 = counts.values().sum();
-            outln!("{}: {total} messages", mcap.display());
-            for (topic, n) in counts {
-                outln!("  {topic:<40} {n}");
+            if let Some(mcap) = mcap {
+                let counts = pathreel::export::mcap(&records, &mcap)?;
+                let total: u64 = counts.values().sum();
+                outln!("{}: {total} messages", mcap.display());
+                for (topic, n) in counts {
+                    outln!("  {topic:<40} {n}");
+                }
+            }
+            if let Some(gltf) = gltf {
+                let runs = records.len();
+                let scene = pathreel::replay::Scene::new(records, fps)?;
+                for warning in &scene.warnings {
+                    eprintln!("warning: {warning}");
+                }
+                let written = pathreel::replay::gltf::write(&scene, &gltf)?;
+                outln!(
+                    "{}: {} KB, {runs} runs, {} key frames at {fps} a second ({} channels), {} triangles",
+                    gltf.display(),
+                    written.bytes / 1000,
+                    written.keys,
+                    written.channels,
+                    written.triangles
+                );
             }
         }
         Command::Figures { out } => {
@@ -427,6 +487,85 @@ pub fn main() -> Result<ExitCode> {
         },
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `pathreel replay`: the chosen runs (every one by default) as one HTML page.
+fn replay(
+    scenario: &Scenario,
+    out: &std::path::Path,
+    labels: &[String],
+    fps: f64,
+    video: &std::path::Path,
+) -> Result<()> {
+    let specs: Vec<pathreel::RunSpec> = if labels.is_empty() {
+        scenario.runs.clone()
+    } else {
+        let known: Vec<String> = scenario.runs.iter().map(|r| r.label.clone()).collect();
+        labels
+            .iter()
+            .map(|label| {
+                scenario
+                    .runs
+                    .iter()
+                    .find(|r| &r.label == label)
+                    .cloned()
+                    .ok_or_else(|| {
+                        pathreel::Error::Usage(format!(
+                            "--run {label}: the scenario has no run of that label; its runs are: {}",
+                            known.join(", ")
+                        ))
+                    })
+            })
+            .collect::<std::result::Result<_, _>>()?
+    };
+    if !(1.0..=pathreel::replay::MAX_FPS).contains(&fps) {
+        return Err(pathreel::Error::Usage(format!(
+            "--fps {fps}: key frames a second must be from 1 to {}",
+            pathreel::replay::MAX_FPS
+        ))
+        .into());
+    }
+    let video = if scenario.replay.video {
+        if !video.is_file() {
+            return Err(pathreel::Error::Usage(format!(
+                "replay.video = true but {} is not there: make it with `pathreel render` first, \
+                 or name it with --video",
+                video.display()
+            ))
+            .into());
+        }
+        Some((
+            video.to_path_buf(),
+            pathreel::video::ClipOptions::default().speed,
+        ))
+    } else {
+        None
+    };
+    let records = run_all(scenario, &specs)?;
+    let runs = records.len();
+    let scene = pathreel::replay::Scene::new(records, fps)?;
+    for warning in &scene.warnings {
+        eprintln!("warning: {warning}");
+    }
+    let options = pathreel::replay::page::PageOptions {
+        video,
+        max_bytes: (scenario.replay.max_mb * 1e6) as u64,
+    };
+    let written = pathreel::replay::page::write(&scene, out, &options)?;
+    let mb = |b: u64| b as f64 / 1e6;
+    outln!(
+        "{}: {:.2} MB ({runs} runs; the scene {:.2} MB{}), {} key frames at {fps} a second",
+        out.display(),
+        mb(written.bytes),
+        mb(written.scene_bytes),
+        if written.video_bytes > 0 {
+            format!(", the MP4 {:.2} MB", mb(written.video_bytes))
+        } else {
+            String::new()
+        },
+        scene.times.len()
+    );
+    Ok(())
 }
 
 /// A progress bar on a terminal (none when quiet or redirected).

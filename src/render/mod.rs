@@ -43,6 +43,7 @@ pub use gpu::{AdapterChoice, Gpu};
 pub use labels::PanelLabel;
 pub use layout::{Layout, MAX_CHASE_PANELS, Panel, PanelKind, PlotKind};
 pub use renderer::{ComparisonRenderer, PendingFrame};
+pub(crate) use scene::{link_poses_at, simplify};
 
 /// The frame's colour format: the shader writes linear colour, the texture stores sRGB bytes.
 pub const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
@@ -224,6 +225,19 @@ impl Comparison {
             Ok(wheels) => (wheels.tread_m + 2.0 * wheels.radius_m) / HUSKY_WHEEL_SPAN_M,
             Err(_) => 1.0,
         }
+    }
+
+    /// The planned paths of runs planned on their own overrides, each once, where they are not
+    /// the comparison's plan's: the paths drawn beside it.
+    pub(crate) fn other_paths(&self) -> Vec<&[crate::planar::Point]> {
+        let mut drawn: Vec<&[crate::planar::Point]> = vec![&self.plan.waypoints];
+        for run in &self.runs {
+            let waypoints = run.record.plan.waypoints.as_slice();
+            if !drawn.contains(&waypoints) {
+                drawn.push(waypoints);
+            }
+        }
+        drawn.split_off(1)
     }
 
     /// The map panel's width over its height: its region's ([`Comparison::map_region_m`]).

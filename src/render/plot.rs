@@ -43,7 +43,7 @@ fn curves(comparison: &Comparison, value: impl Fn(&Plan, &Pose2) -> f64) -> Vec<
 
 /// The heading error at `p` facing `yaw`: against the direction of the polyline's segment
 /// nearest to `p` (degrees, 0 to 180).
-fn heading_error_deg(line: &[Point], p: Point, yaw: f64) -> f64 {
+pub(crate) fn heading_error_deg(line: &[Point], p: Point, yaw: f64) -> f64 {
     let nearest = line.windows(2).min_by(|a, b| {
         distance_to_segment(p, a[0], a[1]).total_cmp(&distance_to_segment(p, b[0], b[1]))
     });

@@ -115,23 +115,15 @@ impl MapDrawing {
         let visible = ((cell_px - 4.0) / 4.0).clamp(0.0, 1.0);
         let mut world = geometry::map_world(&comparison.plan, WALL_HEIGHT_M, m_per_px, scale);
         let lift = geometry::map_lift(WALL_HEIGHT_M);
-        let mut drawn: Vec<&[Point]> = vec![&comparison.plan.waypoints];
-        for run in &comparison.runs {
-            let waypoints = run.record.plan.waypoints.as_slice();
-            if !drawn.contains(&waypoints) {
-                drawn.push(waypoints);
-                let mut b = MeshBuilder::default();
-                b.stroke(
-                    waypoints,
-                    &geometry::map_pen(
-                        (MAP_LINE_PX * m_per_px).max(PATH_WIDTH_M * scale),
-                        m_per_px,
-                    ),
-                    lift + layer::PATH,
-                    geometry::tagged(palette::PATH, geometry::UNLIT),
-                );
-                world.extend(b.vertices);
-            }
+        for waypoints in comparison.other_paths() {
+            let mut b = MeshBuilder::default();
+            b.stroke(
+                waypoints,
+                &geometry::map_pen((MAP_LINE_PX * m_per_px).max(PATH_WIDTH_M * scale), m_per_px),
+                lift + layer::PATH,
+                geometry::tagged(palette::PATH, geometry::UNLIT),
+            );
+            world.extend(b.vertices);
         }
         let width = (MAP_LINE_PX * m_per_px).max(TRACE_WIDTH_M * scale);
         let ribbons = comparison
@@ -234,13 +226,8 @@ impl SceneDrawing {
         // The ground is the world's first quad: drawn on its own, last.
         let mut ground: Vec<Vertex> = world.drain(..6).collect();
         // Runs planned on their own overrides may follow another path: draw each one.
-        let mut drawn: Vec<&[Point]> = vec![&comparison.plan.waypoints];
-        for run in &comparison.runs {
-            let waypoints = run.record.plan.waypoints.as_slice();
-            if !drawn.contains(&waypoints) {
-                drawn.push(waypoints);
-                world.extend(geometry::path_ribbon(waypoints, scale));
-            }
+        for waypoints in comparison.other_paths() {
+            world.extend(geometry::path_ribbon(waypoints, scale));
         }
         let (mut world, world_tiles) = tiles(&world);
         reverse_triangles(&mut ground);
@@ -438,7 +425,7 @@ pub(super) fn trace_height(index: usize) -> f32 {
 
 /// Douglas–Peucker: indices of the points that keep the polyline within `tolerance` (the first
 /// and last always kept).
-pub(super) fn simplify(points: &[Point], tolerance: f64) -> Vec<usize> {
+pub(crate) fn simplify(points: &[Point], tolerance: f64) -> Vec<usize> {
     if points.len() < 3 {
         return (0..points.len()).collect();
     }
@@ -465,7 +452,7 @@ pub(super) fn simplify(points: &[Point], tolerance: f64) -> Vec<usize> {
 
 /// Each link's world pose at `t_s`: interpolated from the trace's link poses, or, for robots
 /// simulated without links (the ideal robot), the model at rest on the trace's planar pose.
-pub(super) fn link_poses_at(run: &ComparedRun, rest_poses: &[Pose], t_s: f64) -> Vec<Pose> {
+pub(crate) fn link_poses_at(run: &ComparedRun, rest_poses: &[Pose], t_s: f64) -> Vec<Pose> {
     let trace = &run.record.trace;
     let samples = &trace.samples;
     let i = samples.partition_point(|s| s.t_s <= t_s);

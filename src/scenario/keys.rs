@@ -41,6 +41,7 @@ pub fn key_reference() -> Result<Vec<KeyDoc>> {
         AmclParams::KEYS,
         RobotParams::KEYS,
         RenderParams::KEYS,
+        ReplayParams::KEYS,
         Nav2Params::KEYS,
     ];
     // The critics' tables share their key types: each critic's keys under its own name.

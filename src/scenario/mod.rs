@@ -27,6 +27,7 @@ mod navigator;
 mod physics;
 mod planner;
 mod render;
+mod replay;
 mod robot;
 mod runs;
 mod sensing;
@@ -61,6 +62,8 @@ pub use planner::{
 };
 use render::RenderPatch;
 pub use render::{MapRegion, RegionName, RenderParams};
+pub use replay::ReplayParams;
+use replay::ReplayPatch;
 use robot::RobotPatch;
 pub use robot::{BUILTIN_HUSKY_FOOTPRINT_M, RobotParams};
 pub use runs::{DEFAULT_LOG_GAP_S, RUN_PALETTE, RunSpec, parse_colour};
@@ -169,6 +172,8 @@ pub struct Scenario {
     pub robot: RobotParams,
     /// `[render]`.
     pub render: RenderParams,
+    /// `[replay]`.
+    pub replay: ReplayParams,
     /// `[nav2]`.
     pub nav2: Nav2Params,
     /// The runs a comparison shows: the first two are the left and right panels by default.
@@ -203,6 +208,8 @@ struct ScenarioPatch {
     robot: Option<RobotPatch>,
     #[serde(default)]
     render: Option<RenderPatch>,
+    #[serde(default)]
+    replay: Option<ReplayPatch>,
     #[serde(default)]
     nav2: Option<NavigatorPatch>,
     #[serde(default)]
@@ -255,6 +262,9 @@ impl ScenarioPatch {
         if let Some(p) = self.render {
             p.apply(&mut to.render);
         }
+        if let Some(p) = self.replay {
+            p.apply(&mut to.replay);
+        }
         if let Some(p) = self.nav2 {
             p.apply(&mut to.nav2);
         }
@@ -290,6 +300,7 @@ impl Scenario {
                 .complete()?,
             robot: patch.robot.ok_or_else(|| missing("robot"))?.complete()?,
             render: patch.render.ok_or_else(|| missing("render"))?.complete()?,
+            replay: patch.replay.ok_or_else(|| missing("replay"))?.complete()?,
             nav2: patch.nav2.ok_or_else(|| missing("nav2"))?.complete()?,
             runs: patch.runs.ok_or_else(|| missing("runs"))?,
             base_dir: PathBuf::from("."),

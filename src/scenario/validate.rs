@@ -210,6 +210,7 @@ impl Scenario {
                 100.0,
                 true,
             ),
+            ("replay.max_mb", self.replay.max_mb, 0.1, 2000.0, true),
             (
                 "render.mppi_samples",
                 f64::from(self.render.mppi_samples),

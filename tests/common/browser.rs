@@ -75,6 +75,11 @@ pub struct Browser {
 impl Browser {
     /// Starts `chromium` headless with a window of `size` and opens a blank page.
     pub fn start(chromium: &Path, size: (u32, u32)) -> Browser {
+        Self::start_with(chromium, size, &[])
+    }
+
+    /// [`Browser::start`] with more command-line switches (`--disable-3d-apis`, say).
+    pub fn start_with(chromium: &Path, size: (u32, u32), switches: &[&str]) -> Browser {
         let profile = tempfile::tempdir().unwrap();
         let (child_reads, we_write) = pipe();
         let (we_read, child_writes) = pipe();
@@ -92,6 +97,7 @@ impl Browser {
                 "--no-first-run",
                 "--autoplay-policy=no-user-gesture-required",
             ])
+            .args(switches)
             .arg(format!("--window-size={},{}", size.0, size.1))
             .arg(format!("--user-data-dir={}", profile.path().display()))
             .arg("about:blank")

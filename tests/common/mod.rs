@@ -29,3 +29,4 @@ pub fn input_error(args: &[&str]) -> String {
     fails(2, args)
 }
 pub mod browser;
+pub mod js;
