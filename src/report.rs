@@ -1,7 +1,8 @@
 //! The HTML report a reader opens first: the clip, the figures, a row per run, the fidelity
 //! verdicts, the scenario and where it all came from, and, on request, a sweep and the snapshot
-//! images that changed. One page from a template compiled into the binary; no JavaScript is
-//! needed to read it, nothing is fetched from the network.
+//! images that changed, under the replay player ([`crate::replay::page`]) at its top. One page
+//! from a template compiled into the binary; no JavaScript is needed to read it but the
+//! player's, nothing is fetched from the network.
 
 use std::path::{Path, PathBuf};
 
@@ -179,6 +180,20 @@ pub fn write(scenario: &Scenario, options: &ReportOptions) -> Result<ReportSumma
     )?;
     drop(renderer);
     let _ = std::fs::remove_dir_all(&work);
+    let run_count = comparison.runs.len();
+    // The replay player at the top: a page of its own beside index.html, or inlined.
+    let scene = crate::replay::Scene::from_comparison(comparison, crate::replay::DEFAULT_FPS)?;
+    let page_options = crate::replay::page::PageOptions {
+        video: None,
+        max_bytes: (scenario.replay.max_mb * 1e6) as u64,
+    };
+    let (replay_page, _) = crate::replay::page::html(&scene, &page_options)?;
+    let (replay_src, replay_doc) = if options.self_contained {
+        (String::new(), replay_page)
+    } else {
+        write_atomic(&dir.join("replay.html"), replay_page.as_bytes())?;
+        ("replay.html".to_string(), String::new())
+    };
 
     // Figures.
     let figure_dir = dir.join(".figures");
@@ -250,6 +265,7 @@ pub fn write(scenario: &Scenario, options: &ReportOptions) -> Result<ReportSumma
         .and_then(|t| {
             t.render(minijinja::context! {
                 title, map_size, runs, verdicts, figures, sweep, snapshots, video, gif, poster,
+                replay_src, replay_doc,
                 clip_width => width, clip_height => height,
                 scenario_toml => toml, version => env!("CARGO_PKG_VERSION"),
                 adapter => summary.adapter, date, digest,
@@ -261,7 +277,7 @@ pub fn write(scenario: &Scenario, options: &ReportOptions) -> Result<ReportSumma
     Ok(ReportSummary {
         index,
         bytes: page.len(),
-        runs: comparison.runs.len(),
+        runs: run_count,
     })
 }
 

@@ -682,3 +682,123 @@ fn blender_imports_the_gltf_with_the_runs_frame_range() {
         );
     }
 }
+
+#[test]
+fn the_replay_keeps_to_its_budget_and_refuses_bad_input() {
+    let dir = out_dir("budget");
+    let page = dir.join("replay.html");
+    let out = pathreel(&["replay", "--out", page.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::metadata(&page).unwrap().len();
+    assert!(
+        bytes <= 1_500_000,
+        "the default replay weighs {bytes} bytes"
+    );
+    // Over the cap: nothing written, and the error names the key that raises it.
+    let capped = dir.join("capped.html");
+    let stderr = input_error(&[
+        "replay",
+        "--out",
+        capped.to_str().unwrap(),
+        "--set",
+        "replay.max_mb=0.5",
+    ]);
+    assert!(stderr.contains("replay.max_mb"), "{stderr}");
+    assert!(!capped.exists());
+    let stderr = input_error(&["replay", "--out", capped.to_str().unwrap(), "--run", "nope"]);
+    assert!(
+        stderr.contains("--run nope") && stderr.contains("open loop"),
+        "{stderr}"
+    );
+    let stderr = input_error(&[
+        "replay",
+        "--out",
+        capped.to_str().unwrap(),
+        "--set",
+        "replay.video=true",
+        "--video",
+        "out/no-such-clip.mp4",
+    ]);
+    assert!(stderr.contains("pathreel render"), "{stderr}");
+    // One run alone.
+    let one = dir.join("one.html");
+    let out = pathreel(&[
+        "replay",
+        "--out",
+        one.to_str().unwrap(),
+        "--run",
+        "closed loop",
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success() && stdout.contains("(1 run;"),
+        "{stdout}"
+    );
+    assert!(!capped.exists());
+}
+
+#[test]
+fn the_clips_mp4_plays_beside_the_replay_in_step_with_the_slider() {
+    let test = "the_clips_mp4_plays_beside_the_replay_in_step_with_the_slider";
+    let Some(chromium) = common::browser::chromium_or_skip(test) else {
+        return;
+    };
+    let dir = out_dir("video");
+    let out = pathreel(&[
+        "render",
+        "--width",
+        "320",
+        "--height",
+        "180",
+        "--fps",
+        "10",
+        "--frames",
+        "none",
+        "--gif",
+        "off",
+        "--quiet",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let page = dir.join("replay.html");
+    let mp4 = dir.join("comparison.mp4");
+    let out = pathreel(&[
+        "replay",
+        "--out",
+        page.to_str().unwrap(),
+        "--set",
+        "replay.video=true",
+        "--video",
+        mp4.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success() && stdout.contains("the MP4"),
+        "{stdout}"
+    );
+    let mut browser = common::browser::Browser::start(&chromium, (1280, 720));
+    browser.call("Network.enable", serde_json::json!({}));
+    open(&mut browser, &page, "#t=25");
+    // The clip plays the runs at 5x: 25 s of the runs is 5 s into it.
+    let at = browser.evaluate(
+        "new Promise((resolve) => { const v = document.getElementById('clip'); \
+           const done = () => resolve(JSON.stringify({ t: v.currentTime, ready: v.readyState, \
+             shown: !document.getElementById('view-video').hidden })); \
+           if (v.readyState >= 1) setTimeout(done, 300); \
+           else { v.addEventListener('loadedmetadata', () => setTimeout(done, 300)); setTimeout(done, 10000); } })",
+    );
+    let at: serde_json::Value = serde_json::from_str(at.as_str().unwrap()).unwrap();
+    assert_eq!(at["shown"], true, "{at}");
+    assert!(at["ready"].as_i64().unwrap() >= 1, "{at}");
+    assert!((at["t"].as_f64().unwrap() - 5.0).abs() < 0.05, "{at}");
+    assert_no_console_errors(&browser);
+}

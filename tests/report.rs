@@ -42,17 +42,31 @@ const CHECKS: &str = r#"(async () => {
     }
     video = { ready: v.readyState, duration: v.duration || 0 };
   }
+  // The replay player at the top: its page's readout, once it has drawn.
+  const frame = document.getElementById('replay-player');
+  let player = null;
+  if (frame) {
+    for (let i = 0; i < 100; i++) {
+      const doc = frame.contentDocument;
+      if (doc && doc.body && doc.body.dataset.t) {
+        player = [...doc.querySelectorAll('#readout tbody tr')].map(tr => tr.dataset.run);
+        break;
+      }
+      await new Promise(r => setTimeout(r, 100));
+    }
+  }
   const gif = document.querySelector('#clip-gif');
   const rows = [...document.querySelectorAll('#runs-table tbody tr')]
       .map(tr => tr.cells[0].textContent.trim());
-  return JSON.stringify({ images, video, gif: gif ? gif.naturalWidth : null, rows,
+  return JSON.stringify({ images, video, gif: gif ? gif.naturalWidth : null, rows, player,
                           width: document.documentElement.scrollWidth,
                           viewport: window.innerWidth });
 })()"#;
 
 /// Opens `page` at `width` × `height`, checks it, and saves a screenshot as `shot`.
 fn check_page(chromium: &Path, page: &Path, size: (u32, u32), shot: &Path) -> serde_json::Value {
-    let mut browser = Browser::start(chromium, size);
+    // File pages as one origin, so the check can read the replay player's frame.
+    let mut browser = Browser::start_with(chromium, size, &["--allow-file-access-from-files"]);
     // A phone's width, emulated: a headless window is never narrower than 500 pixels.
     if size.0 < 500 {
         browser.call(
@@ -90,6 +104,11 @@ fn assert_reads(checks: &serde_json::Value, labels: &[&str], what: &str) {
         .map(|r| r.as_str().unwrap())
         .collect();
     assert_eq!(rows, labels, "{what}");
+    assert_eq!(
+        checks["player"],
+        serde_json::json!(labels),
+        "{what}: the replay player"
+    );
     assert!(
         checks["errors"].as_array().unwrap().is_empty(),
         "{what}: console errors: {checks}"

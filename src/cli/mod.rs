@@ -554,9 +554,10 @@ fn replay(
     let written = pathreel::replay::page::write(&scene, out, &options)?;
     let mb = |b: u64| b as f64 / 1e6;
     outln!(
-        "{}: {:.2} MB ({runs} runs; the scene {:.2} MB{}), {} key frames at {fps} a second",
+        "{}: {:.2} MB ({runs} run{}; the scene {:.2} MB{}), {} key frames at {fps} a second",
         out.display(),
         mb(written.bytes),
+        if runs == 1 { "" } else { "s" },
         mb(written.scene_bytes),
         if written.video_bytes > 0 {
             format!(", the MP4 {:.2} MB", mb(written.video_bytes))

@@ -57,13 +57,17 @@ pub struct Scene {
 impl Scene {
     /// The scene of `records` with `fps` key frames a second (1 to [`MAX_FPS`]).
     pub fn new(records: Vec<Record>, fps: f64) -> Result<Scene> {
+        let chase = records.len().min(crate::render::MAX_CHASE_PANELS);
+        Self::from_comparison(Comparison::with_chase(records, chase)?, fps)
+    }
+
+    /// The scene of a comparison's runs with `fps` key frames a second (1 to [`MAX_FPS`]).
+    pub fn from_comparison(comparison: Comparison, fps: f64) -> Result<Scene> {
         if !(1.0..=MAX_FPS).contains(&fps) {
             return Err(Error::Usage(format!(
                 "--fps {fps}: key frames a second must be from 1 to {MAX_FPS}"
             )));
         }
-        let chase = records.len().min(crate::render::MAX_CHASE_PANELS);
-        let comparison = Comparison::with_chase(records, chase)?;
         let scale = comparison.robot_scale();
         let end = comparison
             .runs

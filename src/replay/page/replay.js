@@ -93,7 +93,14 @@
       else if (state.view === 'top') parts.push('view=top');
       const c = state.cam;
       parts.push('cam=' + [c.yaw, c.pitch, c.dist, ...c.target].map((v) => +v.toFixed(3)).join(','));
-      history.replaceState(null, '', '#' + parts.join('&'));
+      // A page inlined in another (an iframe's srcdoc, as the self-contained report has it)
+      // has no URL of its own to keep the state in.
+      if (location.protocol === 'about:') return;
+      try {
+        history.replaceState(null, '', '#' + parts.join('&'));
+      } catch (e) {
+        // A browser that refuses (some file:// settings): the state stays the page's own.
+      }
     }, 150);
   }
   function clampTime(t) { return Math.min(Math.max(t, 0), duration); }
@@ -131,7 +138,7 @@
     else if (e.key === 'ArrowLeft') { e.preventDefault(); step(e.shiftKey ? -10 : -1); }
     else if (e.key === 'ArrowRight') { e.preventDefault(); step(e.shiftKey ? 10 : 1); }
   });
-  window.addEventListener('hashchange', () => { readHash(); applyState(); changed(); });
+  window.addEventListener('hashchange', () => { readHash(); applyState(); syncVideo(true); changed(); });
 
   // ---- The readout: one row per run, its toggle and solo -------------------------------------
   const tbody = document.querySelector('#readout tbody');
@@ -687,6 +694,7 @@
   if (data.video) {
     document.getElementById('view-video').hidden = false;
     document.querySelector('.views').classList.add('with-video');
+    video.addEventListener('loadedmetadata', () => syncVideo(true));
     video.src = URL.createObjectURL(new Blob([bytesOf(data.video.mp4)], { type: 'video/mp4' }));
   }
   function syncVideo(force) {
