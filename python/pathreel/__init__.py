@@ -26,8 +26,12 @@ from ._pathreel import Comparison as _Comparison
 from ._pathreel import Plan, Run, Scenario, __version__
 from ._pathreel import compare as _compare
 from ._pathreel import encode_png
+from ._pathreel import replay_html as _replay_html
 
-__all__ = ["Scenario", "Plan", "Run", "Comparison", "Frame", "Clip", "CompareResult", "compare", "__version__"]
+__all__ = [
+    "Scenario", "Plan", "Run", "Comparison", "Frame", "Clip", "CompareResult", "Replay", "compare",
+    "replay", "__version__",
+]
 
 
 class Frame(np.ndarray):
@@ -81,6 +85,36 @@ class CompareResult(dict):
             return self[name]
         except KeyError:
             raise AttributeError(name) from None
+
+
+class Replay:
+    """The replay player of some runs (`pathreel replay`'s page): shows itself in a notebook
+    (the page in a frame), `html` is the page, `save(path)` writes it as one file."""
+
+    def __init__(self, page):
+        self.html = page
+
+    def save(self, path):
+        """Writes the page to `path`: one self-contained HTML file."""
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(self.html)
+
+    def _repr_html_(self):
+        return (
+            '<iframe style="width: 100%; height: 760px; border: 0" '
+            f'srcdoc="{html.escape(self.html, quote=True)}"></iframe>'
+        )
+
+    def __repr__(self):
+        return f"<pathreel.Replay: {len(self.html) / 1e6:.2f} MB of HTML>"
+
+
+def replay(runs, fps=30.0, max_mb=20.0):
+    """The replay player of `runs` (a list of Run objects, or a Scenario for its [[runs]]):
+    every run in 3D, on the map and in plots from one slider; shows itself in a notebook."""
+    if isinstance(runs, Scenario):
+        runs = runs.runs()
+    return Replay(_replay_html(list(runs), fps, max_mb))
 
 
 def compare(expected, actual, **tolerances):

@@ -532,17 +532,7 @@ impl Comparison {
             Some(text) => Layout::parse(text).map_err(PyValueError::new_err)?,
             None => Layout::Auto,
         };
-        let mut records: Vec<Record> = runs.iter().map(|r| r.record.clone()).collect();
-        // Runs that name no colour take the palette's in the order given, as a scenario's
-        // [[runs]] do.
-        let palette = &pathreel::scenario::RUN_PALETTE;
-        for (n, record) in records
-            .iter_mut()
-            .filter(|r| r.spec.colour.is_none())
-            .enumerate()
-        {
-            record.colour = palette[n % palette.len()];
-        }
+        let records = with_palette(runs.iter().map(|r| r.record.clone()).collect());
         let comparison = Compared::new(records).map_err(to_py)?;
         let (width, height) = comparison.size_for(&layout, width, height);
         if width == 0 || height == 0 {
@@ -710,6 +700,35 @@ fn compare<'py>(
     Ok(dict)
 }
 
+/// Runs (at most 16) as the replay page's HTML, as `pathreel replay` writes it: `fps` key frames
+/// a second, at most `max_mb` megabytes (else a ValueError that says by how much).
+#[pyfunction]
+#[pyo3(signature = (runs, fps = pathreel::replay::DEFAULT_FPS, max_mb = 20.0))]
+fn replay_html(runs: Vec<PyRef<'_, Run>>, fps: f64, max_mb: f64) -> PyResult<String> {
+    let records = with_palette(runs.iter().map(|r| r.record.clone()).collect());
+    let scene = pathreel::replay::Scene::new(records, fps).map_err(to_py)?;
+    let options = pathreel::replay::page::PageOptions {
+        video: None,
+        max_bytes: (max_mb * 1e6) as u64,
+    };
+    let (page, _) = pathreel::replay::page::html(&scene, &options).map_err(to_py)?;
+    Ok(page)
+}
+
+/// Records whose runs name no colour, given the palette's in order, as a scenario's [[runs]]
+/// take them.
+fn with_palette(mut records: Vec<Record>) -> Vec<Record> {
+    let palette = &pathreel::scenario::RUN_PALETTE;
+    for (n, record) in records
+        .iter_mut()
+        .filter(|r| r.spec.colour.is_none())
+        .enumerate()
+    {
+        record.colour = palette[n % palette.len()];
+    }
+    records
+}
+
 /// An H × W × 4 uint8 (RGBA) array as PNG bytes, encoded as `pathreel frame` writes them.
 #[pyfunction]
 fn encode_png<'py>(
@@ -740,6 +759,7 @@ fn _pathreel(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Comparison>()?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;
     m.add_function(wrap_pyfunction!(encode_png, m)?)?;
+    m.add_function(wrap_pyfunction!(replay_html, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

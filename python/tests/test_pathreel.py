@@ -159,3 +159,19 @@ def test_python_runs_are_records_like_any_other(tmp_path):
     clip = comparison.render(tmp_path / "clip", fps=2, speed=20, mp4="off", frames=False)
     assert clip["gif"] and Path(clip["gif"]).exists() and clip["frames"] > 0
     assert "<img" in clip._repr_html_()
+
+
+def test_replay_is_the_clis_page_and_shows_itself_in_a_notebook(tmp_path):
+    page = tmp_path / "replay.html"
+    cli("replay", "--out", str(page))
+    replay = pathreel.replay(pathreel.Scenario.article())
+    assert replay.html == page.read_text(encoding="utf-8")
+    shown = replay._repr_html_()
+    assert shown.startswith("<iframe") and "srcdoc=" in shown and "<script" not in shown
+    one = pathreel.replay([pathreel.Scenario.article().run(robot="ideal", mode="closed")], fps=10)
+    assert '"keys":' in one.html and '"fps":10.0' in one.html
+    saved = tmp_path / "one.html"
+    one.save(saved)
+    assert saved.read_text(encoding="utf-8") == one.html
+    with pytest.raises(ValueError, match="replay.max_mb"):
+        pathreel.replay(pathreel.Scenario.article(), max_mb=0.1)

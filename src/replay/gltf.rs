@@ -13,7 +13,8 @@
 //!   holds its last pose.
 //!
 //! Meshes are written once per robot (runs with the same robot share them), with vertex
-//! colours (linear, as glTF wants them) and one matte material.
+//! colours (linear, as glTF wants them, in bytes) and one matte material; rotation keys are
+//! quantised to normalised 16-bit integers (core glTF allows them), translations stay floats.
 
 use std::borrow::Cow;
 use std::collections::BTreeMap;
@@ -116,6 +117,46 @@ impl Builder {
         })
     }
 
+    /// Rotation keys as normalised 16-bit integers (glTF's quantised rotations): a 30-
+    /// thousandth of the unit quaternion's components, half the floats' size.
+    fn rotations(&mut self, quaternions: &[f32]) -> json::Index<json::Accessor> {
+        let shorts: Vec<i16> = quaternions
+            .iter()
+            .map(|&v| (v.clamp(-1.0, 1.0) * 32767.0).round() as i16)
+            .collect();
+        let view = self.view(bytemuck::cast_slice(&shorts), false);
+        self.integers(
+            view,
+            shorts.len() / 4,
+            json::accessor::ComponentType::I16,
+            json::accessor::Type::Vec4,
+        )
+    }
+
+    /// Normalised integers of `kind` in `view`.
+    fn integers(
+        &mut self,
+        view: json::Index<json::buffer::View>,
+        count: usize,
+        component: json::accessor::ComponentType,
+        kind: json::accessor::Type,
+    ) -> json::Index<json::Accessor> {
+        self.root.push(json::Accessor {
+            buffer_view: Some(view),
+            byte_offset: None,
+            count: USize64(count as u64),
+            component_type: Valid(json::accessor::GenericComponentType(component)),
+            extensions: None,
+            extras: None,
+            type_: Valid(kind),
+            min: None,
+            max: None,
+            name: None,
+            normalized: true,
+            sparse: None,
+        })
+    }
+
     /// A mesh of `vertices` (triangles), or none where there are none.
     fn mesh(
         &mut self,
@@ -128,14 +169,24 @@ impl Builder {
         }
         let positions: Vec<f32> = vertices.iter().flat_map(|v| v.position).collect();
         let normals: Vec<f32> = vertices.iter().flat_map(|v| unit(v.normal)).collect();
-        let colours: Vec<f32> = vertices
+        // Linear colours as normalised bytes, opaque.
+        let colours: Vec<u8> = vertices
             .iter()
-            .flat_map(|v| [v.colour[0], v.colour[1], v.colour[2]])
+            .flat_map(|v| {
+                let byte = |c: f32| (c.clamp(0.0, 1.0) * 255.0).round() as u8;
+                [byte(v.colour[0]), byte(v.colour[1]), byte(v.colour[2]), 255]
+            })
             .collect();
         use json::accessor::Type::Vec3;
         let position = self.floats(&positions, Vec3, 3, true, true);
         let normal = self.floats(&normals, Vec3, 3, false, true);
-        let colour = self.floats(&colours, Vec3, 3, false, true);
+        let colour_view = self.view(&colours, true);
+        let colour = self.integers(
+            colour_view,
+            vertices.len(),
+            json::accessor::ComponentType::U8,
+            json::accessor::Type::Vec4,
+        );
         let attributes = BTreeMap::from([
             (Valid(json::mesh::Semantic::Positions), position),
             (Valid(json::mesh::Semantic::Normals), normal),
@@ -240,7 +291,11 @@ pub fn glb(scene: &Scene) -> Result<(Vec<u8>, Written)> {
     let mut samplers = Vec::new();
     let mut channels = Vec::new();
     let mut animate = |b: &mut Builder, node, path, data: &[f32], kind, components| {
-        let output = b.floats(data, kind, components, false, false);
+        let output = if path == json::animation::Property::Rotation {
+            b.rotations(data)
+        } else {
+            b.floats(data, kind, components, false, false)
+        };
         samplers.push(json::animation::Sampler {
             extensions: None,
             extras: None,
