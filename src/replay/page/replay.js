@@ -381,7 +381,7 @@
     return /swiftshader|llvmpipe|softpipe|software/i.test(renderer);
   }
   const antialias = !software();
-  const gl = sceneCanvas.getContext('webgl2', { antialias });
+  const gl = sceneCanvas.getContext('webgl2', { antialias, stencil: true });
   sceneCanvas.dataset.antialias = String(antialias);
   let scene3d = null;
   if (!gl) {
@@ -502,20 +502,35 @@
       layout(location = 2) in vec3 colour;
       uniform mat4 viewProj;
       uniform mat4 model;
+      uniform mat4 flatten;
+      uniform bool shadowPass;
       out vec3 vNormal;
       out vec3 vColour;
+      out float vOnGround;
       void main() {
         vNormal = mat3(model) * normal;
         vColour = colour;
-        gl_Position = viewProj * model * vec4(position, 1.0);
+        vec4 world = model * vec4(position, 1.0);
+        // The shadow pass lays what stands above the ground flat along the sun's rays; what
+        // lies on the ground (the ground itself, mud, paths) casts nothing.
+        vOnGround = world.z < 0.05 ? 1.0 : 0.0;
+        if (shadowPass) world = flatten * world;
+        gl_Position = viewProj * world;
       }`;
     const fs = `#version 300 es
       precision mediump float;
       in vec3 vNormal;
       in vec3 vColour;
+      in float vOnGround;
       uniform vec3 sun;
+      uniform bool shadowPass;
       out vec4 outColour;
       void main() {
+        if (shadowPass) {
+          if (vOnGround > 0.99) discard;
+          outColour = vec4(0.0, 0.0, 0.0, 0.35);
+          return;
+        }
         vec3 n = normalize(vNormal);
         float light = 0.45 + 0.55 * abs(dot(n, sun));
         vec3 linear = vColour * light;
@@ -538,6 +553,8 @@
       viewProj: gl.getUniformLocation(p, 'viewProj'),
       model: gl.getUniformLocation(p, 'model'),
       sun: gl.getUniformLocation(p, 'sun'),
+      flatten: gl.getUniformLocation(p, 'flatten'),
+      shadowPass: gl.getUniformLocation(p, 'shadowPass'),
     };
   }
 
@@ -585,20 +602,32 @@
     if (w === 4) { const l = Math.hypot(...out) || 1; return out.map((x) => x / l); }
     return out;
   }
-  function drawNode(node, parent, a, b, f) {
+  // Each mesh under `node` with its world matrix at key `a` towards `b` by `f`, into `out`.
+  function posed(node, parent, a, b, f, out) {
     const t = node.channels.translation ? sampled(node.channels.translation, a, b, f) : node.translation;
     const q = node.channels.rotation ? sampled(node.channels.rotation, a, b, f) : node.rotation;
     const m = multiply(parent, fromPose(t, q));
     // The glTF's whole trace is not drawn: the page grows its own up to now.
-    if (node.mesh !== undefined && !node.trace) {
-      const mesh = scene3d.meshes[node.mesh];
+    if (node.mesh !== undefined && !node.trace) out.push([scene3d.meshes[node.mesh], m]);
+    for (const c of node.children) posed(scene3d.nodes[c], m, a, b, f, out);
+    return out;
+  }
+  function drawMeshes(list) {
+    for (const [mesh, m] of list) {
       gl.uniformMatrix4fv(scene3d.program.model, false, m);
       gl.bindVertexArray(mesh.vao);
       gl.drawArrays(gl.TRIANGLES, 0, mesh.count);
     }
-    for (const c of node.children) drawNode(scene3d.nodes[c], m, a, b, f);
-    return m;
   }
+  // The sun's direction (towards it) and the plane its shadows fall on, just above the traces.
+  // The clip's sun (src/render/shadow.rs).
+  const SUN = (() => { const v = [-0.5, 0.35, 0.62]; const l = Math.hypot(...v); return v.map((x) => x / l); })();
+  const SHADOW_Z = 0.03;
+  const FLATTEN = new Float32Array([
+    1, 0, 0, 0,
+    0, 1, 0, 0,
+    -SUN[0] / SUN[2], -SUN[1] / SUN[2], 0, 0,
+    SUN[0] / SUN[2] * SHADOW_Z, SUN[1] / SUN[2] * SHADOW_Z, SHADOW_Z, 1]);
   // The camera: orbiting its target, from straight above, or behind a run's robot.
   function viewProjection(aspect) {
     if (state.view === 'top') {
@@ -626,21 +655,40 @@
     fit(sceneCanvas);
     gl.viewport(0, 0, sceneCanvas.width, sceneCanvas.height);
     gl.clearColor(214 / 255, 226 / 255, 238 / 255, 1);
-    gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
+    gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT | gl.STENCIL_BUFFER_BIT);
     gl.enable(gl.DEPTH_TEST);
     const p = scene3d.program;
     gl.useProgram(p.p);
     gl.uniformMatrix4fv(p.viewProj, false, viewProjection(sceneCanvas.width / Math.max(sceneCanvas.height, 1)));
-    gl.uniform3fv(p.sun, [0.35, -0.45, 0.82]);
-    drawNode(scene3d.world, IDENTITY, 0, 0, 0);
+    gl.uniform3fv(p.sun, SUN);
+    gl.uniformMatrix4fv(p.flatten, false, FLATTEN);
+    gl.uniform1i(p.shadowPass, 0);
+    const world = posed(scene3d.world, IDENTITY, 0, 0, 0, []);
+    const robots = [];
+    drawMeshes(world);
     runs.forEach((run, i) => {
       if (!state.visible[i]) return;
       const [a, b, f] = keyAt(runTime(run, state.t));
-      drawNode(scene3d.runNodes[i], IDENTITY, a, b, f);
+      posed(scene3d.runNodes[i], IDENTITY, a, b, f, robots);
       gl.uniformMatrix4fv(p.model, false, IDENTITY);
       gl.bindVertexArray(scene3d.traces[i].vao);
       gl.drawArrays(gl.TRIANGLES, 0, 6 * a);
     });
+    drawMeshes(robots);
+    // Shadows of the walls and robots: the same meshes laid flat, each pixel darkened once
+    // (the stencil), behind whatever stands in front of them.
+    gl.uniform1i(p.shadowPass, 1);
+    gl.enable(gl.BLEND);
+    gl.blendFunc(gl.SRC_ALPHA, gl.ONE_MINUS_SRC_ALPHA);
+    gl.depthMask(false);
+    gl.enable(gl.STENCIL_TEST);
+    gl.stencilFunc(gl.EQUAL, 0, 0xff);
+    gl.stencilOp(gl.KEEP, gl.KEEP, gl.INCR);
+    drawMeshes(world);
+    drawMeshes(robots);
+    gl.disable(gl.STENCIL_TEST);
+    gl.depthMask(true);
+    gl.disable(gl.BLEND);
     gl.bindVertexArray(null);
   }
   // Orbit (drag), pan (right-drag, shift-drag, two fingers), zoom (wheel, pinch).
