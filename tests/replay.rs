@@ -333,7 +333,7 @@ fn on_map(state: &serde_json::Value, [x, y]: [f64; 2]) -> [f64; 2] {
     ]
 }
 
-/// Where the 3D view's top-down camera (orthographic, the map's bounds fitted with 5 % to
+/// Where the 3D view's top-down camera (orthographic, the map's region fitted with 5 % to
 /// spare, centred) puts map point (x, y), in the screenshot's pixels.
 fn on_top_view(
     state: &serde_json::Value,
@@ -489,7 +489,13 @@ fn the_replay_top_view_puts_each_robot_where_its_trace_is() {
             &mut browser,
             &shots_dir().join(format!("replay-top-{i}.png")),
         );
-        let expected = on_top_view(&s, page.bounds, trace.pose_at(25.0).position());
+        let m = &s["map_transform"];
+        let region = ["x0", "y0", "x1", "y1"].map(|k| m[k].as_f64().unwrap());
+        assert_eq!(
+            region, page.bounds,
+            "the article's map is all known: its whole rectangle"
+        );
+        let expected = on_top_view(&s, region, trace.pose_at(25.0).position());
         let (seen, n) = centroid(&shot, expected, 30.0, husky_yellow);
         let off = (seen[0] - expected[0]).hypot(seen[1] - expected[1]);
         assert!(

@@ -82,10 +82,20 @@ impl Scene {
             world.extend(geometry::path_ribbon(waypoints, scale));
         }
         let mut warnings = Vec::new();
-        let mut runs = Vec::new();
+        let mut runs: Vec<RunScene> = Vec::new();
         for (index, run) in comparison.runs.iter().enumerate() {
-            let (parts, part_warnings) = geometry::robot_parts(&run.model);
-            warnings.extend(part_warnings);
+            // A robot's meshes are read once, however many runs it drives.
+            let same = comparison.runs[..index]
+                .iter()
+                .position(|other| other.model == run.model);
+            let parts = match same {
+                Some(other) => runs[other].parts.clone(),
+                None => {
+                    let (parts, part_warnings) = geometry::robot_parts(&run.model);
+                    warnings.extend(part_warnings);
+                    parts
+                }
+            };
             let rest = run.model.rest_poses();
             let poses = times
                 .iter()

@@ -50,12 +50,15 @@ fn floats(values: impl Iterator<Item = f64>) -> String {
     base64(bytemuck::cast_slice(&v))
 }
 
-/// The map as a PNG, one pixel a cell, row 0 at the top: walls dark, mud brown, free light.
+/// The map as a PNG, one pixel a cell, row 0 at the top: walls dark, mud brown, free light,
+/// what the map file left unknown mid grey (as RViz draws it).
 fn map_png(scene: &Scene) -> Result<Vec<u8>> {
     let grid = &scene.comparison.plan.grid;
     let mut rgb = Vec::with_capacity(grid.cells().len() * 3);
-    for cell in grid.cells() {
+    for (i, cell) in grid.cells().iter().enumerate() {
+        let at = (i / grid.cols(), i % grid.cols());
         rgb.extend(match cell {
+            _ if grid.is_unknown(at) => [190, 190, 194],
             Cell::Wall => [96, 96, 102],
             Cell::Mud => [205, 170, 125],
             Cell::Free => [246, 246, 240],
@@ -130,6 +133,8 @@ fn data(scene: &Scene, glb: &[u8], video: Option<(&[u8], f64)>) -> Result<Value>
         "duration_s": times.last().copied().unwrap_or(0.0),
         "map": {
             "bounds": [x0, y0, x1, y1],
+            // What the map view and the top view frame: the clip's map panel's region.
+            "region": scene.comparison.map_region_m(),
             "cell_m": plan.cell_size_m,
             "png": base64(&map_png(scene)?),
             "start": plan.waypoints.first(),

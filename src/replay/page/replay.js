@@ -55,7 +55,9 @@
     view: 'orbit', follow: 0,
     cam: { yaw: -2.2, pitch: 0.75, dist: 0, target: [0, 0, 0] },
   };
-  const [mx0, my0, mx1, my1] = data.map.bounds;
+  // The map's whole rectangle (where its image lies), and the part the views frame.
+  const [bx0, by0, bx1, by1] = data.map.bounds;
+  const [mx0, my0, mx1, my1] = data.map.region || data.map.bounds;
   state.cam.target = [(mx0 + mx1) / 2, (my0 + my1) / 2, 0];
   state.cam.dist = Math.max(mx1 - mx0, my1 - my0) * 1.1;
 
@@ -220,9 +222,13 @@
     ctx.fillStyle = '#fff';
     ctx.fillRect(0, 0, mapCanvas.width, mapCanvas.height);
     if (mapImage.complete && mapImage.naturalWidth) {
-      const [ax, ay] = toPx(mx0, my1);
+      const [ax, ay] = toPx(bx0, by1);
       ctx.imageSmoothingEnabled = false;
-      ctx.drawImage(mapImage, ax, ay, (mx1 - mx0) * s, (my1 - my0) * s);
+      ctx.save();
+      const [rx, ry] = toPx(mx0, my1);
+      ctx.beginPath(); ctx.rect(rx, ry, (mx1 - mx0) * s, (my1 - my0) * s); ctx.clip();
+      ctx.drawImage(mapImage, ax, ay, (bx1 - bx0) * s, (by1 - by0) * s);
+      ctx.restore();
     }
     const line = (points, colour, width) => {
       ctx.beginPath();
