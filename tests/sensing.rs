@@ -194,6 +194,36 @@ fn amcl_on_a_lidar_localizes_the_robot_through_the_warehouse() {
 }
 
 #[test]
+fn nav2s_beam_model_localizes_the_robot_through_the_warehouse_too() {
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/scenarios/warehouse.toml"
+    );
+    let scenario = Scenario::load(Some(std::path::Path::new(file)), &[]).unwrap();
+    let field = ["sensing.source=amcl"];
+    let beam = [field[0], "sensing.amcl.laser_model_type=\"beam\""];
+    let runs = simulate(
+        &scenario,
+        &[
+            closed("field", RobotKind::Ideal, &field),
+            closed("beam", RobotKind::Ideal, &beam),
+        ],
+    );
+    let (f, b) = (&runs[0].trace.metrics, &runs[1].trace.metrics);
+    assert!(b.reached && b.wall_contact_steps == 0, "{b:?}");
+    assert!(
+        b.estimate_error_rms_m > 0.0 && b.estimate_error_rms_m < 0.25,
+        "{b:?}"
+    );
+    // Another model: another estimate.
+    assert_ne!(b.estimate_error_rms_m, f.estimate_error_rms_m);
+    eprintln!(
+        "warehouse, AMCL: likelihood field {:.3} m RMS, beam model {:.3} m RMS",
+        f.estimate_error_rms_m, b.estimate_error_rms_m
+    );
+}
+
+#[test]
 fn bad_amcl_keys_are_named() {
     let error = |set: &str| {
         Scenario::load(None, &[set.to_string()])
@@ -208,9 +238,9 @@ fn bad_amcl_keys_are_named() {
     );
     let e = error("sensing.amcl.max_beams=0");
     assert!(e.contains("sensing.amcl.max_beams"), "{e}");
-    let e = error("sensing.amcl.laser_model_type=\"beam\"");
+    let e = error("sensing.amcl.laser_model_type=\"gaussian\"");
     assert!(
-        e.contains("laser_model_type") && e.contains("likelihood_field"),
+        e.contains("laser_model_type") && e.contains("likelihood_field") && e.contains("beam"),
         "{e}"
     );
     let e = error("sensing.lidar.model=\"velodyne\"");

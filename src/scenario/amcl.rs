@@ -19,12 +19,19 @@ section! {
         alpha3: f64,
         /// Translation noise from rotation. Default 0.2.
         alpha4: f64,
-        /// The sensor model: `likelihood_field` (the only one here). Default likelihood_field.
+        /// The sensor model: `likelihood_field` or `beam` (each beam against the map's range
+        /// along it). Default likelihood_field.
         laser_model_type: String,
         /// Weight of the sensor model's hit term. Default 0.5.
         z_hit: f64,
         /// Weight of its random term. Default 0.5.
         z_rand: f64,
+        /// The beam model's weight of a short reading. Default 0.05.
+        z_short: f64,
+        /// The beam model's weight of a max-range reading. Default 0.05.
+        z_max: f64,
+        /// The beam model's λ of a short reading's exponential (1/m). Default 0.1.
+        lambda_short: f64,
         /// σ of the hit term (m). Default 0.2.
         sigma_hit: f64,
         /// Beams used per update. Default 60.
@@ -53,7 +60,7 @@ section! {
 }
 
 /// The sensor models pathreel has.
-pub const LASER_MODELS: [&str; 1] = ["likelihood_field"];
+pub const LASER_MODELS: [&str; 2] = ["likelihood_field", "beam"];
 
 impl AmclParams {
     /// Every key's range (key, value, low, high, whether low itself is allowed).
@@ -78,6 +85,15 @@ impl AmclParams {
             ("sensing.amcl.alpha3", self.alpha3, 0.0, 100.0, true),
             ("sensing.amcl.alpha4", self.alpha4, 0.0, 100.0, true),
             ("sensing.amcl.z_hit", self.z_hit, 0.0, 1.0, true),
+            ("sensing.amcl.z_short", self.z_short, 0.0, 1.0, true),
+            ("sensing.amcl.z_max", self.z_max, 0.0, 1.0, true),
+            (
+                "sensing.amcl.lambda_short",
+                self.lambda_short,
+                0.0,
+                100.0,
+                false,
+            ),
             ("sensing.amcl.z_rand", self.z_rand, 0.0, 1.0, true),
             ("sensing.amcl.sigma_hit", self.sigma_hit, 0.0, 10.0, false),
             (
@@ -150,13 +166,8 @@ impl AmclParams {
             ));
         }
         if !LASER_MODELS.contains(&self.laser_model_type.as_str()) {
-            let why = if self.laser_model_type == "beam" {
-                "Nav2's beam model is not implemented"
-            } else {
-                "not a sensor model"
-            };
             return Err(format!(
-                "`sensing.amcl.laser_model_type` = \"{}\": {why}; pathreel has {}",
+                "`sensing.amcl.laser_model_type` = \"{}\": not a sensor model; pathreel has {}",
                 self.laser_model_type,
                 LASER_MODELS.join(", ")
             ));

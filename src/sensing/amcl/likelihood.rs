@@ -117,12 +117,7 @@ impl SensorModel {
 
     /// The beams used of a scan whose rays point at `angles` (rad, in the scanner's frame).
     pub fn beams_of(&self, angles: &[f64]) -> Beams {
-        Beams {
-            used: self
-                .beams(angles.len())
-                .map(|i| (i, angles[i].cos(), angles[i].sin()))
-                .collect(),
-        }
+        Beams::of(angles, self.beams(angles.len()))
     }
 
     /// What a beam ending in each cell of `field` adds to a weight: its score
@@ -170,13 +165,38 @@ impl SensorModel {
     }
 }
 
-/// The beams a sensor model uses of a scan: each one's index and its angle's cosine and sine.
+/// The beams a sensor model uses of a scan: each one's index and its angle's cosine and sine
+/// (and the angles themselves, for a model that casts rays).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Beams {
     used: Vec<(usize, f64, f64)>,
+    angles: Vec<f64>,
 }
 
 impl Beams {
+    /// Every ray of a scan whose rays point at `angles` (rad, in the scanner's frame).
+    pub fn new(angles: &[f64]) -> Self {
+        Self::of(angles, 0..angles.len())
+    }
+
+    fn of(angles: &[f64], used: impl Iterator<Item = usize>) -> Self {
+        let used: Vec<(usize, f64, f64)> = used
+            .map(|i| (i, angles[i].cos(), angles[i].sin()))
+            .collect();
+        Beams {
+            angles: used.iter().map(|&(i, _, _)| angles[i]).collect(),
+            used,
+        }
+    }
+
+    /// Each used ray's index and angle.
+    pub fn angles(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
+        self.used
+            .iter()
+            .zip(&self.angles)
+            .map(|(&(i, _, _), &a)| (i, a))
+    }
+
     /// The indices of the rays used.
     pub fn indices(&self) -> impl Iterator<Item = usize> + '_ {
         self.used.iter().map(|&(i, _, _)| i)

@@ -1,12 +1,14 @@
 //! Nav2's AMCL (nav2_amcl): a particle filter on the map, a laser scan and wheel odometry, in
 //! small pieces each tested against its formula — the motion model ([`motion`]), the
-//! likelihood-field sensor model ([`likelihood`]), KLD-sampling's bins and limit ([`kld`]) —
+//! likelihood-field and beam sensor models ([`likelihood`], [`beam`]), KLD-sampling's bins and
+//! limit ([`kld`]) —
 //! and [`Amcl`], which runs them as amcl_node does: an update once the odometry has moved
 //! `update_min_d` or turned `update_min_a`, a resample every `resample_interval` updates with
 //! random particles injected by the `recovery_alpha_slow` / `_fast` averages, and the estimate
 //! as the heaviest cluster's mean, carried between updates by the odometry (map → odom).
 //! Seeded: the same inputs give the same particles to the bit.
 
+pub mod beam;
 pub mod kld;
 pub mod likelihood;
 mod localizer;
@@ -22,6 +24,8 @@ use rand_distr::{Distribution, StandardNormal};
 
 use crate::plan::{Cell, Grid};
 use crate::planar::{Point, Pose2, wrap};
+use crate::sensing::lidar::RayGrid;
+use beam::BeamModel;
 use likelihood::{Beams, LikelihoodField, Scores, SensorModel};
 use motion::{Motion, MotionNoise};
 
@@ -34,8 +38,10 @@ pub struct FilterParams {
     pub max_particles: usize,
     /// The motion model's noise.
     pub noise: MotionNoise,
-    /// The sensor model.
+    /// The sensor model: the likelihood field's keys (and the beams both models use).
     pub sensor: SensorModel,
+    /// Nav2's beam model in the likelihood field's place (`laser_model_type = "beam"`).
+    pub beam: Option<BeamModel>,
     /// The likelihood field's distance cap (m).
     pub laser_likelihood_max_dist: f64,
     /// Update after this much travel (m)…
@@ -73,6 +79,15 @@ impl FilterParams {
                 max_beams: k.max_beams as usize,
                 range_max,
             },
+            beam: (k.laser_model_type == "beam").then_some(BeamModel {
+                z_hit: k.z_hit,
+                z_short: k.z_short,
+                z_max: k.z_max,
+                z_rand: k.z_rand,
+                sigma_hit: k.sigma_hit,
+                lambda_short: k.lambda_short,
+                range_max,
+            }),
             laser_likelihood_max_dist: k.laser_likelihood_max_dist,
             update_min_d: k.update_min_d,
             update_min_a: k.update_min_a,
@@ -102,6 +117,7 @@ impl FilterParams {
                 max_beams: 60,
                 range_max,
             },
+            beam: None,
             laser_likelihood_max_dist: 2.0,
             update_min_d: 0.25,
             update_min_a: 0.2,
@@ -147,6 +163,8 @@ fn converged(particles: &[Particle]) -> bool {
 pub struct Amcl {
     params: FilterParams,
     scores: Scores,
+    /// The map's walls for the beam model's rays, where it is the sensor model.
+    world: Option<RayGrid>,
     free: Vec<Point>,
     particles: Vec<Particle>,
     rng: ChaCha8Rng,
@@ -205,6 +223,7 @@ impl Amcl {
             })
             .collect();
         Amcl {
+            world: params.beam.map(|_| RayGrid::new(grid, cell_size_m)),
             params,
             scores,
             free,
@@ -311,7 +330,11 @@ impl Amcl {
         let sensor = self.params.sensor;
         let mut total = 0.0;
         for p in &mut self.particles {
-            p.weight *= sensor.weight(&self.scores, p.pose.compose(mount), ranges, beams);
+            let laser = p.pose.compose(mount);
+            p.weight *= match (&self.params.beam, &self.world) {
+                (Some(model), Some(world)) => model.weight(world, laser, ranges, beams),
+                _ => sensor.weight(&self.scores, laser, ranges, beams),
+            };
             total += p.weight;
         }
         if total > 0.0 && total.is_finite() {
