@@ -247,6 +247,15 @@ fn default_page(name: &str) -> Page {
     }
 }
 
+/// Chromium at 1280 × 720 with `switches`, its network events on (so [`open`] can take the
+/// network away); `None` where `test` cannot run (see `chromium_or_skip`).
+fn offline_browser(test: &str, switches: &[&str]) -> Option<common::browser::Browser> {
+    let chromium = common::browser::chromium_or_skip(test)?;
+    let mut browser = common::browser::Browser::start_with(&chromium, (1280, 720), switches);
+    browser.call("Network.enable", serde_json::json!({}));
+    Some(browser)
+}
+
 fn open(browser: &mut common::browser::Browser, page: &Path, hash: &str) -> serde_json::Value {
     // A viewport of exactly 1280 × 720 (a headless window's own is a little shorter).
     browser.call(
@@ -368,14 +377,13 @@ fn shots_dir() -> PathBuf {
 
 #[test]
 fn the_replay_plays_every_run_from_disk_with_the_network_off() {
-    let Some(chromium) = common::browser::chromium_or_skip(
+    let Some(mut browser) = offline_browser(
         "the_replay_plays_every_run_from_disk_with_the_network_off",
+        &[],
     ) else {
         return;
     };
     let page = default_page("browser");
-    let mut browser = common::browser::Browser::start(&chromium, (1280, 720));
-    browser.call("Network.enable", serde_json::json!({}));
     let s = open(&mut browser, &page.path, "#t=25");
     eprintln!(
         "replay in headless Chromium at 1280 x 720: first 3D frame {} ms after navigation, {} \
@@ -470,14 +478,13 @@ fn the_replay_plays_every_run_from_disk_with_the_network_off() {
 
 #[test]
 fn the_replay_top_view_puts_each_robot_where_its_trace_is() {
-    let Some(chromium) =
-        common::browser::chromium_or_skip("the_replay_top_view_puts_each_robot_where_its_trace_is")
-    else {
+    let Some(mut browser) = offline_browser(
+        "the_replay_top_view_puts_each_robot_where_its_trace_is",
+        &[],
+    ) else {
         return;
     };
     let page = default_page("top-view");
-    let mut browser = common::browser::Browser::start(&chromium, (1280, 720));
-    browser.call("Network.enable", serde_json::json!({}));
     for (i, (label, trace, _)) in page.traces.iter().enumerate() {
         let s = open(
             &mut browser,
@@ -519,15 +526,13 @@ fn the_replay_top_view_puts_each_robot_where_its_trace_is() {
 
 #[test]
 fn without_webgl2_the_replay_still_draws_its_map_and_plots() {
-    let Some(chromium) = common::browser::chromium_or_skip(
+    let Some(mut browser) = offline_browser(
         "without_webgl2_the_replay_still_draws_its_map_and_plots",
+        &["--disable-3d-apis"],
     ) else {
         return;
     };
     let page = default_page("no-webgl");
-    let mut browser =
-        common::browser::Browser::start_with(&chromium, (1280, 720), &["--disable-3d-apis"]);
-    browser.call("Network.enable", serde_json::json!({}));
     let s = open(&mut browser, &page.path, "#t=25");
     assert_eq!(s["webgl2"], "false", "{s}");
     assert_eq!(s["no_webgl_shown"], true, "{s}");
@@ -752,7 +757,7 @@ fn the_replay_keeps_to_its_budget_and_refuses_bad_input() {
 #[test]
 fn the_clips_mp4_plays_beside_the_replay_in_step_with_the_slider() {
     let test = "the_clips_mp4_plays_beside_the_replay_in_step_with_the_slider";
-    let Some(chromium) = common::browser::chromium_or_skip(test) else {
+    let Some(mut browser) = offline_browser(test, &[]) else {
         return;
     };
     let dir = out_dir("video");
@@ -793,8 +798,6 @@ fn the_clips_mp4_plays_beside_the_replay_in_step_with_the_slider() {
         out.status.success() && stdout.contains("the MP4"),
         "{stdout}"
     );
-    let mut browser = common::browser::Browser::start(&chromium, (1280, 720));
-    browser.call("Network.enable", serde_json::json!({}));
     open(&mut browser, &page, "#t=25");
     // The clip plays the runs at 5x: 25 s of the runs is 5 s into it.
     let at = browser.evaluate(

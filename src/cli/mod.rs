@@ -432,13 +432,7 @@ pub fn main() -> Result<ExitCode> {
             video,
         } => replay(&scenario, &out, &runs, fps, &video)?,
         Command::Export { mcap, gltf, fps } => {
-            if !(1.0..=pathreel::replay::MAX_FPS).contains(&fps) {
-                return Err(pathreel::Error::Usage(format!(
-                    "--fps {fps}: key frames a second must be from 1 to {}",
-                    pathreel::replay::MAX_FPS
-                ))
-                .into());
-            }
+            pathreel::replay::check_fps(fps)?;
             let records = run_all(&scenario, &scenario.runs)?;
             if let Some(mcap) = mcap {
                 let counts = pathreel::export::mcap(&records, &mcap)?;
@@ -518,13 +512,7 @@ fn replay(
             })
             .collect::<std::result::Result<_, _>>()?
     };
-    if !(1.0..=pathreel::replay::MAX_FPS).contains(&fps) {
-        return Err(pathreel::Error::Usage(format!(
-            "--fps {fps}: key frames a second must be from 1 to {}",
-            pathreel::replay::MAX_FPS
-        ))
-        .into());
-    }
+    pathreel::replay::check_fps(fps)?;
     let video = if scenario.replay.video {
         if !video.is_file() {
             return Err(pathreel::Error::Usage(format!(

@@ -290,11 +290,11 @@ pub fn glb(scene: &Scene) -> Result<(Vec<u8>, Written)> {
     let input = b.floats(&times, json::accessor::Type::Scalar, 1, true, false);
     let mut samplers = Vec::new();
     let mut channels = Vec::new();
-    let mut animate = |b: &mut Builder, node, path, data: &[f32], kind, components| {
-        let output = if path == json::animation::Property::Rotation {
-            b.rotations(data)
-        } else {
-            b.floats(data, kind, components, false, false)
+    // A property's keys: rotations quantised, translations as floats.
+    let mut animate = |b: &mut Builder, node, path, data: &[f32]| {
+        let output = match path {
+            json::animation::Property::Rotation => b.rotations(data),
+            _ => b.floats(data, json::accessor::Type::Vec3, 3, false, false),
         };
         samplers.push(json::animation::Sampler {
             extensions: None,
@@ -372,14 +372,7 @@ pub fn glb(scene: &Scene) -> Result<(Vec<u8>, Written)> {
                     if joint.kind != crate::model::JointKind::Fixed {
                         let local = |k| (at(k, parent).inverse() * at(k, link)).rotation;
                         let data = hemisphere((0..keys).map(local));
-                        animate(
-                            &mut b,
-                            node,
-                            json::animation::Property::Rotation,
-                            &data,
-                            json::accessor::Type::Vec4,
-                            4,
-                        );
+                        animate(&mut b, node, json::animation::Property::Rotation, &data);
                     }
                 }
                 None => {
@@ -398,17 +391,8 @@ pub fn glb(scene: &Scene) -> Result<(Vec<u8>, Written)> {
                         node,
                         json::animation::Property::Translation,
                         &translation,
-                        json::accessor::Type::Vec3,
-                        3,
                     );
-                    animate(
-                        &mut b,
-                        node,
-                        json::animation::Property::Rotation,
-                        &rotation,
-                        json::accessor::Type::Vec4,
-                        4,
-                    );
+                    animate(&mut b, node, json::animation::Property::Rotation, &rotation);
                 }
             }
         }

@@ -27,6 +27,18 @@ const TRACE_WIDTH_M: f32 = 0.16;
 /// Trace points closer than this to the simplified ribbon are dropped (m).
 const TRACE_TOLERANCE_M: f64 = 0.01;
 
+/// `fps` as key frames a second, 1 to [`MAX_FPS`] (the command line checks it before any run
+/// is simulated).
+pub fn check_fps(fps: f64) -> Result<()> {
+    if (1.0..=MAX_FPS).contains(&fps) {
+        Ok(())
+    } else {
+        Err(Error::Usage(format!(
+            "--fps {fps}: key frames a second must be from 1 to {MAX_FPS}"
+        )))
+    }
+}
+
 /// One run in the scene.
 pub struct RunScene {
     /// Its robot's visuals, each in its link's frame (the closed solids first).
@@ -63,11 +75,7 @@ impl Scene {
 
     /// The scene of a comparison's runs with `fps` key frames a second (1 to [`MAX_FPS`]).
     pub fn from_comparison(comparison: Comparison, fps: f64) -> Result<Scene> {
-        if !(1.0..=MAX_FPS).contains(&fps) {
-            return Err(Error::Usage(format!(
-                "--fps {fps}: key frames a second must be from 1 to {MAX_FPS}"
-            )));
-        }
+        check_fps(fps)?;
         let scale = comparison.robot_scale();
         let end = comparison
             .runs

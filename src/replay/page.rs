@@ -116,8 +116,7 @@ fn data(scene: &Scene, glb: &[u8], video: Option<(&[u8], f64)>) -> Result<Value>
             "recoveries": trace.navigation.recoveries.iter().map(|e| json!([e.t_s, e.kind])).collect::<Vec<_>>(),
         });
         if estimated {
-            run["localisation"] = floats(times.iter().map(|&t| {
-                let s = trace.sample_at(t);
+            run["localisation"] = floats(samples.iter().map(|s| {
                 s.estimate
                     .map_or(0.0, |e| (e.x - s.pose.x).hypot(e.y - s.pose.y))
             }))
