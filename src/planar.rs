@@ -115,7 +115,12 @@ pub struct LinkPose {
 
 /// Wraps an angle into [-π, π) with a floor-style modulo.
 pub fn wrap(angle: f64) -> f64 {
-    (angle + PI).rem_euclid(TAU) - PI
+    let shifted = angle + PI;
+    // Already in a turn's range, the remainder is the value itself (it is exact): skip it.
+    if (0.0..TAU).contains(&shifted) {
+        return shifted - PI;
+    }
+    shifted.rem_euclid(TAU) - PI
 }
 
 /// The heading from `a` to `b` (rad).

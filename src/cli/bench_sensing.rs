@@ -29,7 +29,8 @@ struct SensingTiming {
     /// The Husky's closed loop on the truth and on AMCL (s, best of the repetitions).
     truth_run_s: f64,
     amcl_run_s: f64,
-    /// `amcl_run_s / truth_run_s`.
+    /// The median over the repetitions of each one's AMCL run over its truth run (the two
+    /// run back to back, so that a slow minute on a shared machine slows both).
     amcl_over_truth: f64,
     /// How the AMCL run went.
     reached: bool,
@@ -63,6 +64,7 @@ pub(super) fn bench_sensing(scenario: &Scenario, repeat: usize, json: bool) -> R
     let mut scan_us = Vec::new();
     let mut update_us = Vec::new();
     let mut runs: Option<(f64, f64, bool, f64)> = None;
+    let mut ratios = Vec::new();
     for round in 0..repeat {
         let started = Instant::now();
         let mut hits = 0usize;
@@ -77,6 +79,7 @@ pub(super) fn bench_sensing(scenario: &Scenario, repeat: usize, json: bool) -> R
         update_us.push(time_updates(&plan, &spec, &world, &poses, round as u64));
         let (truth_s, _, _) = time_run(scenario, &[])?;
         let (amcl_s, reached, rms) = time_run(scenario, &["sensing.source=amcl"])?;
+        ratios.push(amcl_s / truth_s);
         runs = Some(match runs {
             Some((t, a, r, e)) => (t.min(truth_s), a.min(amcl_s), r, e),
             None => (truth_s, amcl_s, reached, rms),
@@ -93,7 +96,7 @@ pub(super) fn bench_sensing(scenario: &Scenario, repeat: usize, json: bool) -> R
         amcl_update_us: median(update_us),
         truth_run_s,
         amcl_run_s,
-        amcl_over_truth: amcl_run_s / truth_run_s,
+        amcl_over_truth: median(ratios),
         reached,
         estimate_error_rms_m,
     };
@@ -111,7 +114,7 @@ pub(super) fn bench_sensing(scenario: &Scenario, repeat: usize, json: bool) -> R
         timing.amcl_update_us
     );
     outln!(
-        "  Husky closed loop: truth {:.3} s, AMCL {:.3} s: {:.2}× (AMCL {}, estimate RMS {:.3} m)",
+        "  Husky closed loop: truth {:.3} s, AMCL {:.3} s (best): {:.2}× (median of pairs; AMCL {}, estimate RMS {:.3} m)",
         timing.truth_run_s,
         timing.amcl_run_s,
         timing.amcl_over_truth,

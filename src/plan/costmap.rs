@@ -116,20 +116,37 @@ impl Costmap {
 /// at all, get `cap`). Exact: Felzenszwalb and Huttenlocher's two passes of the lower envelope
 /// of parabolas.
 pub fn squared_distance_to_walls(walls: &[bool], rows: usize, cols: usize, cap: u64) -> Vec<u64> {
-    // Pass 1, down each column: squared distance to the nearest wall in that column.
+    // Pass 1, down each column: squared distance to the nearest wall in that column (the
+    // nearest above and the nearest below, every column at once row by row).
     let mut columns = vec![cap; rows * cols];
-    let mut f = vec![0u64; rows.max(cols)];
-    let mut out = vec![0u64; rows.max(cols)];
-    let mut scratch = Envelope::new(rows.max(cols));
-    for c in 0..cols {
-        for (r, value) in f[..rows].iter_mut().enumerate() {
-            *value = if walls[r * cols + c] { 0 } else { cap };
-        }
-        scratch.transform(&f[..rows], &mut out[..rows]);
-        for (r, &d) in out[..rows].iter().enumerate() {
-            columns[r * cols + c] = d.min(cap);
+    let mut last = vec![usize::MAX; cols];
+    for r in 0..rows {
+        let row = r * cols;
+        for c in 0..cols {
+            if walls[row + c] {
+                last[c] = r;
+            }
+            if last[c] != usize::MAX {
+                let d = (r - last[c]) as u64;
+                columns[row + c] = (d * d).min(cap);
+            }
         }
     }
+    last.fill(usize::MAX);
+    for r in (0..rows).rev() {
+        let row = r * cols;
+        for c in 0..cols {
+            if walls[row + c] {
+                last[c] = r;
+            }
+            if last[c] != usize::MAX {
+                let d = (last[c] - r) as u64;
+                columns[row + c] = columns[row + c].min(d * d);
+            }
+        }
+    }
+    let mut out = vec![0u64; cols];
+    let mut scratch = Envelope::new(cols);
     // Pass 2, along each row over the column distances.
     let mut result = vec![cap; rows * cols];
     for (row, distances) in columns
@@ -331,6 +348,30 @@ pub fn line_of_sight(cells: &[CellIndex], costmap: &Costmap) -> Vec<CellIndex> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_distances_are_the_brute_force_minimum() {
+        let mut s = 99u64;
+        for case in 0..60usize {
+            let (rows, cols) = (1 + case % 17, 1 + (case * 7) % 23);
+            let walls: Vec<bool> = (0..rows * cols)
+                .map(|_| {
+                    s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+                    (s >> 60) < case as u64 % 5
+                })
+                .collect();
+            let cap = [4u64, 30, 1000][case % 3];
+            let got = squared_distance_to_walls(&walls, rows, cols, cap);
+            for (i, &d) in got.iter().enumerate() {
+                let (r, c) = (i / cols, i % cols);
+                let brute = (0..rows * cols)
+                    .filter(|&j| walls[j])
+                    .map(|j| ((j / cols).abs_diff(r).pow(2) + (j % cols).abs_diff(c).pow(2)) as u64)
+                    .fold(cap, u64::min);
+                assert_eq!(d, brute, "case {case}, cell ({r}, {c})");
+            }
+        }
+    }
 
     fn of_grid(grid: &Grid, cap: u64) -> Vec<u64> {
         let walls: Vec<bool> = grid.cells().iter().map(|&c| c == Cell::Wall).collect();

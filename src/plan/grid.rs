@@ -364,11 +364,21 @@ impl Grid {
     /// The wall cells with each cell split `split` × `split`, row-major from the lower edge up
     /// (index `y * cols * split + x`, y growing with the map's y).
     pub fn walls_from_bottom(&self, split: usize) -> Vec<bool> {
-        let (size_x, size_y) = (self.cols * split, self.rows * split);
-        (0..size_y)
-            .flat_map(|y| (0..size_x).map(move |x| (self.rows - 1 - y / split, x / split)))
-            .map(|cell| self.cell(cell) == Cell::Wall)
-            .collect()
+        if split == 0 || self.cols == 0 {
+            return Vec::new();
+        }
+        let mut fine = Vec::with_capacity(self.cols * split * self.rows * split);
+        for row in self.cells.chunks_exact(self.cols).rev() {
+            let start = fine.len();
+            for &cell in row {
+                fine.extend(std::iter::repeat_n(cell == Cell::Wall, split));
+            }
+            // The same fine row `split` times.
+            for _ in 1..split {
+                fine.extend_from_within(start..start + self.cols * split);
+            }
+        }
+        fine
     }
 
     /// The centre of a cell in the map frame (m): +x right, +y up, row 0 at the top, the map's

@@ -3,7 +3,7 @@
 //! √(2/9(k−1)) · z)³` particles for `k` occupied bins (`pf_err` ε, `pf_z` z; Nav2 uses its
 //! `pf_z` of 0.99 as z itself), within `[min_particles, max_particles]`.
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::hash::{BuildHasherDefault, Hasher};
 
 use crate::planar::Pose2;
@@ -14,10 +14,18 @@ pub const BIN_SIZE: [f64; 3] = [0.5, 0.5, 10.0 * std::f64::consts::PI / 180.0];
 /// The bin holding `pose` (Nav2's `pf_kdtree` key: each coordinate over its side, floored).
 pub fn bin(pose: Pose2) -> (i64, i64, i64) {
     (
-        (pose.x / BIN_SIZE[0]).floor() as i64,
-        (pose.y / BIN_SIZE[1]).floor() as i64,
-        (pose.yaw / BIN_SIZE[2]).floor() as i64,
+        floor(pose.x / BIN_SIZE[0]),
+        floor(pose.y / BIN_SIZE[1]),
+        floor(pose.yaw / BIN_SIZE[2]),
     )
+}
+
+/// `v.floor() as i64`, without the library call `floor` is on a processor without SSE4.1:
+/// the truncation, one less where that rounded a negative value up.
+#[inline]
+fn floor(v: f64) -> i64 {
+    let t = v as i64;
+    if (t as f64) > v { t - 1 } else { t }
 }
 
 /// How many particles are enough for `k` occupied bins (Nav2's `pf_resample_limit`).
@@ -60,6 +68,98 @@ impl Hasher for BinHasher {
 /// Building [`BinHasher`]s, for the maps and sets keyed by bins.
 pub type BinHashing = BuildHasherDefault<BinHasher>;
 
+/// The indices of `bins` in bin order (the order of their keys), equal bins in index order.
+pub fn sorted(bins: &[(i64, i64, i64)]) -> Vec<u32> {
+    let Some(&first) = bins.first() else {
+        return Vec::new();
+    };
+    let min = bins
+        .iter()
+        .fold(first, |m, &(x, y, a)| (m.0.min(x), m.1.min(y), m.2.min(a)));
+    let max = bins
+        .iter()
+        .fold(first, |m, &(x, y, a)| (m.0.max(x), m.1.max(y), m.2.max(a)));
+    if max.0 - min.0 >= 1 << 24 || max.1 - min.1 >= 1 << 24 || max.2 - min.2 >= 1 << 16 {
+        let mut order: Vec<u32> = (0..bins.len() as u32).collect();
+        order.sort_unstable_by_key(|&i| (bins[i as usize], i));
+        return order;
+    }
+    // Each key as one number in the same order: 24 bits of x, 24 of y and 16 of heading from
+    // the least, then the index.
+    let mut packed: Vec<u128> = bins
+        .iter()
+        .enumerate()
+        .map(|(i, &(x, y, a))| {
+            let key =
+                ((x - min.0) as u128) << 40 | ((y - min.1) as u128) << 16 | (a - min.2) as u128;
+            key << 32 | i as u128
+        })
+        .collect();
+    packed.sort_unstable();
+    packed.iter().map(|&k| k as u32).collect()
+}
+
+/// Where each of a set of bins is in their list, looked up by bin: an array over the bins'
+/// bounding box where that is small (a cloud's), a hash map where it is not (particles strewn
+/// over a large map).
+#[derive(Debug)]
+pub enum BinIndex {
+    /// Positions in a box of bins.
+    Dense {
+        /// The box's least bin.
+        min: (i64, i64, i64),
+        /// Bins a side.
+        size: (i64, i64, i64),
+        /// Each bin's position, x then y then heading (`u32::MAX`: not one of them).
+        at: Vec<u32>,
+    },
+    /// Positions by bin.
+    Sparse(HashMap<(i64, i64, i64), usize, BinHashing>),
+}
+
+impl BinIndex {
+    /// The largest box held as an array.
+    const DENSE_MAX: i64 = 1 << 20;
+
+    /// The index of `keys` (each bin once).
+    pub fn new(keys: &[(i64, i64, i64)]) -> Self {
+        let Some(&first) = keys.first() else {
+            return BinIndex::Sparse(HashMap::default());
+        };
+        let (mut min, mut max) = (first, first);
+        for &(x, y, a) in keys {
+            min = (min.0.min(x), min.1.min(y), min.2.min(a));
+            max = (max.0.max(x), max.1.max(y), max.2.max(a));
+        }
+        let size = (max.0 - min.0 + 1, max.1 - min.1 + 1, max.2 - min.2 + 1);
+        let cells = size.0.saturating_mul(size.1).saturating_mul(size.2);
+        if cells > Self::DENSE_MAX {
+            return BinIndex::Sparse(keys.iter().enumerate().map(|(k, &b)| (b, k)).collect());
+        }
+        let mut at = vec![u32::MAX; cells as usize];
+        for (k, &(x, y, a)) in keys.iter().enumerate() {
+            at[(((x - min.0) * size.1 + (y - min.1)) * size.2 + (a - min.2)) as usize] = k as u32;
+        }
+        BinIndex::Dense { min, size, at }
+    }
+
+    /// The position of bin `key`, if it is one of them.
+    #[inline]
+    pub fn get(&self, (x, y, a): (i64, i64, i64)) -> Option<usize> {
+        match self {
+            BinIndex::Dense { min, size, at } => {
+                let (x, y, a) = (x - min.0, y - min.1, a - min.2);
+                if x < 0 || y < 0 || a < 0 || x >= size.0 || y >= size.1 || a >= size.2 {
+                    return None;
+                }
+                let k = at[((x * size.1 + y) * size.2 + a) as usize];
+                (k != u32::MAX).then_some(k as usize)
+            }
+            BinIndex::Sparse(map) => map.get(&(x, y, a)).copied(),
+        }
+    }
+}
+
 /// The occupied bins, counted as particles are added.
 #[derive(Debug, Default, Clone)]
 pub struct Bins {
@@ -81,6 +181,48 @@ impl Bins {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Bins from a small generator: clustered, with a few far away.
+    fn some_bins(n: usize, spread: i64) -> Vec<(i64, i64, i64)> {
+        let mut s = 7u64;
+        let mut next = |m: i64| {
+            s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            (s >> 33) as i64 % m - m / 2
+        };
+        (0..n)
+            .map(|k| {
+                let far = if k % 97 == 0 { spread } else { 1 };
+                (next(6) * far, next(6) * far, next(36))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn sorted_is_bin_order_then_index_order() {
+        for spread in [1, 1 << 30] {
+            let bins = some_bins(500, spread);
+            let mut expected: Vec<u32> = (0..bins.len() as u32).collect();
+            expected.sort_by_key(|&i| (bins[i as usize], i));
+            assert_eq!(sorted(&bins), expected, "spread {spread}");
+        }
+        assert!(sorted(&[]).is_empty());
+    }
+
+    #[test]
+    fn the_index_finds_each_bin_and_nothing_else_dense_or_sparse() {
+        for spread in [1, 1 << 30] {
+            let mut keys = some_bins(300, spread);
+            keys.sort_unstable();
+            keys.dedup();
+            let index = BinIndex::new(&keys);
+            assert_eq!(matches!(index, BinIndex::Dense { .. }), spread == 1);
+            for (k, &key) in keys.iter().enumerate() {
+                assert_eq!(index.get(key), Some(k));
+                let beside = (key.0, key.1, key.2 + 100);
+                assert_eq!(index.get(beside), None);
+            }
+        }
+    }
 
     #[test]
     fn the_limit_is_fox_s_bound_within_the_particle_range() {

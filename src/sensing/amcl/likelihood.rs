@@ -46,7 +46,9 @@ impl Cells {
 /// The distance from each cell to the nearest wall-surface cell (m), capped.
 #[derive(Debug, Clone)]
 pub struct LikelihoodField {
-    distances: Vec<f32>,
+    /// Each cell's squared distance in cells (capped), from which its distance in metres
+    /// ([`LikelihoodField::metres`]): few distinct values, so a model scores each once.
+    squared: Vec<u32>,
     cells: Cells,
     max_dist_m: f64,
 }
@@ -79,12 +81,12 @@ impl LikelihoodField {
         let cap_cells = (max_dist_m / resolution).ceil() as u64 + 1;
         let squared =
             crate::plan::squared_distance_to_walls(&walls, size_y, size_x, cap_cells * cap_cells);
-        let distances = squared
-            .iter()
-            .map(|&d2| ((d2 as f64).sqrt() * resolution).min(max_dist_m) as f32)
-            .collect();
         LikelihoodField {
-            distances,
+            // A cap past 65,535 cells (a u32 of squared cells) reads as the cap anyway.
+            squared: squared
+                .iter()
+                .map(|&d2| u32::try_from(d2).unwrap_or(u32::MAX))
+                .collect(),
             cells: Cells {
                 size_x,
                 size_y,
@@ -100,7 +102,12 @@ impl LikelihoodField {
     pub fn distance(&self, p: Point) -> f64 {
         self.cells
             .index(p)
-            .map_or(self.max_dist_m, |i| f64::from(self.distances[i]))
+            .map_or(self.max_dist_m, |i| f64::from(self.metres(self.squared[i])))
+    }
+
+    /// The distance of a squared distance in cells (m, in single precision, capped).
+    fn metres(&self, squared: u32) -> f32 {
+        ((f64::from(squared)).sqrt() * self.cells.resolution_m).min(self.max_dist_m) as f32
     }
 }
 
@@ -131,14 +138,37 @@ impl SensorModel {
             let pz = self.z_hit * (-(z * z) / denominator).exp() + random;
             pz * pz * pz
         };
+        let off_map = cube(field.max_dist_m) as f32;
+        // Each distance scored once, the first time a cell has it (where the table of them
+        // is no larger than the field; a long cap on fine cells is scored cell by cell).
+        let largest = field.squared.iter().copied().max().unwrap_or(0) as usize;
+        let mut by_squared = vec![
+            f32::NAN;
+            if largest < field.squared.len() {
+                largest + 1
+            } else {
+                0
+            }
+        ];
+        let mut score = |d2: u32| {
+            let Some(known) = by_squared.get_mut(d2 as usize) else {
+                return cube(f64::from(field.metres(d2))) as f32;
+            };
+            if known.is_nan() {
+                *known = cube(f64::from(field.metres(d2))) as f32;
+            }
+            *known
+        };
         Scores {
-            // In single precision: half the memory an update reads at random.
+            // In single precision: half the memory an update reads at random. One more cell
+            // after the field's own: off the map.
             cubes: field
-                .distances
+                .squared
                 .iter()
-                .map(|&d| cube(f64::from(d)) as f32)
+                .map(|&d2| score(d2))
+                .chain([off_map])
                 .collect(),
-            off_map: cube(field.max_dist_m) as f32,
+            off_map,
             cells: field.cells,
         }
     }
@@ -163,6 +193,130 @@ impl SensorModel {
         }
         p
     }
+
+    /// [`SensorModel::weight`] for many scanner poses at once, into `out` (one factor a pose,
+    /// to the bit what `weight` gives it). Beam by beam over all the poses, in two passes a
+    /// beam: every pose's end-point cell (plain arithmetic over arrays, which the compiler
+    /// turns into vector instructions), then every pose's score looked up and added. Each
+    /// pose's sum still adds its beams in the scan's order.
+    pub fn weights(
+        &self,
+        scores: &Scores,
+        lasers: &[Pose2],
+        ranges: &[f64],
+        beams: &Beams,
+        out: &mut Vec<f64>,
+    ) {
+        let n = lasers.len();
+        let c = scores.cells;
+        if c.size_x
+            .checked_mul(c.size_y)
+            .is_none_or(|cells| cells >= i32::MAX as usize)
+        {
+            // A field too large for 32-bit cell numbers: one pose at a time.
+            out.clear();
+            out.extend(
+                lasers
+                    .iter()
+                    .map(|&l| self.weight(scores, l, ranges, beams)),
+            );
+            return;
+        }
+        let xs: Vec<f64> = lasers.iter().map(|l| l.x).collect();
+        let ys: Vec<f64> = lasers.iter().map(|l| l.y).collect();
+        let coss: Vec<f64> = lasers.iter().map(|l| l.yaw.cos()).collect();
+        let sins: Vec<f64> = lasers.iter().map(|l| l.yaw.sin()).collect();
+        let mut cells = vec![0u32; n];
+        out.clear();
+        out.resize(n, 1.0);
+        let scan = PosedScan {
+            scores,
+            ranges,
+            beams,
+            xs: &xs,
+            ys: &ys,
+            coss: &coss,
+            sins: &sins,
+        };
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2, checked on the line above.
+            unsafe { self.sum_avx2(&scan, &mut cells, out) };
+            return;
+        }
+        self.sum(&scan, &mut cells, out);
+    }
+
+    /// [`SensorModel::sum`] compiled for AVX2 (four lanes a vector instead of SSE2's two; the
+    /// same operations in the same order, so the same bits).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn sum_avx2(&self, scan: &PosedScan, cells: &mut [u32], out: &mut [f64]) {
+        self.sum(scan, cells, out);
+    }
+
+    /// Adds each used beam's score to each pose's factor in `out` (`cells`: room for the
+    /// poses' end-point cells). For a field of fewer than `i32::MAX` cells.
+    #[inline(always)]
+    fn sum(&self, scan: &PosedScan, cells: &mut [u32], out: &mut [f64]) {
+        let PosedScan {
+            scores,
+            ranges,
+            beams,
+            xs,
+            ys,
+            coss,
+            sins,
+        } = *scan;
+        let n = out.len();
+        let c = scores.cells;
+        let (size_x, size_y) = (c.size_x as f64, c.size_y as f64);
+        let off_map = scores.off_map_index();
+        for &(i, beam_cos, beam_sin) in &beams.used {
+            let range = ranges[i];
+            if range.is_nan() || range >= self.range_max {
+                continue;
+            }
+            for j in 0..n {
+                let (cos, sin) = (coss[j], sins[j]);
+                let (bearing_cos, bearing_sin) = (
+                    cos * beam_cos - sin * beam_sin,
+                    sin * beam_cos + cos * beam_sin,
+                );
+                let x = (xs[j] + range * bearing_cos - c.origin_m[0]) / c.resolution_m;
+                let y = (ys[j] + range * bearing_sin - c.origin_m[1]) / c.resolution_m;
+                let inside = x >= 0.0 && y >= 0.0 && x < size_x && y < size_y;
+                // Clamped to the field's sides, a value truncates like itself where it is
+                // on the field (the cell taken) and is a valid i32 where it is not.
+                let (cx, cy) = (x.max(0.0).min(size_x), y.max(0.0).min(size_y));
+                // SAFETY: `cx` and `cy` are finite and in [0, size], and `weights` comes here
+                // only for a field of fewer than i32::MAX cells.
+                let (ix, iy) =
+                    unsafe { (cx.to_int_unchecked::<i32>(), cy.to_int_unchecked::<i32>()) };
+                cells[j] = if inside {
+                    (iy * c.size_x as i32 + ix) as u32
+                } else {
+                    off_map
+                };
+            }
+            for (p, &cell) in out.iter_mut().zip(cells.iter()) {
+                *p += f64::from(scores.cubes[cell as usize]);
+            }
+        }
+    }
+}
+
+/// A scan to weigh from many scanner poses: its scored field, readings and beams, and the
+/// poses as arrays (positions, and the cosine and sine of each heading).
+#[derive(Clone, Copy)]
+struct PosedScan<'a> {
+    scores: &'a Scores,
+    ranges: &'a [f64],
+    beams: &'a Beams,
+    xs: &'a [f64],
+    ys: &'a [f64],
+    coss: &'a [f64],
+    sins: &'a [f64],
 }
 
 /// The beams a sensor model uses of a scan: each one's index and its angle's cosine and sine
@@ -212,6 +366,11 @@ pub struct Scores {
 }
 
 impl Scores {
+    /// The cell after the field's own, which holds the score off the map.
+    fn off_map_index(&self) -> u32 {
+        (self.cubes.len() - 1) as u32
+    }
+
     /// What a beam ending at `p` adds.
     #[inline]
     pub fn at(&self, p: Point) -> f64 {
@@ -249,8 +408,8 @@ mod tests {
         assert!((field.distance([3.05, 5.55]) - 1.0).abs() < 1e-6);
     }
 
-    #[test]
-    fn the_true_pose_scores_highest() {
+    /// The room's field scored by [`MODEL`], an LMS1xx scan from `truth` in it, its beams.
+    fn room_scan() -> (Scores, Vec<f64>, Beams, Pose2, LikelihoodField) {
         let grid = room();
         let field = LikelihoodField::new(&grid, 1.0, 0.05, 2.0);
         let spec = LidarSpec::lms1xx();
@@ -258,6 +417,51 @@ mod tests {
         let ranges = spec.scan(&RayGrid::new(&grid, 1.0), truth, ScanNoise::new(3, 0));
         let angles: Vec<f64> = (0..spec.samples).map(|i| spec.angle(i)).collect();
         let (scores, beams) = (MODEL.scores(&field), MODEL.beams_of(&angles));
+        (scores, ranges, beams, truth, field)
+    }
+
+    #[test]
+    fn many_poses_at_once_weigh_what_each_does_alone_to_the_bit() {
+        let (scores, ranges, beams, ..) = room_scan();
+        // 1003 poses (not a whole number of vectors), some off the map.
+        let poses: Vec<Pose2> = (0..1003)
+            .map(|k| {
+                let f = k as f64;
+                Pose2::new(
+                    2.6 + (f * 0.37).sin() * 4.0,
+                    6.3 + (f * 0.11).cos() * 6.0,
+                    f * 0.013,
+                )
+            })
+            .collect();
+        let mut all = Vec::new();
+        MODEL.weights(&scores, &poses, &ranges, &beams, &mut all);
+        // And the build for processors without AVX2 (the plain one).
+        let column = |f: fn(&Pose2) -> f64| poses.iter().map(f).collect::<Vec<f64>>();
+        let (xs, ys) = (column(|p| p.x), column(|p| p.y));
+        let (coss, sins) = (column(|p| p.yaw.cos()), column(|p| p.yaw.sin()));
+        let scan = PosedScan {
+            scores: &scores,
+            ranges: &ranges,
+            beams: &beams,
+            xs: &xs,
+            ys: &ys,
+            coss: &coss,
+            sins: &sins,
+        };
+        let mut plain = vec![1.0; poses.len()];
+        let mut cells = vec![0; poses.len()];
+        MODEL.sum(&scan, &mut cells, &mut plain);
+        for ((pose, w), p) in poses.iter().zip(&all).zip(&plain) {
+            let alone = MODEL.weight(&scores, *pose, &ranges, &beams);
+            assert_eq!(alone.to_bits(), w.to_bits(), "{pose:?}");
+            assert_eq!(alone.to_bits(), p.to_bits(), "{pose:?}");
+        }
+    }
+
+    #[test]
+    fn the_true_pose_scores_highest() {
+        let (scores, ranges, beams, truth, field) = room_scan();
         let score = |p: Pose2| MODEL.weight(&scores, p, &ranges, &beams);
         let best = score(truth);
         for (dx, dy, dyaw) in [

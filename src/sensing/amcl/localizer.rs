@@ -31,6 +31,9 @@ pub struct AmclLocalizer {
     /// and covariance.
     took_scan: Option<u64>,
     update: Option<(Pose2, [f64; 4])>,
+    /// [`Localizer::position_sigma_m`] of the particles as they are (they change only at an
+    /// update; the controller asks every tick).
+    position_sigma: f64,
 }
 
 impl AmclLocalizer {
@@ -60,6 +63,7 @@ impl AmclLocalizer {
             next_scan_s: 0.0,
             took_scan: None,
             update: None,
+            position_sigma: 0.0,
         }
     }
 
@@ -76,6 +80,7 @@ impl Localizer for AmclLocalizer {
 
     fn estimate(&mut self, t_s: f64, truth: Pose2) -> Pose2 {
         let odom = self.odometry.estimate(t_s, truth);
+        let fresh = self.filter.is_none();
         let filter = self.filter.get_or_insert_with(|| {
             Amcl::new(
                 &self.grid,
@@ -103,7 +108,11 @@ impl Localizer for AmclLocalizer {
                 }
             }
         }
-        filter.pose(odom)
+        let pose = filter.pose(odom);
+        if fresh || self.update.is_some() {
+            self.position_sigma = spread(self.particles());
+        }
+        pose
     }
 
     fn advanced(&mut self, commanded: WheelSpeeds, measured: Option<WheelSpeeds>, dt_s: f64) {
@@ -128,19 +137,23 @@ impl Localizer for AmclLocalizer {
     }
 
     fn position_sigma_m(&self) -> f64 {
-        let particles = self.particles();
-        if particles.is_empty() {
-            return 0.0;
-        }
-        let (mut x, mut y) = (0.0, 0.0);
-        for p in particles {
-            x += p.weight * p.pose.x;
-            y += p.weight * p.pose.y;
-        }
-        let spread: f64 = particles
-            .iter()
-            .map(|p| p.weight * ((p.pose.x - x).powi(2) + (p.pose.y - y).powi(2)))
-            .sum();
-        (spread / 2.0).sqrt()
+        self.position_sigma
     }
+}
+
+/// The particles' weighted spread about their mean, as a σ per axis (m; 0 for none).
+fn spread(particles: &[super::Particle]) -> f64 {
+    if particles.is_empty() {
+        return 0.0;
+    }
+    let (mut x, mut y) = (0.0, 0.0);
+    for p in particles {
+        x += p.weight * p.pose.x;
+        y += p.weight * p.pose.y;
+    }
+    let spread: f64 = particles
+        .iter()
+        .map(|p| p.weight * ((p.pose.x - x).powi(2) + (p.pose.y - y).powi(2)))
+        .sum();
+    (spread / 2.0).sqrt()
 }

@@ -16,8 +16,6 @@ pub mod motion;
 
 pub use localizer::AmclLocalizer;
 
-use std::collections::HashMap;
-
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -165,7 +163,11 @@ pub struct Amcl {
     scores: Scores,
     /// The map's walls for the beam model's rays, where it is the sensor model.
     world: Option<RayGrid>,
-    free: Vec<Point>,
+    /// The map, for its free cells' centres (where random particles go), listed the first
+    /// time the filter injects any.
+    grid: Grid,
+    cell_size_m: f64,
+    free: Option<Vec<Point>>,
     particles: Vec<Particle>,
     rng: ChaCha8Rng,
     w_slow: f64,
@@ -177,6 +179,8 @@ pub struct Amcl {
     estimate: Pose2,
     /// Nav2's convergence flag, as its last resampling left it.
     converged: bool,
+    /// Each particle's sensor factor in an update (kept to reuse its memory).
+    factors: Vec<f64>,
 }
 
 impl Amcl {
@@ -198,11 +202,6 @@ impl Amcl {
             params.laser_likelihood_max_dist,
         );
         let scores = params.sensor.scores(&field);
-        let free = (0..grid.rows())
-            .flat_map(|r| (0..grid.cols()).map(move |c| (r, c)))
-            .filter(|&cell| grid.cell(cell) != Cell::Wall && !grid.is_unknown(cell))
-            .map(|cell| grid.cell_centre(cell, cell_size_m))
-            .collect();
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let n = params.max_particles.max(1);
         let sigma = [0.5, 0.5, std::f64::consts::PI / 12.0];
@@ -226,7 +225,9 @@ impl Amcl {
             world: params.beam.map(|_| RayGrid::new(grid, cell_size_m)),
             params,
             scores,
-            free,
+            grid: grid.clone(),
+            cell_size_m,
+            free: None,
             particles,
             rng,
             w_slow: 0.0,
@@ -235,6 +236,7 @@ impl Amcl {
             updates: 0,
             estimate: initial,
             converged: false,
+            factors: Vec::new(),
         }
     }
 
@@ -316,10 +318,10 @@ impl Amcl {
             return true;
         };
         let motion = Motion::between(then, odom);
-        let noise = self.params.noise;
+        let sigmas = motion.sigmas(&self.params.noise);
         for p in &mut self.particles {
             // The odometry's motion in its own frame, applied in each particle's.
-            p.pose = motion.sample(p.pose, &noise, &mut self.rng);
+            p.pose = motion.sample(p.pose, sigmas, &mut self.rng);
         }
         self.odom_at_update = Some(odom);
         self.update_sensor(ranges, beams, mount);
@@ -329,13 +331,31 @@ impl Amcl {
     fn update_sensor(&mut self, ranges: &[f64], beams: &Beams, mount: Pose2) {
         let sensor = self.params.sensor;
         let mut total = 0.0;
-        for p in &mut self.particles {
-            let laser = p.pose.compose(mount);
-            p.weight *= match (&self.params.beam, &self.world) {
-                (Some(model), Some(world)) => model.weight(world, laser, ranges, beams),
-                _ => sensor.weight(&self.scores, laser, ranges, beams),
-            };
-            total += p.weight;
+        if let (Some(model), Some(world)) = (&self.params.beam, &self.world) {
+            for p in &mut self.particles {
+                p.weight *= model.weight(world, p.pose.compose(mount), ranges, beams);
+                total += p.weight;
+            }
+        } else {
+            // A scanner at the robot's own frame sits where the particle does (its heading
+            // wrapped as a composition wraps it), without the composition's trigonometry.
+            let at_robot = mount == Pose2::default();
+            let lasers: Vec<Pose2> = self
+                .particles
+                .iter()
+                .map(|p| {
+                    if at_robot {
+                        Pose2::new(p.pose.x, p.pose.y, wrap(p.pose.yaw))
+                    } else {
+                        p.pose.compose(mount)
+                    }
+                })
+                .collect();
+            sensor.weights(&self.scores, &lasers, ranges, beams, &mut self.factors);
+            for (p, factor) in self.particles.iter_mut().zip(&self.factors) {
+                p.weight *= factor;
+                total += p.weight;
+            }
         }
         if total > 0.0 && total.is_finite() {
             let n = self.particles.len() as f64;
@@ -390,12 +410,23 @@ impl Amcl {
             sum += q.weight;
             cumulative.push(sum);
         }
+        if w_diff > 0.0 && self.free.is_none() {
+            let grid = &self.grid;
+            self.free = Some(
+                (0..grid.rows())
+                    .flat_map(|r| (0..grid.cols()).map(move |c| (r, c)))
+                    .filter(|&cell| grid.cell(cell) != Cell::Wall && !grid.is_unknown(cell))
+                    .map(|cell| grid.cell_centre(cell, self.cell_size_m))
+                    .collect(),
+            );
+        }
+        let free = self.free.as_deref().unwrap_or(&[]);
         let mut next = Vec::with_capacity(p.max_particles);
         let mut bins = kld::Bins::default();
+        let (mut limit_bins, mut limit) = (usize::MAX, p.max_particles);
         while next.len() < p.max_particles {
-            let pose = if w_diff > 0.0 && self.rng.random::<f64>() < w_diff && !self.free.is_empty()
-            {
-                let at = self.free[self.rng.random_range(0..self.free.len())];
+            let pose = if w_diff > 0.0 && self.rng.random::<f64>() < w_diff && !free.is_empty() {
+                let at = free[self.rng.random_range(0..free.len())];
                 let yaw = self
                     .rng
                     .random_range(-std::f64::consts::PI..std::f64::consts::PI);
@@ -409,12 +440,16 @@ impl Amcl {
             };
             next.push(Particle { pose, weight: 1.0 });
             bins.add(pose);
-            let limit = kld::limit(
-                bins.count(),
-                p.pf_err,
-                p.pf_z,
-                (p.min_particles, p.max_particles),
-            );
+            // The limit moves only when a bin is newly occupied.
+            if bins.count() != limit_bins {
+                limit_bins = bins.count();
+                limit = kld::limit(
+                    limit_bins,
+                    p.pf_err,
+                    p.pf_z,
+                    (p.min_particles, p.max_particles),
+                );
+            }
             if next.len() >= limit {
                 break;
             }
@@ -435,28 +470,40 @@ impl Amcl {
     /// The weighted mean of the heaviest cluster of occupied bins (bins touching in any of x,
     /// y and heading are one cluster, as Nav2's k-d tree clusters them).
     fn heaviest_cluster_mean(&self) -> Pose2 {
-        let mut by_bin: HashMap<(i64, i64, i64), Vec<usize>, kld::BinHashing> = HashMap::default();
-        for (i, q) in self.particles.iter().enumerate() {
-            by_bin.entry(kld::bin(q.pose)).or_default().push(i);
+        // The particles by bin, in bin order and within a bin in the set's order; each
+        // occupied bin once, with where its particles start.
+        let bins: Vec<(i64, i64, i64)> = self.particles.iter().map(|q| kld::bin(q.pose)).collect();
+        let by_bin = kld::sorted(&bins);
+        let mut keys: Vec<(i64, i64, i64)> = Vec::new();
+        let mut starts: Vec<usize> = Vec::new();
+        for (k, &i) in by_bin.iter().enumerate() {
+            let key = bins[i as usize];
+            if keys.last() != Some(&key) {
+                keys.push(key);
+                starts.push(k);
+            }
         }
-        let mut keys: Vec<_> = by_bin.keys().copied().collect();
-        keys.sort_unstable();
-        let mut label: HashMap<(i64, i64, i64), usize, kld::BinHashing> = HashMap::default();
-        let mut clusters: Vec<Vec<(i64, i64, i64)>> = Vec::new();
-        for &start in &keys {
-            if label.contains_key(&start) {
+        starts.push(by_bin.len());
+        let index = kld::BinIndex::new(&keys);
+        // Clusters: the bins linked through their 26 neighbours, each grown breadth first
+        // from its lowest bin.
+        let mut label = vec![usize::MAX; keys.len()];
+        let mut clusters: Vec<Vec<usize>> = Vec::new();
+        for first in 0..keys.len() {
+            if label[first] != usize::MAX {
                 continue;
             }
             let id = clusters.len();
-            let mut members = vec![start];
-            label.insert(start, id);
+            let mut members = vec![first];
+            label[first] = id;
             let mut k = 0;
             while k < members.len() {
-                let (x, y, a) = members[k];
+                let (x, y, a) = keys[members[k]];
                 for (dx, dy, da) in neighbours() {
-                    let n = (x + dx, y + dy, a + da);
-                    if by_bin.contains_key(&n) && !label.contains_key(&n) {
-                        label.insert(n, id);
+                    if let Some(n) = index.get((x + dx, y + dy, a + da))
+                        && label[n] == usize::MAX
+                    {
+                        label[n] = id;
                         members.push(n);
                     }
                 }
@@ -464,29 +511,38 @@ impl Amcl {
             }
             clusters.push(members);
         }
-        let stats = |members: &Vec<(i64, i64, i64)>| {
-            let (mut w, mut x, mut y, mut c, mut s) = (0.0, 0.0, 0.0, 0.0, 0.0);
-            for bin in members {
-                for &i in &by_bin[bin] {
-                    let q = &self.particles[i];
-                    w += q.weight;
+        fn of<'a>(
+            members: &'a [usize],
+            by_bin: &'a [u32],
+            starts: &'a [usize],
+            particles: &'a [Particle],
+        ) -> impl Iterator<Item = &'a Particle> + 'a {
+            members.iter().flat_map(move |&b| {
+                by_bin[starts[b]..starts[b + 1]]
+                    .iter()
+                    .map(move |&i| &particles[i as usize])
+            })
+        }
+        let particles = |members| of(members, &by_bin, &starts, &self.particles);
+        // The heaviest (the first of equals), then its weighted mean.
+        let mut best: Option<(f64, &[usize])> = None;
+        for members in &clusters {
+            let w: f64 = particles(members).fold(0.0, |w, q| w + q.weight);
+            if best.is_none_or(|(b, _)| w > b) {
+                best = Some((w, members));
+            }
+        }
+        match best {
+            Some((w, members)) if w > 0.0 => {
+                let (mut x, mut y, mut c, mut s) = (0.0, 0.0, 0.0, 0.0);
+                for q in particles(members) {
                     x += q.weight * q.pose.x;
                     y += q.weight * q.pose.y;
                     c += q.weight * q.pose.yaw.cos();
                     s += q.weight * q.pose.yaw.sin();
                 }
+                Pose2::new(x / w, y / w, s.atan2(c))
             }
-            (w, x, y, c, s)
-        };
-        let best = clusters
-            .iter()
-            .map(stats)
-            .fold(None::<(f64, f64, f64, f64, f64)>, |best, s| match best {
-                Some(b) if b.0 >= s.0 => Some(b),
-                _ => Some(s),
-            });
-        match best {
-            Some((w, x, y, c, s)) if w > 0.0 => Pose2::new(x / w, y / w, s.atan2(c)),
             _ => self.estimate,
         }
     }

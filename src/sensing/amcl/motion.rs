@@ -67,9 +67,10 @@ impl Motion {
         ]
     }
 
-    /// `pose` moved by a noisy copy of this motion.
-    pub fn sample(&self, pose: Pose2, noise: &MotionNoise, rng: &mut impl Rng) -> Pose2 {
-        let [s1, st, s2] = self.sigmas(noise);
+    /// `pose` moved by a noisy copy of this motion, its steps' standard deviations `sigmas`
+    /// ([`Motion::sigmas`]).
+    pub fn sample(&self, pose: Pose2, sigmas: [f64; 3], rng: &mut impl Rng) -> Pose2 {
+        let [s1, st, s2] = sigmas;
         let mut gaussian = |sigma: f64| -> f64 {
             let z: f64 = StandardNormal.sample(rng);
             sigma * z
@@ -120,7 +121,7 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let n = 40_000;
         let samples: Vec<Pose2> = (0..n)
-            .map(|_| m.sample(Pose2::default(), &NOISE, &mut rng))
+            .map(|_| m.sample(Pose2::default(), m.sigmas(&NOISE), &mut rng))
             .collect();
         let mean = |f: &dyn Fn(&Pose2) -> f64| samples.iter().map(f).sum::<f64>() / n as f64;
         let var = |f: &dyn Fn(&Pose2) -> f64| {
