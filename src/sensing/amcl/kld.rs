@@ -167,9 +167,18 @@ pub struct Bins {
 }
 
 impl Bins {
-    /// Counts the bin of `pose`.
-    pub fn add(&mut self, pose: Pose2) {
-        self.occupied.insert(bin(pose));
+    /// Room for `n` bins.
+    pub fn with_capacity(n: usize) -> Self {
+        Bins {
+            occupied: HashSet::with_capacity_and_hasher(n, BinHashing::default()),
+        }
+    }
+
+    /// Counts the bin of `pose`, and says which it is.
+    pub fn add(&mut self, pose: Pose2) -> (i64, i64, i64) {
+        let key = bin(pose);
+        self.occupied.insert(key);
+        key
     }
 
     /// Bins with a particle.

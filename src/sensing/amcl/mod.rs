@@ -181,6 +181,8 @@ pub struct Amcl {
     converged: bool,
     /// Each particle's sensor factor in an update (kept to reuse its memory).
     factors: Vec<f64>,
+    /// Each particle's KLD bin, as the last resampling drew it (empty once they have moved).
+    bins: Vec<(i64, i64, i64)>,
 }
 
 impl Amcl {
@@ -237,6 +239,7 @@ impl Amcl {
             estimate: initial,
             converged: false,
             factors: Vec::new(),
+            bins: Vec::new(),
         }
     }
 
@@ -319,6 +322,8 @@ impl Amcl {
         };
         let motion = Motion::between(then, odom);
         let sigmas = motion.sigmas(&self.params.noise);
+        // The particles move: the bins they were drawn in no longer hold them.
+        self.bins.clear();
         for p in &mut self.particles {
             // The odometry's motion in its own frame, applied in each particle's.
             p.pose = motion.sample(p.pose, sigmas, &mut self.rng);
@@ -422,7 +427,8 @@ impl Amcl {
         }
         let free = self.free.as_deref().unwrap_or(&[]);
         let mut next = Vec::with_capacity(p.max_particles);
-        let mut bins = kld::Bins::default();
+        let mut bins = kld::Bins::with_capacity(p.max_particles);
+        self.bins.clear();
         let (mut limit_bins, mut limit) = (usize::MAX, p.max_particles);
         while next.len() < p.max_particles {
             let pose = if w_diff > 0.0 && self.rng.random::<f64>() < w_diff && !free.is_empty() {
@@ -439,7 +445,7 @@ impl Amcl {
                 self.particles[i].pose
             };
             next.push(Particle { pose, weight: 1.0 });
-            bins.add(pose);
+            self.bins.push(bins.add(pose));
             // The limit moves only when a bin is newly occupied.
             if bins.count() != limit_bins {
                 limit_bins = bins.count();
@@ -472,8 +478,14 @@ impl Amcl {
     fn heaviest_cluster_mean(&self) -> Pose2 {
         // The particles by bin, in bin order and within a bin in the set's order; each
         // occupied bin once, with where its particles start.
-        let bins: Vec<(i64, i64, i64)> = self.particles.iter().map(|q| kld::bin(q.pose)).collect();
-        let by_bin = kld::sorted(&bins);
+        let drawn;
+        let bins = if self.bins.len() == self.particles.len() {
+            &self.bins
+        } else {
+            drawn = self.particles.iter().map(|q| kld::bin(q.pose)).collect();
+            &drawn
+        };
+        let by_bin = kld::sorted(bins);
         let mut keys: Vec<(i64, i64, i64)> = Vec::new();
         let mut starts: Vec<usize> = Vec::new();
         for (k, &i) in by_bin.iter().enumerate() {
