@@ -207,6 +207,19 @@ impl SensorModel {
         beams: &Beams,
         out: &mut Vec<f64>,
     ) {
+        let headings: Vec<(f64, f64)> = lasers.iter().map(|l| l.yaw.sin_cos()).collect();
+        self.weights_turned(scores, (lasers, &headings), ranges, beams, out);
+    }
+
+    /// [`SensorModel::weights`] with each pose's heading's sine and cosine already known.
+    pub fn weights_turned(
+        &self,
+        scores: &Scores,
+        (lasers, headings): (&[Pose2], &[(f64, f64)]),
+        ranges: &[f64],
+        beams: &Beams,
+        out: &mut Vec<f64>,
+    ) {
         let n = lasers.len();
         let c = scores.cells;
         if c.size_x
@@ -224,8 +237,8 @@ impl SensorModel {
         }
         let xs: Vec<f64> = lasers.iter().map(|l| l.x).collect();
         let ys: Vec<f64> = lasers.iter().map(|l| l.y).collect();
-        let coss: Vec<f64> = lasers.iter().map(|l| l.yaw.cos()).collect();
-        let sins: Vec<f64> = lasers.iter().map(|l| l.yaw.sin()).collect();
+        let coss: Vec<f64> = headings.iter().map(|h| h.1).collect();
+        let sins: Vec<f64> = headings.iter().map(|h| h.0).collect();
         let mut cells = vec![0u32; n];
         out.clear();
         out.resize(n, 1.0);

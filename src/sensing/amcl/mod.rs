@@ -183,6 +183,9 @@ pub struct Amcl {
     factors: Vec<f64>,
     /// Each particle's KLD bin, as the last resampling drew it (empty once they have moved).
     bins: Vec<(i64, i64, i64)>,
+    /// Each particle's heading's sine and cosine, as the last sensor update worked them out
+    /// (empty once they have moved, or where the beam model was the sensor model).
+    headings: Vec<(f64, f64)>,
 }
 
 impl Amcl {
@@ -240,6 +243,7 @@ impl Amcl {
             converged: false,
             factors: Vec::new(),
             bins: Vec::new(),
+            headings: Vec::new(),
         }
     }
 
@@ -322,8 +326,10 @@ impl Amcl {
         };
         let motion = Motion::between(then, odom);
         let sigmas = motion.sigmas(&self.params.noise);
-        // The particles move: the bins they were drawn in no longer hold them.
+        // The particles move: the bins they were drawn in and their headings' sines and
+        // cosines no longer hold.
         self.bins.clear();
+        self.headings.clear();
         for p in &mut self.particles {
             // The odometry's motion in its own frame, applied in each particle's.
             p.pose = motion.sample(p.pose, sigmas, &mut self.rng);
@@ -337,26 +343,45 @@ impl Amcl {
         let sensor = self.params.sensor;
         let mut total = 0.0;
         if let (Some(model), Some(world)) = (&self.params.beam, &self.world) {
+            self.headings.clear();
             for p in &mut self.particles {
                 p.weight *= model.weight(world, p.pose.compose(mount), ranges, beams);
                 total += p.weight;
             }
         } else {
-            // A scanner at the robot's own frame sits where the particle does (its heading
-            // wrapped as a composition wraps it), without the composition's trigonometry.
-            let at_robot = mount == Pose2::default();
-            let lasers: Vec<Pose2> = self
+            // Each particle's heading's sine and cosine, kept for the estimate. A scanner at
+            // the robot's own frame sits where the particle does (its heading wrapped as a
+            // composition wraps it, which mostly leaves it as it is) and turns with it.
+            self.headings = self
                 .particles
                 .iter()
-                .map(|p| {
-                    if at_robot {
+                .map(|p| p.pose.yaw.sin_cos())
+                .collect();
+            let at_robot = mount == Pose2::default();
+            let (lasers, turns): (Vec<Pose2>, Vec<(f64, f64)>) = self
+                .particles
+                .iter()
+                .zip(&self.headings)
+                .map(|(p, &turn)| {
+                    let laser = if at_robot {
                         Pose2::new(p.pose.x, p.pose.y, wrap(p.pose.yaw))
                     } else {
                         p.pose.compose(mount)
+                    };
+                    if laser.yaw.to_bits() == p.pose.yaw.to_bits() {
+                        (laser, turn)
+                    } else {
+                        (laser, laser.yaw.sin_cos())
                     }
                 })
-                .collect();
-            sensor.weights(&self.scores, &lasers, ranges, beams, &mut self.factors);
+                .unzip();
+            sensor.weights_turned(
+                &self.scores,
+                (&lasers, &turns),
+                ranges,
+                beams,
+                &mut self.factors,
+            );
             for (p, factor) in self.particles.iter_mut().zip(&self.factors) {
                 p.weight *= factor;
                 total += p.weight;
@@ -429,6 +454,9 @@ impl Amcl {
         let mut next = Vec::with_capacity(p.max_particles);
         let mut bins = kld::Bins::with_capacity(p.max_particles);
         self.bins.clear();
+        // The drawn particles' headings' sines and cosines, where the set's are known.
+        let carry = self.headings.len() == self.particles.len();
+        let mut headings = Vec::with_capacity(if carry { p.max_particles } else { 0 });
         let (mut limit_bins, mut limit) = (usize::MAX, p.max_particles);
         while next.len() < p.max_particles {
             let pose = if w_diff > 0.0 && self.rng.random::<f64>() < w_diff && !free.is_empty() {
@@ -436,12 +464,19 @@ impl Amcl {
                 let yaw = self
                     .rng
                     .random_range(-std::f64::consts::PI..std::f64::consts::PI);
-                Pose2::new(at[0], at[1], yaw)
+                let pose = Pose2::new(at[0], at[1], yaw);
+                if carry {
+                    headings.push(pose.yaw.sin_cos());
+                }
+                pose
             } else {
                 let r = self.rng.random::<f64>() * sum;
                 let i = cumulative
                     .partition_point(|&c| c <= r)
                     .min(cumulative.len() - 1);
+                if carry {
+                    headings.push(self.headings[i]);
+                }
                 self.particles[i].pose
             };
             next.push(Particle { pose, weight: 1.0 });
@@ -470,6 +505,7 @@ impl Amcl {
             q.weight = 1.0 / n;
         }
         self.particles = next;
+        self.headings = headings;
         self.converged = converged(&self.particles);
     }
 
@@ -527,19 +563,16 @@ impl Amcl {
             members: &'a [usize],
             by_bin: &'a [u32],
             starts: &'a [usize],
-            particles: &'a [Particle],
-        ) -> impl Iterator<Item = &'a Particle> + 'a {
-            members.iter().flat_map(move |&b| {
-                by_bin[starts[b]..starts[b + 1]]
-                    .iter()
-                    .map(move |&i| &particles[i as usize])
-            })
+        ) -> impl Iterator<Item = usize> + 'a {
+            members
+                .iter()
+                .flat_map(move |&b| by_bin[starts[b]..starts[b + 1]].iter().map(|&i| i as usize))
         }
-        let particles = |members| of(members, &by_bin, &starts, &self.particles);
+        let particles = |members| of(members, &by_bin, &starts);
         // The heaviest (the first of equals), then its weighted mean.
         let mut best: Option<(f64, &[usize])> = None;
         for members in &clusters {
-            let w: f64 = particles(members).fold(0.0, |w, q| w + q.weight);
+            let w: f64 = particles(members).fold(0.0, |w, i| w + self.particles[i].weight);
             if best.is_none_or(|(b, _)| w > b) {
                 best = Some((w, members));
             }
@@ -547,11 +580,18 @@ impl Amcl {
         match best {
             Some((w, members)) if w > 0.0 => {
                 let (mut x, mut y, mut c, mut s) = (0.0, 0.0, 0.0, 0.0);
-                for q in particles(members) {
+                let known = self.headings.len() == self.particles.len();
+                for i in particles(members) {
+                    let q = &self.particles[i];
+                    let (sin, cos) = if known {
+                        self.headings[i]
+                    } else {
+                        q.pose.yaw.sin_cos()
+                    };
                     x += q.weight * q.pose.x;
                     y += q.weight * q.pose.y;
-                    c += q.weight * q.pose.yaw.cos();
-                    s += q.weight * q.pose.yaw.sin();
+                    c += q.weight * cos;
+                    s += q.weight * sin;
                 }
                 Pose2::new(x / w, y / w, s.atan2(c))
             }
