@@ -117,34 +117,25 @@ impl Costmap {
 /// of parabolas.
 pub fn squared_distance_to_walls(walls: &[bool], rows: usize, cols: usize, cap: u64) -> Vec<u64> {
     // Pass 1, down each column: squared distance to the nearest wall in that column (the
-    // nearest above and the nearest below, every column at once row by row).
+    // nearest above, then the nearest below, every column at once row by row).
     let mut columns = vec![cap; rows * cols];
-    let mut last = vec![usize::MAX; cols];
-    for r in 0..rows {
-        let row = r * cols;
-        for c in 0..cols {
-            if walls[row + c] {
-                last[c] = r;
-            }
-            if last[c] != usize::MAX {
-                let d = (r - last[c]) as u64;
-                columns[row + c] = (d * d).min(cap);
-            }
-        }
-    }
-    last.fill(usize::MAX);
-    for r in (0..rows).rev() {
-        let row = r * cols;
-        for c in 0..cols {
-            if walls[row + c] {
-                last[c] = r;
-            }
-            if last[c] != usize::MAX {
-                let d = (last[c] - r) as u64;
-                columns[row + c] = columns[row + c].min(d * d);
+    let mut nearest = |order: &mut dyn Iterator<Item = usize>| {
+        let mut last = vec![usize::MAX; cols];
+        for r in order {
+            let row = r * cols;
+            for c in 0..cols {
+                if walls[row + c] {
+                    last[c] = r;
+                }
+                if last[c] != usize::MAX {
+                    let d = r.abs_diff(last[c]) as u64;
+                    columns[row + c] = columns[row + c].min(d * d);
+                }
             }
         }
-    }
+    };
+    nearest(&mut (0..rows));
+    nearest(&mut (0..rows).rev());
     let mut out = vec![0u64; cols];
     let mut scratch = Envelope::new(cols);
     // Pass 2, along each row over the column distances.

@@ -11,8 +11,11 @@ use crate::planar::Pose2;
 /// Nav2's bin sides: x and y (m), heading (rad).
 pub const BIN_SIZE: [f64; 3] = [0.5, 0.5, 10.0 * std::f64::consts::PI / 180.0];
 
+/// A bin: its x, y and heading steps.
+pub type Bin = (i64, i64, i64);
+
 /// The bin holding `pose` (Nav2's `pf_kdtree` key: each coordinate over its side, floored).
-pub fn bin(pose: Pose2) -> (i64, i64, i64) {
+pub fn bin(pose: Pose2) -> Bin {
     (
         floor(pose.x / BIN_SIZE[0]),
         floor(pose.y / BIN_SIZE[1]),
@@ -68,17 +71,22 @@ impl Hasher for BinHasher {
 /// Building [`BinHasher`]s, for the maps and sets keyed by bins.
 pub type BinHashing = BuildHasherDefault<BinHasher>;
 
+/// The least and the greatest of `bins` on each axis (none for no bins).
+fn bounds(bins: &[Bin]) -> Option<(Bin, Bin)> {
+    let &first = bins.first()?;
+    Some(bins.iter().fold((first, first), |(lo, hi), &(x, y, a)| {
+        (
+            (lo.0.min(x), lo.1.min(y), lo.2.min(a)),
+            (hi.0.max(x), hi.1.max(y), hi.2.max(a)),
+        )
+    }))
+}
+
 /// The indices of `bins` in bin order (the order of their keys), equal bins in index order.
-pub fn sorted(bins: &[(i64, i64, i64)]) -> Vec<u32> {
-    let Some(&first) = bins.first() else {
+pub fn sorted(bins: &[Bin]) -> Vec<u32> {
+    let Some((min, max)) = bounds(bins) else {
         return Vec::new();
     };
-    let min = bins
-        .iter()
-        .fold(first, |m, &(x, y, a)| (m.0.min(x), m.1.min(y), m.2.min(a)));
-    let max = bins
-        .iter()
-        .fold(first, |m, &(x, y, a)| (m.0.max(x), m.1.max(y), m.2.max(a)));
     if max.0 - min.0 >= 1 << 24 || max.1 - min.1 >= 1 << 24 || max.2 - min.2 >= 1 << 16 {
         let mut order: Vec<u32> = (0..bins.len() as u32).collect();
         order.sort_unstable_by_key(|&i| (bins[i as usize], i));
@@ -107,14 +115,14 @@ pub enum BinIndex {
     /// Positions in a box of bins.
     Dense {
         /// The box's least bin.
-        min: (i64, i64, i64),
+        min: Bin,
         /// Bins a side.
         size: (i64, i64, i64),
         /// Each bin's position, x then y then heading (`u32::MAX`: not one of them).
         at: Vec<u32>,
     },
     /// Positions by bin.
-    Sparse(HashMap<(i64, i64, i64), usize, BinHashing>),
+    Sparse(HashMap<Bin, usize, BinHashing>),
 }
 
 impl BinIndex {
@@ -122,15 +130,10 @@ impl BinIndex {
     const DENSE_MAX: i64 = 1 << 20;
 
     /// The index of `keys` (each bin once).
-    pub fn new(keys: &[(i64, i64, i64)]) -> Self {
-        let Some(&first) = keys.first() else {
+    pub fn new(keys: &[Bin]) -> Self {
+        let Some((min, max)) = bounds(keys) else {
             return BinIndex::Sparse(HashMap::default());
         };
-        let (mut min, mut max) = (first, first);
-        for &(x, y, a) in keys {
-            min = (min.0.min(x), min.1.min(y), min.2.min(a));
-            max = (max.0.max(x), max.1.max(y), max.2.max(a));
-        }
         let size = (max.0 - min.0 + 1, max.1 - min.1 + 1, max.2 - min.2 + 1);
         let cells = size.0.saturating_mul(size.1).saturating_mul(size.2);
         if cells > Self::DENSE_MAX {
@@ -145,7 +148,7 @@ impl BinIndex {
 
     /// The position of bin `key`, if it is one of them.
     #[inline]
-    pub fn get(&self, (x, y, a): (i64, i64, i64)) -> Option<usize> {
+    pub fn get(&self, (x, y, a): Bin) -> Option<usize> {
         match self {
             BinIndex::Dense { min, size, at } => {
                 let (x, y, a) = (x - min.0, y - min.1, a - min.2);
@@ -175,7 +178,7 @@ impl Bins {
     }
 
     /// Counts the bin of `pose`, and says which it is.
-    pub fn add(&mut self, pose: Pose2) -> (i64, i64, i64) {
+    pub fn add(&mut self, pose: Pose2) -> Bin {
         let key = bin(pose);
         self.occupied.insert(key);
         key

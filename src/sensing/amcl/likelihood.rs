@@ -198,21 +198,9 @@ impl SensorModel {
     /// to the bit what `weight` gives it). Beam by beam over all the poses, in two passes a
     /// beam: every pose's end-point cell (plain arithmetic over arrays, which the compiler
     /// turns into vector instructions), then every pose's score looked up and added. Each
-    /// pose's sum still adds its beams in the scan's order.
+    /// pose's sum still adds its beams in the scan's order. `headings`: each pose's heading's
+    /// sine and cosine (`yaw.sin_cos()`), which the caller often has already.
     pub fn weights(
-        &self,
-        scores: &Scores,
-        lasers: &[Pose2],
-        ranges: &[f64],
-        beams: &Beams,
-        out: &mut Vec<f64>,
-    ) {
-        let headings: Vec<(f64, f64)> = lasers.iter().map(|l| l.yaw.sin_cos()).collect();
-        self.weights_turned(scores, (lasers, &headings), ranges, beams, out);
-    }
-
-    /// [`SensorModel::weights`] with each pose's heading's sine and cosine already known.
-    pub fn weights_turned(
         &self,
         scores: &Scores,
         (lasers, headings): (&[Pose2], &[(f64, f64)]),
@@ -448,7 +436,8 @@ mod tests {
             })
             .collect();
         let mut all = Vec::new();
-        MODEL.weights(&scores, &poses, &ranges, &beams, &mut all);
+        let headings: Vec<(f64, f64)> = poses.iter().map(|p| p.yaw.sin_cos()).collect();
+        MODEL.weights(&scores, (&poses, &headings), &ranges, &beams, &mut all);
         // And the build for processors without AVX2 (the plain one).
         let column = |f: fn(&Pose2) -> f64| poses.iter().map(f).collect::<Vec<f64>>();
         let (xs, ys) = (column(|p| p.x), column(|p| p.y));

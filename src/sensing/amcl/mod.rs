@@ -182,7 +182,7 @@ pub struct Amcl {
     /// Each particle's sensor factor in an update (kept to reuse its memory).
     factors: Vec<f64>,
     /// Each particle's KLD bin, as the last resampling drew it (empty once they have moved).
-    bins: Vec<(i64, i64, i64)>,
+    bins: Vec<kld::Bin>,
     /// Each particle's heading's sine and cosine, as the last sensor update worked them out
     /// (empty once they have moved, or where the beam model was the sensor model).
     headings: Vec<(f64, f64)>,
@@ -375,7 +375,7 @@ impl Amcl {
                     }
                 })
                 .unzip();
-            sensor.weights_turned(
+            sensor.weights(
                 &self.scores,
                 (&lasers, &turns),
                 ranges,
@@ -522,7 +522,7 @@ impl Amcl {
             &drawn
         };
         let by_bin = kld::sorted(bins);
-        let mut keys: Vec<(i64, i64, i64)> = Vec::new();
+        let mut keys: Vec<kld::Bin> = Vec::new();
         let mut starts: Vec<usize> = Vec::new();
         for (k, &i) in by_bin.iter().enumerate() {
             let key = bins[i as usize];
